@@ -1,0 +1,51 @@
+"""``pendant`` command line: no sub-command runs the app; sub-commands are tools.
+
+Each tool family registers its sub-commands through an ``add_commands(subparsers)`` function, so
+this module stays a thin dispatcher.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="pendant",
+        description="Terminal teach pendant. With no command, starts the pendant UI "
+        "(on the embedded simulator unless --host is given).",
+    )
+    parser.add_argument("--host", help="controller address (default: start the embedded simulator)")
+    parser.add_argument("--port", type=int, default=None, help="controller command port (default 6000)")
+    parser.add_argument("--config", help="config file (TOML)")
+    parser.add_argument("--language", choices=["en", "zh"], default=None, help="UI language")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    from . import cli_protocol
+
+    cli_protocol.add_commands(sub)
+    try:
+        from .simulator import cli as sim_cli
+    except ImportError:  # simulator not built yet
+        sim_cli = None
+    if sim_cli is not None:
+        sim_cli.add_commands(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    handler = getattr(args, "handler", None)
+    if handler is None:
+        from .app import run_app
+
+        return run_app(args) or 0
+    try:
+        return handler(args) or 0
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

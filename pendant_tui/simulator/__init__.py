@@ -1,0 +1,1 @@
+"""Protocol-faithful controller simulator (imports ``protocol`` only)."""

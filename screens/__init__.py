@@ -1,0 +1,1 @@
+"""One module per pendant page. Presentation only: screens read the state store and send intents."""
