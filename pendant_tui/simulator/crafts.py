@@ -1,0 +1,1 @@
+"""Simulator module: crafts (placeholder until built)."""

@@ -1,0 +1,1 @@
+"""Simulator module: files (placeholder until built)."""

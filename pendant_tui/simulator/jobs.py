@@ -1,0 +1,1 @@
+"""Simulator module: jobs (placeholder until built)."""
