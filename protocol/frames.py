@@ -1,15 +1,15 @@
 """Wire framing: ``4E 66 | LEN u16 BE | CMD u16 BE | DATA | CRC32 u32 BE``.
 
-LEN counts DATA only; the CRC (standard CRC-32) covers LEN+CMD+DATA, every byte after the sync word.
+LEN counts DATA only; the CRC (standard CRC-32, the zlib one) covers LEN+CMD+DATA, every byte after
+the sync word.
 """
 
 from __future__ import annotations
 
 import json
 import struct
+import zlib
 from typing import Any
-
-import crcmod
 
 SYNC = b"\x4e\x66"
 SYNC_WORD = 0x4E66
@@ -20,12 +20,18 @@ MAX_RECV_LEN = 0xFFFF
 #: The controller documents 2000 bytes as its maximum frame data.
 DEFAULT_MAX_SEND_LEN = 2000
 
-# Standard CRC-32 (the zlib polynomial, reflected, init/xorout 0xFFFFFFFF).
-crc32 = crcmod.mkCrcFun(0x104C11DB7, initCrc=0, rev=True, xorOut=0xFFFFFFFF)
+#: Standard CRC-32 (reflected 0x04C11DB7, init/xorout 0xFFFFFFFF). zlib's is the same function as
+#: crcmod's ``mkCrcFun(0x104C11DB7, initCrc=0, rev=True, xorOut=0xFFFFFFFF)`` (tests check that) and
+#: several times faster, so the codec uses it.
+crc32 = zlib.crc32
 
 _HEAD = struct.Struct(">HH")
 _CRC = struct.Struct(">I")
-_PREFIX = struct.Struct(">2sHH")
+_PREFIX = struct.Struct(">HHH")  # sync, len, cmd
+
+# A prebuilt encoder: json.dumps() with keyword arguments builds a new JSONEncoder on every call.
+# allow_nan=False: NaN/Infinity are not JSON and a controller would reject the frame silently.
+_encode_json = json.JSONEncoder(separators=(",", ":"), ensure_ascii=True, allow_nan=False).encode
 
 
 class ProtocolError(Exception):
@@ -33,35 +39,53 @@ class ProtocolError(Exception):
 
 
 def _json_bytes(payload: Any) -> bytes:
-    return json.dumps(payload, separators=(",", ":"), ensure_ascii=True).encode("ascii")
+    try:
+        return _encode_json(payload).encode("ascii")
+    except (TypeError, ValueError, RecursionError) as exc:
+        raise ProtocolError(f"payload cannot be sent as JSON: {exc}") from None
 
 
 def payload_bytes(payload: Any) -> bytes:
-    """The DATA bytes for a payload: dict/list -> compact ASCII JSON, bytes as is, None -> empty."""
+    """The DATA bytes for a payload: dict/list -> compact ASCII JSON, bytes as is, str as UTF-8, None -> empty."""
     if payload is None:
         return b""
     if isinstance(payload, (bytes, bytearray, memoryview)):
         return bytes(payload)
     if isinstance(payload, str):
         return payload.encode("utf-8")
-    dump = getattr(payload, "wire_dict", None)  # pydantic outbound models
-    if dump is not None:
-        return _json_bytes(dump())
+    if not isinstance(payload, (dict, list)):
+        dump = getattr(payload, "wire_dict", None)  # pydantic outbound models
+        if dump is not None:
+            return _json_bytes(dump())
     return _json_bytes(payload)
 
 
 def encode_frame(command: int, payload: Any = None, *, max_len: int = DEFAULT_MAX_SEND_LEN) -> bytes:
     """Build one frame. Refuses data longer than ``max_len`` (the controller's limit)."""
+    if type(command) is not int or not 0 <= command <= 0xFFFF:
+        if isinstance(command, bool) or not isinstance(command, int) or not 0 <= command <= 0xFFFF:
+            raise ProtocolError(f"command word {command!r} is not a 16-bit integer")
     data = payload_bytes(payload)
     n = len(data)
     if n > max_len:
         raise ProtocolError(
             f"frame data for command 0x{command:04X} is {n} bytes, over the {max_len}-byte limit"
         )
-    if not 0 <= command <= 0xFFFF:
-        raise ProtocolError(f"command word {command!r} is not a 16-bit value")
     body = _HEAD.pack(n, command) + data
     return SYNC + body + _CRC.pack(crc32(body))
+
+
+_catalog = None
+
+
+def _catalog_get(code: int):
+    # Imported on first use: catalog imports this module.
+    global _catalog
+    if _catalog is None:
+        from .catalog import CATALOG
+
+        _catalog = CATALOG
+    return _catalog.get(code)
 
 
 class Frame:
@@ -91,13 +115,11 @@ class Frame:
     @property
     def entry(self):
         """This command's catalog entry, or None for a word the catalog does not know."""
-        from .catalog import CATALOG
-
-        return CATALOG.get(self.command)
+        return _catalog_get(self.command)
 
     @property
     def name(self) -> str:
-        entry = self.entry
+        entry = _catalog_get(self.command)
         return entry.name if entry is not None else f"UNKNOWN_{self.command:04X}"
 
     def to_bytes(self) -> bytes:
@@ -124,13 +146,18 @@ def decode_payload(data: bytes, command: int | None = None) -> Any:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ProtocolError(_what(command) + f"data is not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-    text = text.rstrip("\r\n\x00 \t")
-    if not text:
-        return None
+    if text[-1] == "\x00":  # C strings sent with their terminator; json.loads skips other whitespace
+        text = text.rstrip("\r\n\x00 \t")
+        if not text:
+            return None
     try:
         return json.loads(text)
     except ValueError as exc:
+        if not text.strip():
+            return None
         raise ProtocolError(_what(command) + f"data is not JSON: {exc}") from None
+    except RecursionError:
+        raise ProtocolError(_what(command) + "data is JSON nested too deeply") from None
 
 
 def _what(command: int | None) -> str:
@@ -138,6 +165,9 @@ def _what(command: int | None) -> str:
 
 
 class DecoderStats:
+    """Counters: frames decoded, frames dropped for a bad CRC, bytes skipped while resynchronising,
+    and times a complete frame was found behind an incomplete (false) head."""
+
     __slots__ = ("frames", "bad_crc", "skipped_bytes", "lookahead_recoveries")
 
     def __init__(self) -> None:
@@ -158,7 +188,12 @@ class FrameDecoder:
 
     Resynchronises byte by byte on garbage and bad CRCs. When the frame at the head is incomplete,
     it looks ahead for a later complete, CRC-valid frame, so a false sync word with a huge length
-    never delays or swallows a real frame behind it. ``feed`` never raises.
+    never delays or swallows a real frame behind it: that frame comes out in the same ``feed`` that
+    completes it. ``feed`` never raises.
+
+    ``max_len`` caps the LEN accepted on receive (default 65535, the field's range: real controllers
+    send more than the documented 2000). The buffer never holds more than one maximal frame plus
+    the last feed.
     """
 
     def __init__(self, max_len: int = MAX_RECV_LEN, max_buffer: int = 4 * (MAX_RECV_LEN + OVERHEAD)):
@@ -166,8 +201,13 @@ class FrameDecoder:
         self.max_buffer = max_buffer
         self.stats = DecoderStats()
         self._buf = bytearray()
-        # Position up to which look-ahead already found nothing, for the current head.
-        self._scanned = 0
+        # Look-ahead state for an incomplete head kept at offset 0 between feeds: how far the
+        # buffer was searched for sync words, and the candidates found there that may still
+        # complete (offsets, with the smallest end among them).
+        self._la_valid = False
+        self._la_scanned = 0
+        self._la_pending: list[int] = []
+        self._la_min_end = 0
 
     @property
     def buffered(self) -> int:
@@ -175,7 +215,9 @@ class FrameDecoder:
 
     def reset(self) -> None:
         self._buf.clear()
-        self._scanned = 0
+        self._la_valid = False
+        self._la_pending = []
+        self._la_min_end = 0
 
     def feed(self, data: bytes) -> list[Frame]:
         try:
@@ -187,98 +229,147 @@ class FrameDecoder:
 
     def _feed(self, data: bytes) -> list[Frame]:
         buf = self._buf
-        buf += data
+        if buf:
+            buf += data
+            src = buf
+        elif isinstance(data, bytes):
+            src = data  # common case: no leftover, decode the read in place (no copy)
+        else:
+            src = bytes(data)
+        n = len(src)
         out: list[Frame] = []
+        append = out.append
         pos = 0
-        n = len(buf)
         stats = self.stats
-        head_unpack = _HEAD.unpack_from
+        prefix = _PREFIX.unpack_from
         crc_unpack = _CRC.unpack_from
         max_len = self.max_len
-        while True:
-            if n - pos < 2:
-                break
-            if buf[pos] != 0x4E or buf[pos + 1] != 0x66:
-                nxt = buf.find(SYNC, pos + 1)
+        la_kept = False
+        is_bytes = src is not buf
+        view = memoryview(src)
+        try:
+            while n - pos >= OVERHEAD:
+                sync, length, command = prefix(src, pos)
+                if sync != SYNC_WORD:
+                    nxt = src.find(SYNC, pos + 1)
+                    if nxt < 0:
+                        break
+                    stats.skipped_bytes += nxt - pos
+                    pos = nxt
+                    continue
+                if length > max_len:
+                    stats.skipped_bytes += 1
+                    pos += 1
+                    continue
+                end = pos + OVERHEAD + length
+                if end > n:
+                    # Incomplete head: is there a complete valid frame further on?
+                    later = self._lookahead(src, view, pos, n)
+                    if later < 0:
+                        la_kept = True
+                        break
+                    stats.lookahead_recoveries += 1
+                    stats.skipped_bytes += later - pos
+                    pos = later
+                    continue
+                body_end = end - CRC_LEN
+                if crc32(view[pos + 2 : body_end]) != crc_unpack(src, body_end)[0]:
+                    stats.bad_crc += 1
+                    stats.skipped_bytes += 1
+                    pos += 1
+                    continue
+                # Frames hold bytes: slice a bytes source directly, copy out of the bytearray once.
+                append(Frame(command, src[pos + HEADER_LEN : body_end] if is_bytes else bytes(view[pos + HEADER_LEN : body_end])))
+                pos = end
+            if not la_kept and pos < n and (n - pos < 2 or src[pos] != 0x4E or src[pos + 1] != 0x66):
+                # Fewer than a frame's worth of bytes, or garbage without a sync word: drop what
+                # cannot start a frame. A trailing 0x4E may be the first half of a sync word.
+                nxt = src.find(SYNC, pos + 1)
                 if nxt < 0:
-                    # Keep a trailing 0x4E: it may be the first half of a sync word.
-                    keep = n - 1 if buf[n - 1] == 0x4E else n
-                    stats.skipped_bytes += keep - pos
-                    pos = keep
-                    break
+                    nxt = n - 1 if src[n - 1] == 0x4E else n
                 stats.skipped_bytes += nxt - pos
                 pos = nxt
-                self._scanned = 0
-            if n - pos < HEADER_LEN:
-                break
-            length, command = head_unpack(buf, pos + 2)
-            if length > max_len:
-                pos = self._skip_one(pos)
-                continue
-            end = pos + HEADER_LEN + length + CRC_LEN
-            if end > n:
-                # Incomplete head: is there a complete valid frame further on?
-                later = self._lookahead(pos, n)
-                if later < 0:
-                    break
-                stats.lookahead_recoveries += 1
-                stats.skipped_bytes += later - pos
-                pos = later
-                self._scanned = 0
-                continue
-            body_end = end - CRC_LEN
-            if crc32(memoryview(buf)[pos + 2 : body_end]) != crc_unpack(buf, body_end)[0]:
-                stats.bad_crc += 1
-                pos = self._skip_one(pos)
-                continue
-            out.append(Frame(command, bytes(buf[pos + HEADER_LEN : body_end])))
-            stats.frames += 1
-            pos = end
-            self._scanned = 0
-        if pos:
-            del buf[:pos]
-            if self._scanned:
-                self._scanned = max(0, self._scanned - pos)
-        if len(buf) > self.max_buffer:
-            # Only reachable with a bogus head and no valid frame after it: drop the head.
+        finally:
+            view.release()
+        stats.frames += len(out)
+        if not la_kept:
+            self._la_valid = False
+        elif pos:
+            self._la_shift(pos)
+        if src is buf:
+            if pos:
+                del buf[:pos]
+        elif pos < n:
+            buf += src[pos:]
+        if len(buf) > self.max_buffer:  # pragma: no cover - unreachable with max_len < max_buffer
             drop = len(buf) - self.max_buffer
             stats.skipped_bytes += drop
             del buf[:drop]
-            self._scanned = 0
+            self._la_valid = False
         return out
 
-    def _skip_one(self, pos: int) -> int:
-        self.stats.skipped_bytes += 1
-        self._scanned = 0
-        return pos + 1
+    def _la_shift(self, by: int) -> None:
+        self._la_scanned -= by
+        self._la_pending = [p - by for p in self._la_pending]
+        self._la_min_end -= by
 
-    def _lookahead(self, pos: int, n: int) -> int:
-        """Offset of the first complete CRC-valid frame after ``pos``, or -1."""
-        buf = self._buf
-        view = memoryview(buf)
-        start = max(pos + 1, self._scanned)
-        # Where the next call must start again: the first candidate that may still complete.
-        resume = -1
-        try:
-            while True:
-                cand = buf.find(SYNC, start)
-                if cand < 0 or n - cand < OVERHEAD:
+    def _lookahead(self, src, view, pos: int, n: int) -> int:
+        """Offset of the first complete CRC-valid frame after the head at ``pos``, or -1.
+
+        Work done for the same head in earlier feeds is kept (``pos`` 0 only: a kept head is always
+        at the start of the buffer), so a large incomplete head costs O(new bytes) per feed.
+        """
+        if pos == 0 and self._la_valid:
+            scanned = self._la_scanned
+            pending = self._la_pending
+            min_end = self._la_min_end
+        else:
+            scanned = pos + 1
+            pending = []
+            min_end = 1 << 62
+        max_len = self.max_len
+        crc_unpack = _CRC.unpack_from
+        if min_end <= n:
+            # Some earlier candidate has completed since: check those first (they come first).
+            still: list[int] = []
+            min_end = 1 << 62
+            for k, cand in enumerate(pending):
+                end = cand + OVERHEAD + ((src[cand + 2] << 8) | src[cand + 3])
+                if end <= n:
+                    if crc32(view[cand + 2 : end - CRC_LEN]) == crc_unpack(src, end - CRC_LEN)[0]:
+                        return cand
+                else:
+                    still.append(cand)
+                    if end < min_end:
+                        min_end = end
+            pending = still
+        found = -1
+        while True:
+            cand = src.find(SYNC, scanned)
+            if cand < 0:
+                scanned = max(scanned, n - 1)
+                break
+            if n - cand < HEADER_LEN:
+                scanned = cand  # its length is not in yet: look again next time
+                break
+            scanned = cand + 1
+            length = (src[cand + 2] << 8) | src[cand + 3]
+            if length > max_len:
+                continue
+            end = cand + OVERHEAD + length
+            if end <= n:
+                if crc32(view[cand + 2 : end - CRC_LEN]) == crc_unpack(src, end - CRC_LEN)[0]:
+                    found = cand
                     break
-                length = (buf[cand + 2] << 8) | buf[cand + 3]
-                end = cand + HEADER_LEN + length + CRC_LEN
-                if length <= self.max_len:
-                    if end <= n:
-                        body_end = end - CRC_LEN
-                        if crc32(view[cand + 2 : body_end]) == _CRC.unpack_from(buf, body_end)[0]:
-                            return cand
-                    elif resume < 0:
-                        resume = cand
-                start = cand + 1
-        finally:
-            view.release()
-        tail = max(pos + 1, n - OVERHEAD + 1)
-        self._scanned = tail if resume < 0 else min(resume, tail)
-        return -1
+            else:
+                pending.append(cand)
+                if end < min_end:
+                    min_end = end
+        self._la_valid = found < 0
+        self._la_scanned = scanned
+        self._la_pending = pending
+        self._la_min_end = min_end
+        return found
 
 
 def parse_hex(text: str) -> bytes:
