@@ -3,6 +3,17 @@
 Usable on its own from a script; knows nothing of Textual or the pendant UI.
 """
 
+from .catalog import CATALOG, Command, UnknownCommand
+from .client import (
+    ClientError,
+    ConnectError,
+    ConnectionState,
+    ControllerClient,
+    LinkLost,
+    NoReply,
+    NotConnected,
+    RequestTimeout,
+)
 from .frames import (
     DEFAULT_MAX_SEND_LEN,
     Frame,
@@ -13,14 +24,28 @@ from .frames import (
     encode_frame,
     parse_hex,
 )
+from .trace import TraceWriter, read_trace
 
 __all__ = [
+    "CATALOG",
+    "ClientError",
+    "Command",
+    "ConnectError",
+    "ConnectionState",
+    "ControllerClient",
     "DEFAULT_MAX_SEND_LEN",
     "Frame",
     "FrameDecoder",
+    "LinkLost",
+    "NoReply",
+    "NotConnected",
     "ProtocolError",
+    "RequestTimeout",
+    "TraceWriter",
+    "UnknownCommand",
     "crc32",
     "decode_payload",
     "encode_frame",
     "parse_hex",
+    "read_trace",
 ]
