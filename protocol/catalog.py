@@ -35,21 +35,35 @@ class Command:
     reply: int | None = None
     #: Extra reply words of a multi-frame reply, in order (e.g. 0x5534, 0x5535 after 0x5533).
     reply_more: tuple[int, ...] = ()
-    #: Dotted name of the payload model in ``protocol.models``, if any.
+    #: Unused; kept so older code that passes it still works. Models live in ``protocol.models.MODELS``.
     model: str | None = None
     aliases: tuple[str, ...] = field(default=())
+    #: For a SET: the word the controller pushes when the state changes (usually its xx03 RESPOND).
+    #: A SET gets no direct reply; clients that want confirmation wait for this word.
+    respond: int | None = None
+    #: The spec's section / appendix group (Chinese), for display and search.
+    section: str = ""
+    #: "spec" (protocol-spec.txt) or "notes" (only protocol-notes.md documents the word).
+    source: str = "spec"
 
     @property
     def hex(self) -> str:
         return f"0x{self.code:04X}"
 
     @property
-    def model_cls(self):
-        if not self.model:
-            return None
-        from . import models
+    def answer(self) -> int | None:
+        """The word that answers this one: the direct reply, else (for a SET) the pushed RESPOND."""
+        return self.reply if self.reply is not None else self.respond
 
-        return getattr(models, self.model, None)
+    @property
+    def model_cls(self) -> type | None:
+        """The payload model class from ``protocol.models.MODELS``, if a colleague has written one."""
+        try:
+            from . import models
+        except ImportError:
+            return None
+        table = getattr(models, "MODELS", None)
+        return table.get(self.code) if isinstance(table, dict) else None
 
     def describe(self, language: str = "en") -> str:
         if language.startswith("zh"):
@@ -127,16 +141,32 @@ class Catalog:
                 exact = None
         if exact is not None:
             return [exact]
+        if not q:
+            return []
         ql = q.lower()
-        return [
-            c
-            for c in self
-            if ql in c.name.lower()
-            or ql in c.en.lower()
-            or ql in c.zh
-            or ql in c.area.lower()
-            or any(ql in a.lower() for a in c.aliases)
-        ]
+        words = ql.split()
+        return [c for c in self if all(w in self._haystack[c.code] for w in words)]
+
+    def by_area(self, area: str) -> list[Command]:
+        a = area.lower()
+        return [c for c in self if c.area == a]
+
+    def areas(self) -> list[str]:
+        return sorted({c.area for c in self._by_code.values()})
+
+    @cached_property
+    def _haystack(self) -> dict[int, str]:
+        # One lower-cased text per command so a search is a substring test per entry.
+        return {
+            c.code: "\n".join((c.hex.lower(), c.name.lower(), c.en.lower(), c.zh, c.area, c.section, *(a.lower() for a in c.aliases)))
+            for c in self._by_code.values()
+        }
+
+
+def _code(value: Any) -> int | None:
+    if value is None:
+        return None
+    return int(value, 16) if isinstance(value, str) else int(value)
 
 
 def _load() -> Catalog:
@@ -145,17 +175,20 @@ def _load() -> Catalog:
     for row in raw:
         commands.append(
             Command(
-                code=int(row["code"], 16) if isinstance(row["code"], str) else row["code"],
+                code=_code(row["code"]),
                 name=row["name"],
                 area=row.get("area", ""),
                 zh=row.get("zh", ""),
                 en=row.get("en", ""),
                 direction=row.get("direction", "both"),
                 kind=row.get("kind", "action"),
-                reply=(int(row["reply"], 16) if isinstance(row.get("reply"), str) else row.get("reply")),
-                reply_more=tuple(int(x, 16) if isinstance(x, str) else x for x in row.get("reply_more", ())),
+                reply=_code(row.get("reply")),
+                reply_more=tuple(_code(x) for x in row.get("reply_more", ())),
                 model=row.get("model"),
                 aliases=tuple(row.get("aliases", ())),
+                respond=_code(row.get("respond")),
+                section=row.get("section", ""),
+                source=row.get("source", "spec"),
             )
         )
     return Catalog(commands)
