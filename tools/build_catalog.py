@@ -77,6 +77,8 @@ def _is_prose(line: str) -> bool:
         return False
     if s[0] in "{}[\"“'/" and not s.startswith("[bookmark"):
         return False
+    if "//" in s or "->" in s or s.endswith((",", "{", "}")):  # a JSON line with a remark
+        return False
     if s.lower().startswith("data") or "：" in s[:1]:
         return False
     return True
@@ -363,9 +365,12 @@ RESPOND_OVERRIDES: dict[int, int] = {
     0x3801: 0x3804, 0x4051: 0x4054, 0x7001: 0x7004, 0x7101: 0x7104, 0x7201: 0x7204,
 }
 #: The spec's own heading where neither the appendix nor a bookmark heading gives one.
-SECTION_OVERRIDES: dict[int, str] = {0x50B1: "API通讯相关", 0x50B3: "API通讯相关", 0x50B4: "API通讯相关"}
+SECTION_OVERRIDES: dict[int, str] = {
+    **{c: "API通讯相关" for c in (0x50B1, 0x50B3, 0x50B4)},
+    **{c: "系统自动备份" for c in (0x5065, 0x5066, 0x5067, 0x5068)},
+}
 #: Codes whose appendix 功能 text is shifted by one row against the body: use the body's.
-PREFER_BODY_ZH = {0x3C02, 0x3C03, 0x3C04}
+PREFER_BODY_ZH = {0x2501, 0x3C02, 0x3C03, 0x3C04}
 REPLY_MORE: dict[int, tuple[int, ...]] = {0x5532: (0x5534, 0x5535)}
 
 #: Generic cell texts that say nothing without their group.
@@ -574,7 +579,7 @@ STEM_EN: dict[str, str] = {
     "MODBUS_TYPE": "the Modbus parameters",
     "MODBUS_ENABLE": "Modbus enable",
     "MODBUS_CONNECT": "the Modbus connection state",
-    "DATAUPLOAD_ENABLE": "the data upload enable state",
+    "DATAUPLOAD_ENABLE": "whether data upload is enabled",
     "DATAUPLOAD_PARM": "the data upload contents",
     "DATAUPLOAD_FORMAT": "the data upload format",
     "SCREWDRIVER_PARM": "the electric screwdriver parameters",
@@ -586,7 +591,7 @@ STEM_EN: dict[str, str] = {
     "SYNCPOSITIONER_COORDNUM": "the current cooperating external axis",
     "SYNCTRACK": "the ground track parameters",
     "SYNC_POS": "the current external axis position",
-    "COOPERATIVE": "the dual-robot cooperation enable",
+    "COOPERATIVE": "whether dual-robot cooperation is enabled",
     "JOINTPARAMETER_SYNCPOSITIONER": "the external axis joint parameters",
     "JOG_JOINTPARAMETER_SYNCPOSITIONER": "the external axis joint jog speeds",
     "SYNCPOSITIONER_ENCODER_RESET": "the result of an external axis zero-point reset",
@@ -602,7 +607,7 @@ STEM_EN: dict[str, str] = {
     "THREED_MOUSE_SIGN_DIRECTION": "the 3D mouse axis directions",
     "DYNA_PARAM": "the dynamics parameters",
     "DYNA_PARAM_IDENTIFY": "the dynamics identification result",
-    "COLLISION_DETECTION": "the collision detection enable",
+    "COLLISION_DETECTION": "whether collision detection is enabled",
     "COLLISION_DETECTION_PARAM": "the collision detection parameters",
     "TORQ_FEEDBACK": "the torque feed-forward settings",
     "DRAG_TRAJ": "the recorded drag trajectories",
@@ -613,13 +618,13 @@ STEM_EN: dict[str, str] = {
     "TRAJECTORY_PARAM": "the identification trajectory parameters",
     "SAFE_CHECK": "the identification safety check",
     "IDENTITY": "the identification (errors, sent ten times)",
-    "BRAKE_AVOIDCRUSHED": "the brake anti-crush function enable",
+    "BRAKE_AVOIDCRUSHED": "whether the brake anti-crush function is enabled",
     "BRAKE_AVOIDCRUSHED_DELAY": "the brake anti-crush delay",
     "BRAKE_AVOIDCRUSHED_PARAM": "the brake anti-crush parameters",
     "BRAKE_AVOIDCRUSHED_RECORDTORQ": "the torques recorded for brake anti-crush",
     "SIDIER_POLISH_START": "the side polishing start state",
     "ROBGROUP_STATE": "the robots' run states",
-    "CURRENTROWRUN": "running from the current line",
+    "CURRENTROWRUN": "the run-from-current-line setting",
 }
 
 #: English text for words the stem templates do not fit.
@@ -787,7 +792,6 @@ EN: dict[int, str] = {
     0x7608: "Identification finished",
     0x7609: "Identification trajectory Z maximum and minimum",
     0x760A: "Identification stopped on an error",
-    0x9104: "Set running from the current line",
     # Words only protocol-notes.md documents (no spec text).
     0x3202: "Reply to a fault reset (robot, clear-error flag)",
     0x5512: "Upload file data chunk (raw bytes, at most 2048) (file port)",
@@ -840,6 +844,8 @@ def build(spec_text: str) -> list[dict]:
 
     for code in sorted(spec):
         e = spec[code]
+        if code in SECTION_OVERRIDES:
+            e.group = SECTION_OVERRIDES[code]
         name = NAME_OVERRIDES.get(code)
         if name is None:
             if not (e.spec_name and _UPPER_SNAKE.match(e.spec_name)):
