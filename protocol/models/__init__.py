@@ -28,10 +28,22 @@ from pydantic import ValidationError
 
 from ..catalog import CATALOG
 from .base import INBOUND, MAX_EXTERNAL_AXES, ROBOT_AXES, Payload, PayloadError, is_inbound
+from .coordinates import *  # noqa: F403
+from .coordinates import __all__ as _coordinates_all
+from .files import *  # noqa: F403
+from .files import __all__ as _files_all
+from .instructions import *  # noqa: F403
+from .instructions import __all__ as _instructions_all
 from .io import *  # noqa: F403
 from .io import __all__ as _io_all
+from .jobs import *  # noqa: F403
+from .jobs import __all__ as _jobs_all
+from .motion import *  # noqa: F403
+from .motion import __all__ as _motion_all
 from .state import *  # noqa: F403
 from .state import __all__ as _state_all
+from .variables import *  # noqa: F403
+from .variables import __all__ as _variables_all
 
 # Registration: catalog name(s) -> model. "A|B" lists alternative spellings of one command's name
 # (catalog names were still being settled when this was written; the first one found wins).
@@ -123,6 +135,94 @@ _REGISTRY: list[tuple[str, type[Payload]]] = [
     ("AIN_ANNOTATION_NAME_RESPOND", IoNames),
     ("AOUT_ANNOTATION_NAME_SET", IoNames),
     ("AOUT_ANNOTATION_NAME_RESPOND", IoNames),
+    # tool and user frames
+    ("TOOLCALIBRATION_SET", ToolQuery),
+    ("TOOLCALIBRATION_INQUIRE", ToolCalibrationPointQuery),
+    ("TOOLCALIBRATION_RESPOND", ToolCalibrationPoint),
+    ("TOOLCALIBRATION_RESULT", CalibrationResult),
+    ("TOOL_CALIBRATION_MARK_INQUIRE", ToolQuery),
+    ("TOOL_CALIBRATION_MARK_RESPOND", ToolCalibrationMarks),
+    ("TOOL_CALIBRATION_MARK_CLEAR", ToolCalibrationMarkClear),
+    ("TOOLPARAMETER_SET", ToolParameter),
+    ("TOOLPARAMETER_INQUIRE", ToolQuery),
+    ("TOOLPARAMETER_RESPOND", ToolParameter),
+    ("TOOLNUMBER_SWITCH", ToolNumber),
+    ("TOOLNUMBER_INQUIRE", RobotRef),
+    ("TOOLNUMBER_RESPOND", ToolNumber),
+    ("TOOL_CALIBRATION_POINTS_POS_INQUIRE", ToolCalibrationPointQuery),
+    ("TOOL_CALIBRATION_POINTS_POS_RESPOND", ToolCalibrationPoint),
+    ("USERCALIBRATION_CALC", UserCalibrationCalc),
+    ("USERCALIBRATION_RESULT", UserCalibrationResult),
+    ("USERCALIBRATION_RECORD", UserCalibrationRecordQuery),
+    ("USERCALIBRATION_RECORD_RESPOND", UserCalibrationRecord),
+    ("USERPARAMETER_SET", UserParameter),
+    ("USERPOSDATA_INQUIRE", UserPosDataQuery),
+    ("USERPOSDATA_RESPOND", UserPosData),
+    ("USERCOORDINATE_SWITCH", UserNumberSwitch),
+    ("USERCOORDINATE_INQUIRE", RobotRef),
+    ("USERCOORDINATE_RESPOND", UserNumber),
+    ("USERANNOTATION_SET", UserAnnotation),
+    ("USERANNOTATION_INQUIRE", UserQuery),
+    ("USERANNOTATION_RESPOND", UserAnnotation),
+    # global and local positions / variables
+    ("GLOBAL_ALLPOSITION_INQUIRE", RobotRef),
+    ("GLOBAL_ALLPOSITION_RESPOUND|GLOBAL_ALLPOSITION_RESPOND", GlobalAllPositions),
+    ("GLOBAL_POSITION_SET", GlobalPositionSet),
+    ("GLOBAL_POSITION_INQUIRE", GlobalPositionQuery),
+    ("GLOBAL_POSITION_RESPOUND|GLOBAL_POSITION_RESPOND", GlobalPosition),
+    ("GLOBAL_VARIANT_SET", GlobalVariantSet),
+    ("GLOBAL_VARIANT_INQUIRE", GlobalVariantTypeQuery),
+    ("GLOBAL_VARIANT_RESPOND", GlobalVariantList),
+    ("GLOBAL_VARIANT_INQUIRE_560B|GLOBAL_ONE_VARIANT_INQUIRE", GlobalVariantQuery),
+    ("GLOBAL_VARIANT_RESPOUND|GLOBAL_ONE_VARIANT_RESPOND", GlobalVariant),
+    ("LOCAL_POS_P_VAR_INQUIRE", LocalPosQuery),
+    ("LOCAL_POS_P_VAR_RESPOND", LocalPos),
+    ("LOCAL_POS_E_VAR_INQUIRE", LocalPosQuery),
+    ("LOCAL_POS_E_VAR_RESPOND", LocalPos),
+    ("LOCAL_POS_VALUE_VAR_INQUIRE", LocalValueQuery),
+    ("LOCAL_POS_VALUE_VAR_RESPOND", LocalValue),
+    # moves
+    ("ROBOTMOVEJOINT", MoveJoint),
+    ("ROBOTMOVELINEAR", MoveLinear),
+    ("ROBOTMOVECIRULAR|ROBOTMOVECIRCULAR", MoveCircular),
+    ("ROBOTMOVESPLINE", MoveSpline),
+    ("FILE_INSTRUCTION", RobotInstruction),
+    ("GO_HOME", GoHome),
+    ("GO_POSITION", RobotInstruction),
+    ("GO_SYNCPOSITION", RobotInstruction),
+    ("GO_JOB_POSITION", GoJobPosition),
+    ("GO_USER_CALIBRATION_POSITION", GoUserCalibrationPosition),
+    ("GO_RESET_POSITION", RobotRef),
+    # job files and edits
+    ("JOBFILE_SUM_RESPOND", JobFileSum),
+    ("JOBFILE_LIST_RESPOND", JobFileList),
+    ("JOBFILE_DELETE", JobFileDelete),
+    ("JOBFILE_RENAME", JobFileRename),
+    ("JOBFILE_CREATE", JobFileCreate),
+    ("JOBFILE_OPEN", JobFileOpen),
+    ("JOBFILE_COPY", JobFileCopy),
+    ("JOBFILE_EMPTY", RobotRef),
+    ("JOBFILE_MAINJOB_SET", MainJob),
+    ("JOBFILE_MAINJOB_INQUIRE|JOBFILE_MAINJOB_", RobotRef),
+    ("JOBFILE_MAINJOB_RESPOND", MainJob),
+    ("JOB_INSERT_INSTR", InsertInstruction),
+    ("JOB_MODIFY_INSTR", ModifyInstruction),
+    ("JOB_ERASE_INSTR", EraseInstruction),
+    ("JOB_INSERT_POS", PositionEdit),
+    ("JOB_MODIFY_POS", PositionEdit),
+    ("JOB_MODIFY_VALUEVAR", ModifyValueVar),
+    # file transfer and file lists
+    ("REQUEST_UPLOAD_FILE", UploadRequest),
+    ("REQUEST_UPLOAD_RESPOND", TransferAnswer),
+    ("REQUEST_DOWNLOAD_FILE", DownloadRequest),
+    ("REQUEST_DOWNLOAD_RESPOND", DownloadAnswer),
+    ("UPLOAD_FINISH|SEND_FILE_FINISH|UPLOAD_FILE_FINISH", TransferFinish),
+    ("DOWNLOAD_FINISH|RECEIVE_FILE_FINISH|DOWNLOAD_FILE_FINISH", TransferFinish),
+    ("SEND_INTERRUPT", Empty),
+    ("CONFIG_FILE_INQUIRY", ConfigFileQuery),
+    ("CONFIG_FILE_RESPOND", ConfigFileList),
+    ("LOGFILE_LIST_INQUIRE", LogFileQuery),
+    ("LOGFILE_LIST_RESPOND", LogFileList),
 ]
 
 MODELS: dict[int, type[Payload]] = {}
@@ -206,4 +306,10 @@ __all__ = [
     "parse_payload",
     *_state_all,
     *_io_all,
+    *_coordinates_all,
+    *_files_all,
+    *_instructions_all,
+    *_jobs_all,
+    *_motion_all,
+    *_variables_all,
 ]

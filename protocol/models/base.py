@@ -63,8 +63,8 @@ class PayloadError(ProtocolError, ValueError):
         for err in exc.errors(include_url=False):
             loc = [str(p) for p in err.get("loc", ())]
             ctx = err.get("ctx") or {}
-            if err.get("type") == "unknown_field" and ctx.get("field"):
-                loc.append(str(ctx["field"]))
+            if ctx.get("field"):  # model-level checks say which field they are about
+                loc.extend(str(ctx["field"]).split("."))
             field = ".".join(loc) or "payload"
             msg = err.get("msg", "invalid")
             # pydantic prefixes messages of ValueErrors raised in validators; drop the noise.
@@ -77,6 +77,11 @@ class PayloadError(ProtocolError, ValueError):
         if model:
             text = f"{model}: {text}"
         return cls(text, fields, problems)
+
+
+def field_error(field: str, message: str) -> PydanticCustomError:
+    """An error for a model-level check that still names its field (``PayloadError.fields``)."""
+    return PydanticCustomError("field_error", message.replace("{", "{{").replace("}", "}}"), {"field": field})
 
 
 def _check(pred, message: str):
