@@ -80,6 +80,10 @@ class LinkLost(NotConnected):
 class RequestTimeout(ClientError, TimeoutError):
     """No reply within the request's timeout (the controller drops bad frames without an answer)."""
 
+    def __init__(self, message: str, command: int | None = None, reply: int | None = None, timeout: float | None = None, partial: str = ""):
+        super().__init__(message)
+        self.command, self.reply, self.timeout, self.partial = command, reply, timeout, partial
+
 
 class NoReply(ClientError, ValueError):
     """``request()`` for a command that gets no reply: use ``send()``."""
@@ -642,7 +646,11 @@ class ControllerClient:
                 if len(words) > 1 and p.summary is not None:
                     got = f" (got {CATALOG.name(words[0])} and {len(p.parts)} parts, no {CATALOG.name(words[-1])})"
                 raise RequestTimeout(
-                    f"no {CATALOG.name(words[0])} reply to {CATALOG.name(code)} within {timeout:g} s{got}"
+                    f"no {CATALOG.name(words[0])} reply to {CATALOG.name(code)} within {timeout:.3g} s{got}",
+                    command=code,
+                    reply=words[0],
+                    timeout=timeout,
+                    partial=got,
                 ) from None
         finally:
             if not p.future.done():

@@ -1,0 +1,352 @@
+"""Protocol tools of the ``pendant`` command line: send, watch, catalog, decode.
+
+Errors are one line on stderr and a non-zero exit code, never a traceback:
+1 failure (no reply in time, link lost), 2 bad input (unknown command, invalid JSON or hex),
+3 cannot connect.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import sys
+import time
+from datetime import datetime
+from typing import Any, Iterable
+
+from protocol import (
+    CATALOG,
+    ClientError,
+    ConnectError,
+    ControllerClient,
+    Frame,
+    FrameDecoder,
+    NotConnected,
+    ProtocolError,
+    RequestTimeout,
+    parse_hex,
+)
+from protocol.trace import TraceWriter, read_trace, record_data
+
+DEFAULT_PORT = 6000
+EXIT_FAIL, EXIT_INPUT, EXIT_CONNECT = 1, 2, 3
+
+
+class CliError(Exception):
+    def __init__(self, message: str, code: int = EXIT_FAIL):
+        super().__init__(message)
+        self.code = code
+
+
+def add_commands(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "send",
+        help="send one command and print the reply payload as JSON",
+        description="Send one command to a controller. Prints the reply payload as one line of JSON "
+        "(a multi-frame reply as one object with summary, parts and end); prints nothing for a "
+        "command that gets no reply.",
+    )
+    p.add_argument("address", metavar="HOST[:PORT]", help=f"controller address (port {DEFAULT_PORT} by default)")
+    p.add_argument("cmd", metavar="CMD", help="command word as hex (0x2002) or catalog name (SERVO_STATUS_INQUIRE)")
+    p.add_argument("payload", metavar="JSON", nargs="?", default=None, help="payload, e.g. '{\"robot\": 1}'")
+    p.add_argument("--timeout", type=float, default=3.0, help="seconds to wait to connect and for the reply (default 3)")
+    p.add_argument("--no-validate", action="store_true", help="send the payload even if it fails the payload model")
+    p.add_argument("--trace", metavar="FILE", help="append every frame in and out to FILE (JSONL)")
+    p.set_defaults(handler=_guard(cmd_send))
+
+    p = subparsers.add_parser(
+        "watch",
+        help="print every frame received, live",
+        description="Connect and print every frame the controller sends (time, code, name, payload) "
+        "until interrupted. Reconnects when the link drops.",
+    )
+    p.add_argument("address", metavar="HOST[:PORT]")
+    p.add_argument("--only", metavar="CMD", action="append", default=[], help="show only this command (repeatable)")
+    p.add_argument("--hide-heartbeat", action="store_true", help="do not show heartbeat echoes")
+    p.add_argument("--timeout", type=float, default=3.0, help="seconds to wait to connect (default 3)")
+    p.add_argument("--trace", metavar="FILE", help="also append every frame in and out to FILE (JSONL)")
+    p.set_defaults(handler=_guard(cmd_watch))
+
+    p = subparsers.add_parser(
+        "catalog",
+        help="list the protocol's commands",
+        description="List all commands (code, name, description), or those matching a code, name or word.",
+    )
+    p.add_argument("query", metavar="QUERY", nargs="?", help="code (0x2001, 2001), name or word")
+    p.add_argument("--zh", action="store_true", help="Chinese descriptions")
+    p.set_defaults(handler=_guard(cmd_catalog))
+
+    p = subparsers.add_parser(
+        "decode",
+        help="decode frames from hex or a trace file",
+        description="Read hex bytes (spaces allowed) or a JSONL trace from FILE (stdin when no FILE) "
+        "and print the decoded frames.",
+    )
+    p.add_argument("file", metavar="FILE", nargs="?", help="hex text, trace (JSONL) or raw capture; '-' or none: stdin")
+    p.set_defaults(handler=_guard(cmd_decode))
+
+
+def _guard(fn):
+    """Turn every expected failure into one line on stderr and an exit code."""
+
+    def run(args: argparse.Namespace) -> int:
+        try:
+            return fn(args) or 0
+        except CliError as exc:
+            return _fail(args, str(exc), exc.code)
+        except ConnectError as exc:
+            return _fail(args, str(exc), EXIT_CONNECT)
+        except RequestTimeout as exc:
+            return _fail(args, str(exc), EXIT_FAIL)
+        except NotConnected as exc:
+            return _fail(args, str(exc), EXIT_FAIL)
+        except ProtocolError as exc:  # unknown command, bad payload, over-long data
+            return _fail(args, str(exc), EXIT_INPUT)
+        except BrokenPipeError:  # output piped into head
+            return 0
+        except OSError as exc:  # files
+            return _fail(args, f"{exc.strerror or exc}: {exc.filename}" if exc.filename else str(exc), EXIT_FAIL)
+
+    return run
+
+
+def _fail(args: argparse.Namespace, message: str, code: int) -> int:
+    command = getattr(args, "command", None) or "pendant"
+    print(f"pendant {command}: {message}", file=sys.stderr)
+    return code
+
+
+def parse_address(text: str, default_port: int = DEFAULT_PORT) -> tuple[str, int]:
+    """``host``, ``host:port``, ``[v6]:port`` or a bare IPv6 address."""
+    text = text.strip()
+    if not text:
+        raise CliError("empty controller address", EXIT_INPUT)
+    if text.startswith("["):
+        host, sep, rest = text[1:].partition("]")
+        if not sep:
+            raise CliError(f"bad address {text!r}: missing ']'", EXIT_INPUT)
+        port_text = rest[1:] if rest.startswith(":") else ""
+        if rest and not rest.startswith(":"):
+            raise CliError(f"bad address {text!r}", EXIT_INPUT)
+    elif text.count(":") == 1:
+        host, port_text = text.split(":")
+    else:
+        host, port_text = text, ""
+    if not port_text:
+        return host, default_port
+    try:
+        port = int(port_text)
+    except ValueError:
+        raise CliError(f"bad port {port_text!r} in {text!r}", EXIT_INPUT) from None
+    if not 0 < port < 65536:
+        raise CliError(f"port {port} out of range in {text!r}", EXIT_INPUT)
+    return host or "127.0.0.1", port
+
+
+def _parse_payload(text: str | None) -> Any:
+    if text is None:
+        return None
+    try:
+        return json.loads(text)
+    except ValueError as exc:
+        raise CliError(f"invalid JSON payload {text!r}: {exc}", EXIT_INPUT) from None
+
+
+def _one_line(payload: Any) -> str:
+    if isinstance(payload, (bytes, bytearray)):
+        return json.dumps({"hex": bytes(payload).hex()})
+    return json.dumps(payload, ensure_ascii=False, separators=(",", ":"))
+
+
+# ------------------------------------------------------------------ send
+
+
+def cmd_send(args: argparse.Namespace) -> int:
+    host, port = parse_address(args.address)
+    code = ControllerClient.command_code(args.cmd)  # UnknownCommand -> exit 2
+    payload = _parse_payload(args.payload)
+    if args.timeout <= 0:
+        raise CliError("--timeout must be positive", EXIT_INPUT)
+    return asyncio.run(_send(host, port, code, payload, args))
+
+
+async def _send(host: str, port: int, code: int, payload: Any, args: argparse.Namespace) -> int:
+    client = ControllerClient(heartbeat_interval=None, link_timeout=None, reconnect=False, trace=args.trace)
+    validate = not args.no_validate
+    deadline = time.monotonic() + args.timeout
+    try:
+        await client.connect(host, port, timeout=args.timeout)
+        if ControllerClient.reply_words(code):
+            remaining = max(0.05, deadline - time.monotonic())
+            try:
+                result = await client.request(code, payload, timeout=remaining, validate=validate)
+            except RequestTimeout as exc:  # say it with the user's own timeout
+                raise CliError(
+                    f"no {CATALOG.name(exc.reply)} reply to {CATALOG.name(code)} within {args.timeout:g} s{exc.partial}"
+                ) from None
+            sys.stdout.write(_one_line(result) + "\n")
+            sys.stdout.flush()
+        else:
+            await client.send(code, payload, validate=validate)
+    finally:
+        await client.close()
+    return 0
+
+
+# ------------------------------------------------------------------ watch
+
+
+def _console(stderr: bool = False):
+    from rich.console import Console
+
+    return Console(stderr=stderr, highlight=False, soft_wrap=True)
+
+
+def _frame_text(t: float | None, command: int, payload: Any, data: bytes | None = None, direction: str | None = None):
+    from rich.text import Text
+
+    line = Text()
+    if t is not None:
+        line.append(datetime.fromtimestamp(t).strftime("%H:%M:%S.%f")[:-3] + " ", style="dim")
+    if direction:
+        line.append(f"{direction} ", style="magenta" if direction == "tx" else "cyan")
+    line.append(f"0x{command:04X}", style="bold")
+    line.append(f" {CATALOG.name(command)}", style="green" if CATALOG.get(command) else "yellow")
+    if payload is not None:
+        line.append(" " + _one_line(payload))
+    elif data:
+        line.append(f" hex {data.hex(' ')}", style="yellow")
+    return line
+
+
+def cmd_watch(args: argparse.Namespace) -> int:
+    host, port = parse_address(args.address)
+    only = {ControllerClient.command_code(c) for c in args.only} or None
+    return asyncio.run(_watch(host, port, only, args))
+
+
+async def _watch(host: str, port: int, only: set[int] | None, args: argparse.Namespace) -> int:
+    out = _console()
+    err = _console(stderr=True)
+    client = ControllerClient(reconnect=True, trace=args.trace)
+    hide = {client._hb_echo_code} if args.hide_heartbeat else set()
+
+    def on_state(state, detail) -> None:
+        err.print(f"[{state.value}] {detail}", style="dim", markup=False)
+
+    def on_frame(frame: Frame, payload: Any) -> None:
+        if frame.command in hide:
+            return
+        if isinstance(payload, (bytes, bytearray)):
+            out.print(_frame_text(time.time(), frame.command, None, frame.data))
+        else:
+            out.print(_frame_text(time.time(), frame.command, payload))
+
+    client.on_state_change(on_state)
+    client.subscribe(sorted(only) if only else None, on_frame)
+    try:
+        await client.connect(host, port, timeout=args.timeout)
+        while True:
+            await asyncio.sleep(3600)
+    finally:
+        await client.close()
+
+
+# ---------------------------------------------------------------- catalog
+
+
+def cmd_catalog(args: argparse.Namespace) -> int:
+    from rich.table import Table
+
+    commands = list(CATALOG) if not args.query else CATALOG.search(args.query)
+    if not commands:
+        raise CliError(f"no command matches {args.query!r}", EXIT_FAIL)
+    table = Table(show_header=True, header_style="bold", box=None, pad_edge=False)
+    table.add_column("code", no_wrap=True)
+    table.add_column("name", no_wrap=True, style="green")
+    table.add_column("reply", no_wrap=True)
+    table.add_column("description")
+    for c in commands:
+        words = ControllerClient.reply_words(c.code)
+        reply = " ".join(f"0x{w:04X}" for w in words)
+        table.add_row(c.hex, c.name, reply, c.describe("zh" if args.zh else "en"))
+    console = _console()
+    console.print(table)
+    return 0
+
+
+# ----------------------------------------------------------------- decode
+
+
+def cmd_decode(args: argparse.Namespace) -> int:
+    if args.file and args.file != "-":
+        with open(args.file, "rb") as f:
+            raw = f.read()
+    else:
+        raw = sys.stdin.buffer.read()
+    out = _console()
+    stripped = raw.lstrip()
+    if stripped.startswith(b"{"):
+        records = _decode_trace(raw)
+        for record in records:
+            out.print(
+                _frame_text(
+                    float(record["t"]) if isinstance(record.get("t"), (int, float)) else None,
+                    record["cmd"],
+                    record.get("payload"),
+                    record_data(record),
+                    record.get("dir"),
+                )
+            )
+        return 0
+    if stripped[:2] == b"\x4e\x66" or not _looks_textual(stripped):
+        data = raw  # a raw capture
+    else:
+        try:
+            data = parse_hex(raw.decode("ascii"))
+        except (UnicodeDecodeError, ProtocolError) as exc:
+            raise CliError(f"input is neither hex, a trace nor a raw capture: {exc}", EXIT_INPUT) from None
+    decoder = FrameDecoder()
+    frames = decoder.feed(data)
+    for frame in frames:
+        try:
+            payload = frame.json()
+        except ProtocolError:
+            payload = None
+        out.print(_frame_text(None, frame.command, payload, frame.data).append(f"  ({len(frame.data)} bytes)", style="dim"))
+    stats = decoder.stats
+    leftover = decoder.buffered
+    notes = []
+    if stats.bad_crc:
+        notes.append(f"{stats.bad_crc} frame(s) with a bad CRC dropped")
+    if stats.skipped_bytes:
+        notes.append(f"{stats.skipped_bytes} byte(s) outside frames skipped")
+    if leftover:
+        notes.append(f"{leftover} trailing byte(s) of an incomplete frame")
+    if notes or not frames:
+        _console(stderr=True).print(f"{len(frames)} frame(s); " + "; ".join(notes or ["no frame found"]), style="dim", markup=False)
+    return 0 if frames else EXIT_FAIL
+
+
+def _looks_textual(data: bytes) -> bool:
+    return all(32 <= b < 127 or b in (9, 10, 13) for b in data[:4096])
+
+
+def _decode_trace(raw: bytes) -> Iterable[dict[str, Any]]:
+    import io
+
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise CliError(f"trace is not UTF-8 text: {exc}", EXIT_INPUT) from None
+    try:
+        records = list(read_trace(io.StringIO(text)))
+        for r in records:
+            record_data(r)  # validates "hex"
+    except (ProtocolError, ValueError) as exc:  # bad lines, bad hex
+        raise CliError(str(exc), EXIT_INPUT) from None
+    return records
+
+
+__all__ = ["add_commands", "parse_address", "TraceWriter"]

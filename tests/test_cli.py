@@ -1,0 +1,291 @@
+"""``pendant`` protocol sub-commands, run as real processes against an in-test server in a thread."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+from protocol import CATALOG, FrameDecoder, TraceWriter, encode_frame
+
+C = CATALOG.code
+HB, HB_ECHO = C("HEARTBEAT_RECV"), C("HEARTBEAT_SEND")
+SERVO_Q, SERVO_R = C("SERVO_STATUS_INQUIRE"), C("SERVO_STATUS_RESPOND")
+LIST_Q, LIST_SUM, LIST_PART, LIST_END = (
+    C("JOBFILE_LIST_INQUIRE"),
+    C("JOBFILE_SUM_RESPOND"),
+    C("JOBFILE_LIST_RESPOND"),
+    C("JOBFILE_LIST_FINISH"),
+)
+ENV = {**os.environ, "PYTHONUNBUFFERED": "1", "COLUMNS": "200"}
+
+
+class ThreadedController:
+    """Answers SERVO_STATUS_INQUIRE and JOBFILE_LIST_INQUIRE, echoes heartbeats, records the rest."""
+
+    def __init__(self):
+        self.sock = socket.create_server(("127.0.0.1", 0))
+        self.port = self.sock.getsockname()[1]
+        self.received: list = []
+        self.conns: list[socket.socket] = []
+        self._stop = False
+        threading.Thread(target=self._accept, daemon=True).start()
+
+    def _accept(self):
+        while not self._stop:
+            try:
+                conn, _ = self.sock.accept()
+            except OSError:
+                return
+            self.conns.append(conn)
+            threading.Thread(target=self._serve, args=(conn,), daemon=True).start()
+
+    def _serve(self, conn: socket.socket):
+        decoder = FrameDecoder()
+        try:
+            while data := conn.recv(65536):
+                for f in decoder.feed(data):
+                    self.received.append(f)
+                    if f.command == HB:
+                        conn.sendall(encode_frame(HB_ECHO, f.json()))
+                    elif f.command == SERVO_Q:
+                        conn.sendall(encode_frame(SERVO_R, {"robot": f.json()["robot"], "status": 1}))
+                    elif f.command == LIST_Q:
+                        conn.sendall(
+                            encode_frame(LIST_SUM, {"jobfilenum": [1]})
+                            + encode_frame(LIST_PART, {"robot": 1, "listnum": 1, "jobfilelist": [{"name": "A.JBR", "MD5": "0"}]})
+                            + encode_frame(LIST_END, None)
+                        )
+        except OSError:
+            pass
+
+    def push(self, code, payload):
+        for c in list(self.conns):
+            try:
+                c.sendall(encode_frame(code, payload))
+            except OSError:
+                pass
+
+    def close(self):
+        self._stop = True
+        self.sock.close()
+        for c in self.conns:
+            c.close()
+
+
+@pytest.fixture
+def ctl():
+    server = ThreadedController()
+    yield server
+    server.close()
+
+
+def pendant(*args: str, stdin: str | None = None, timeout: float = 20.0) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "pendant_tui.cli", *args],
+        input=stdin,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=ENV,
+    )
+
+
+def assert_one_line_error(proc: subprocess.CompletedProcess, *fragments: str) -> None:
+    assert proc.returncode != 0
+    assert "Traceback" not in proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    for fragment in fragments:
+        assert fragment in lines[0]
+    assert proc.stdout == ""
+
+
+def free_port() -> int:
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+# ------------------------------------------------------------------ send
+
+
+def test_send_prints_reply_as_one_json_line(ctl):
+    proc = pendant("send", f"127.0.0.1:{ctl.port}", "SERVO_STATUS_INQUIRE", '{"robot": 2}')
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""
+    assert proc.stdout.count("\n") == 1
+    assert json.loads(proc.stdout) == {"robot": 2, "status": 1}
+
+
+def test_send_by_hex_code(ctl):
+    proc = pendant("send", f"127.0.0.1:{ctl.port}", f"0x{SERVO_Q:04x}", '{"robot":1}')
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout) == {"robot": 1, "status": 1}
+
+
+def test_send_multi_frame_reply_is_one_json_value(ctl):
+    proc = pendant("send", f"127.0.0.1:{ctl.port}", "JOBFILE_LIST_INQUIRE")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.count("\n") == 1
+    assert json.loads(proc.stdout) == {
+        "summary": {"jobfilenum": [1]},
+        "parts": [{"robot": 1, "listnum": 1, "jobfilelist": [{"name": "A.JBR", "MD5": "0"}]}],
+        "end": None,
+    }
+
+
+def test_send_without_reply_prints_nothing(ctl):
+    proc = pendant("send", f"127.0.0.1:{ctl.port}", "JOG_OPERATION_STOP", '{"axis": 1}')
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == "" and proc.stderr == ""
+    deadline = time.monotonic() + 2
+    while not ctl.received and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert [(f.command, f.json()) for f in ctl.received] == [(C("JOG_OPERATION_STOP"), {"axis": 1})]
+
+
+def test_send_timeout(ctl):
+    t0 = time.monotonic()
+    proc = pendant("send", f"127.0.0.1:{ctl.port}", "OPERATION_MODE_INQUIRE", '{"robot": 1}', "--timeout", "0.5")
+    assert time.monotonic() - t0 < 5
+    assert proc.returncode == 1
+    assert_one_line_error(proc, "no OPERATION_MODE_RESPOND reply", "0.5 s")
+
+
+def test_send_unreachable_host():
+    proc = pendant("send", f"127.0.0.1:{free_port()}", "SERVO_STATUS_INQUIRE", '{"robot": 1}', "--timeout", "1")
+    assert proc.returncode == 3
+    assert_one_line_error(proc, "cannot connect to 127.0.0.1:", "connection refused")
+
+
+def test_send_unknown_command():
+    proc = pendant("send", "127.0.0.1:1", "NO_SUCH_COMMAND")
+    assert proc.returncode == 2
+    assert_one_line_error(proc, "unknown command 'NO_SUCH_COMMAND'")
+
+
+def test_send_invalid_json():
+    proc = pendant("send", "127.0.0.1:1", "SERVO_STATUS_INQUIRE", "{robot: 1")
+    assert proc.returncode == 2
+    assert_one_line_error(proc, "invalid JSON payload")
+
+
+def test_send_invalid_payload_value_is_refused_before_sending(ctl):
+    proc = pendant("send", f"127.0.0.1:{ctl.port}", "SERVO_STATUS_SET", '{"robot": 1, "status": "on"}')
+    assert proc.returncode == 2
+    assert_one_line_error(proc, "status")
+    time.sleep(0.1)
+    assert ctl.received == []
+
+
+def test_send_bad_address():
+    proc = pendant("send", "127.0.0.1:notaport", "SERVO_STATUS_INQUIRE")
+    assert proc.returncode == 2
+    assert_one_line_error(proc, "bad port")
+
+
+# ----------------------------------------------------------------- watch
+
+
+def test_watch_prints_frames_live_until_interrupted(ctl):
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pendant_tui.cli", "watch", f"127.0.0.1:{ctl.port}", "--hide-heartbeat"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=ENV,
+    )
+    try:
+        deadline = time.monotonic() + 10
+        while not ctl.conns and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert ctl.conns, "watch did not connect"
+        ctl.push(SERVO_R, {"robot": 1, "status": 3})
+        line = proc.stdout.readline()
+        assert f"0x{SERVO_R:04X}" in line
+        assert "SERVO_STATUS_RESPOND" in line
+        assert '{"robot":1,"status":3}' in line
+    finally:
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=10)
+    assert proc.returncode == 130
+    assert "Traceback" not in err
+
+
+def test_watch_unreachable():
+    proc = pendant("watch", f"127.0.0.1:{free_port()}", "--timeout", "1")
+    assert proc.returncode == 3
+    assert "Traceback" not in proc.stderr
+    assert proc.stderr.strip().splitlines()[-1].startswith("pendant watch: cannot connect")
+
+
+# --------------------------------------------------------------- catalog
+
+
+def test_catalog_lists_all_and_filters():
+    everything = pendant("catalog")
+    assert everything.returncode == 0
+    assert "SERVO_STATUS_SET" in everything.stdout and "HEARTBEAT_RECV" in everything.stdout
+    assert len(everything.stdout.splitlines()) >= len(CATALOG)
+    servo = pendant("catalog", "servo")
+    assert servo.returncode == 0
+    assert "SERVO_STATUS_INQUIRE" in servo.stdout and "HEARTBEAT_RECV" not in servo.stdout
+    by_code = pendant("catalog", f"0x{SERVO_Q:04X}")
+    assert by_code.returncode == 0
+    assert "SERVO_STATUS_INQUIRE" in by_code.stdout and "SERVO_STATUS_SET" not in by_code.stdout
+
+
+def test_catalog_no_match():
+    proc = pendant("catalog", "zzzznothing")
+    assert proc.returncode == 1
+    assert_one_line_error(proc, "no command matches")
+
+
+# ---------------------------------------------------------------- decode
+
+SPEC_FRAME = "4e 66 00 17 20 01 7b 22 72 6f 62 6f 74 22 3a 31 2c 22 73 74 61 74 75 73 22 3a 30 7d 0a 6b 92 6d ff"
+
+
+def test_decode_hex_from_stdin():
+    proc = pendant("decode", stdin=SPEC_FRAME + "\n" + encode_frame(SERVO_R, {"robot": 1, "status": 1}).hex())
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert len(lines) == 2
+    assert "SERVO_STATUS_SET" in lines[0] and '{"robot":1,"status":0}' in lines[0]
+    assert "SERVO_STATUS_RESPOND" in lines[1]
+
+
+def test_decode_trace_file(tmp_path):
+    path = tmp_path / "t.jsonl"
+    with TraceWriter(path) as trace:
+        trace.write("tx", (SERVO_Q, {"robot": 1}))
+        trace.write("rx", (SERVO_R, b"\x01\x02"))
+    proc = pendant("decode", str(path))
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert "tx" in lines[0] and "SERVO_STATUS_INQUIRE" in lines[0] and '{"robot":1}' in lines[0]
+    assert "rx" in lines[1] and "01 02" in lines[1]
+
+
+def test_decode_bad_input(tmp_path):
+    proc = pendant("decode", stdin="4e 66 zz")
+    assert proc.returncode == 2
+    assert_one_line_error(proc, "neither hex")
+    missing = pendant("decode", str(tmp_path / "missing.txt"))
+    assert missing.returncode == 1
+    assert_one_line_error(missing, "missing.txt")
+    broken = tmp_path / "broken.jsonl"
+    broken.write_text('{"t": 1.0, "dir": "rx", "cmd": 1}\n{not json\n')
+    proc = pendant("decode", str(broken))
+    assert proc.returncode == 2
+    assert_one_line_error(proc, "line 2")
