@@ -1,1 +1,375 @@
-"""Simulator module: files (placeholder until built)."""
+"""The simulated controller's file port (5000 on a real controller): upload, download, file lists.
+
+Same framing as the command port. Exactly as protocol-notes.md:
+
+- Upload: ``0x5501 {name, size}`` -> ``0x5502 {answer: "yes"|"busy"|"no"}`` then the pendant sends
+  ``0x5512`` frames of raw bytes (at most 2048 each) and ``0x5513 {finish: true}``. The simulator
+  stores the file when it has ``size`` bytes and the finish, and (an extension a real controller
+  may not make) answers the finish with ``0x5513 {finish: true, success, name, size, MD5}``. Short
+  or long data, a refused name or a dropped link discard the upload; the simulator then sends
+  ``0x5525 {reason}``.
+- Download: ``0x5504 {name}`` -> ``0x5505 {answer: "yes"|"busy"|"nofile", name, size}`` then
+  ``0x5522`` chunks of at most 2048 bytes; the pendant answers ``0x5523 {finish: true}`` when it
+  has ``size`` bytes.
+- ``0x5525`` from either side aborts the transfer in progress. One transfer at a time, across all
+  connections: a second request while one runs is answered ``busy``.
+- ``0x5507`` -> ``0x5508 {filenum, filelist}`` (configuration files) and ``0x5542 {num}`` ->
+  ``0x5543 {absolutepath, logfilenum, logfilelist}`` (newest first) are answered here and on the
+  command port.
+
+File names: ``job/R1/Q1.JBR`` (job files, the same bytes the job list's MD5 describes),
+``log/logInfo.0`` (logs), ``config/params.json`` or just ``params.json`` (configuration: the state
+directory's JSON documents); anything else is kept under ``files/``. Names with ``..``, an absolute
+path, a backslash or a drive are refused.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import hashlib
+import json
+import logging
+import re
+import time
+from pathlib import Path, PurePosixPath
+from typing import Any
+
+from protocol.catalog import CATALOG
+from protocol.frames import FrameDecoder, encode_frame
+
+from .registry import handles
+
+log = logging.getLogger("pendant.sim.files")
+
+CHUNK = 2048
+#: the largest file the simulator accepts (a controller's flash is not unbounded either)
+MAX_FILE = 64 * 1024 * 1024
+#: how long a started transfer may sit without traffic before it is abandoned
+IDLE_TIMEOUT = 10.0
+JOB_SUFFIXES = ("JBR", "JBP", "JBPG")
+
+C = CATALOG.code
+
+
+class PathRefused(ValueError):
+    pass
+
+
+def controller_json(payload: Any) -> bytes:
+    """Reply style of a real controller: compact, sorted keys, raw UTF-8, trailing newline."""
+    return (json.dumps(payload, separators=(",", ":"), sort_keys=True, ensure_ascii=False) + "\n").encode("utf-8")
+
+
+def _frame(name: str, payload: Any) -> bytes:
+    data = payload if isinstance(payload, (bytes, bytearray)) else controller_json(payload)
+    return encode_frame(C(name), bytes(data), max_len=max(CHUNK, 2000) + 64)
+
+
+def resolve(state_dir: Path | str, name: Any) -> Path:
+    """Map a controller file name to a path in the state dir; PathRefused for anything unsafe."""
+    root = Path(state_dir)
+    text = str(name or "").strip()
+    if not text:
+        raise PathRefused("empty file name")
+    if "\\" in text or "\x00" in text or re.match(r"^[A-Za-z]:", text):
+        raise PathRefused(f"file name {text!r} is not allowed")
+    if text.startswith("/job/") or text.startswith("/log/"):
+        text = text[1:]  # the job list's absolutepath style (/job/R1/) names the same files
+    p = PurePosixPath(text)
+    if p.is_absolute():
+        raise PathRefused(f"absolute path {text!r} is not allowed")
+    parts = p.parts
+    if not parts or any(part in ("..", ".", "") for part in parts):
+        raise PathRefused(f"file name {text!r} is not allowed")
+    if parts[0] == "job":
+        if len(parts) != 3 or not re.match(r"^R[1-4]$", parts[1]):
+            raise PathRefused(f"job files are named job/R1/NAME.JBR, not {text!r}")
+        stem, dot, ext = parts[2].rpartition(".")
+        if not dot or ext.upper() not in JOB_SUFFIXES or not re.match(r"^[A-Za-z0-9_\-\u4e00-\u9fff]{1,32}$", stem):
+            raise PathRefused(f"{parts[2]!r} is not a job file name (NAME.JBR / .JBP / .JBPG)")
+        return root / "job" / parts[1] / f"{stem}.{ext.upper()}"
+    if parts[0] == "log":
+        return root.joinpath(*parts)
+    if parts[0] == "config":
+        parts = parts[1:]
+        if len(parts) != 1:
+            raise PathRefused(f"configuration files are named config/NAME.json, not {text!r}")
+    if len(parts) == 1 and parts[0].endswith(".json"):
+        return root / parts[0]
+    return root.joinpath("files", *parts)
+
+
+def config_files(state_dir: Path | str) -> list[str]:
+    return sorted(p.name for p in Path(state_dir).glob("*.json") if p.is_file())
+
+
+def log_files(state_dir: Path | str, num: int = 100) -> list[str]:
+    d = Path(state_dir) / "log"
+    if not d.is_dir():
+        return []
+    files = sorted((p for p in d.iterdir() if p.is_file()), key=lambda p: p.stat().st_mtime, reverse=True)
+    return [p.name for p in files[: max(0, num)]]
+
+
+def append_log(state_dir: Path | str, text: str) -> None:
+    """One line in the controller log (``log/logInfo.0``), which the log list offers for download."""
+    d = Path(state_dir) / "log"
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+        with open(d / "logInfo.0", "a", encoding="utf-8") as fh:
+            fh.write(time.strftime("%Y-%m-%d %H:%M:%S ") + text.rstrip("\n") + "\n")
+    except OSError:
+        log.warning("cannot write the controller log in %s", d)
+
+
+def config_payload(state_dir) -> dict:
+    files = config_files(state_dir)
+    return {"filenum": len(files), "filelist": files}
+
+
+def log_payload(state_dir, num: Any) -> dict:
+    try:
+        n = int(float(num))
+    except (TypeError, ValueError):
+        n = 5
+    files = log_files(state_dir, n)
+    return {"absolutepath": "log/", "logfilenum": len(files), "logfilelist": files}
+
+
+# Also on the command port (the spec lists them with file transfer; pendants ask on either port).
+@handles("CONFIG_FILE_INQUIRY")
+def _config_list(sim, req):
+    sim.reply(req, "CONFIG_FILE_RESPOND", config_payload(sim.state_dir))
+
+
+@handles("LOGFILE_LIST_INQUIRE")
+def _log_list(sim, req):
+    sim.reply(req, "LOGFILE_LIST_RESPOND", log_payload(sim.state_dir, req.get("num", 5)))
+
+
+class _Transfer:
+    def __init__(self, kind: str, conn: "_Conn", name: str, path: Path, size: int):
+        self.kind = kind
+        self.conn = conn
+        self.name = name
+        self.path = path
+        self.size = size
+        self.buf = bytearray()
+        self.last = time.monotonic()
+
+
+class _Conn:
+    def __init__(self, server: "FileServer", reader: asyncio.StreamReader, writer: asyncio.StreamWriter):
+        self.server = server
+        self.reader = reader
+        self.writer = writer
+        self.decoder = FrameDecoder()
+        self.peer = writer.get_extra_info("peername")
+
+    def send(self, name: str, payload: Any) -> None:
+        if not self.writer.is_closing():
+            self.writer.write(_frame(name, payload))
+
+
+class FileServer:
+    """The file port. ``await start(host, port)`` (port 0: ephemeral, see ``.port``), ``await stop()``."""
+
+    def __init__(self, sim):
+        self.sim = sim
+        self.port: int | None = None
+        self.host: str | None = None
+        self._server: asyncio.base_events.Server | None = None
+        self._conns: set[_Conn] = set()
+        self._tasks: set[asyncio.Task] = set()
+        self.transfer: _Transfer | None = None
+        self._watchdog: asyncio.Task | None = None
+
+    @property
+    def state_dir(self) -> Path:
+        return Path(self.sim.state_dir)
+
+    async def start(self, host: str = "127.0.0.1", port: int = 0) -> None:
+        self._server = await asyncio.start_server(self._serve, host, port)
+        sock = self._server.sockets[0]
+        self.host, self.port = sock.getsockname()[:2]
+        self._watchdog = asyncio.get_running_loop().create_task(self._idle_watch())
+        log.info("file port listening on %s:%s", self.host, self.port)
+
+    async def stop(self) -> None:
+        if self._watchdog is not None:
+            self._watchdog.cancel()
+            self._watchdog = None
+        if self._server is not None:
+            self._server.close()
+            self._server = None
+        for conn in list(self._conns):
+            conn.writer.close()
+        for t in list(self._tasks):
+            t.cancel()
+        if self._tasks:
+            await asyncio.gather(*self._tasks, return_exceptions=True)
+        self.transfer = None
+
+    async def _idle_watch(self) -> None:
+        while True:
+            await asyncio.sleep(1.0)
+            t = self.transfer
+            if t is not None and time.monotonic() - t.last > IDLE_TIMEOUT:
+                log.warning("file transfer %s idle for %.0f s: abandoned", t.name, IDLE_TIMEOUT)
+                t.conn.send("SEND_INTERRUPT", {"reason": "transfer idle too long", "name": t.name})
+                self.transfer = None
+
+    async def _serve(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        conn = _Conn(self, reader, writer)
+        self._conns.add(conn)
+        task = asyncio.current_task()
+        if task is not None:
+            self._tasks.add(task)
+        try:
+            while True:
+                data = await reader.read(65536)
+                if not data:
+                    break
+                for frame in conn.decoder.feed(data):
+                    await self._handle(conn, frame)
+                await writer.drain()
+        except (ConnectionError, asyncio.IncompleteReadError):
+            pass
+        except asyncio.CancelledError:
+            pass
+        finally:
+            if self.transfer is not None and self.transfer.conn is conn:
+                log.info("file transfer %s dropped with the connection", self.transfer.name)
+                self.transfer = None  # a partial upload is never stored
+            self._conns.discard(conn)
+            if task is not None:
+                self._tasks.discard(task)
+            try:
+                writer.close()
+            except Exception:  # noqa: BLE001
+                pass
+
+    # --- dispatch
+    async def _handle(self, conn: _Conn, frame) -> None:
+        code = frame.command
+        try:
+            if code == C("REQUEST_UPLOAD_FILE"):
+                self._upload_request(conn, frame.json())
+            elif code == C("UPLOAD_FILE_DATA"):
+                self._upload_data(conn, frame.data)
+            elif code == C("UPLOAD_FILE_FINISH"):
+                self._upload_finish(conn)
+            elif code == C("REQUEST_DOWNLOAD_FILE"):
+                await self._download_request(conn, frame.json())
+            elif code == C("DOWNLOAD_FILE_FINISH"):
+                if self.transfer is not None and self.transfer.conn is conn and self.transfer.kind == "down":
+                    self.transfer = None
+            elif code == C("SEND_INTERRUPT"):
+                if self.transfer is not None and self.transfer.conn is conn:
+                    log.info("file transfer %s interrupted by the pendant", self.transfer.name)
+                    self.transfer = None
+            elif code == C("CONFIG_FILE_INQUIRY"):
+                conn.send("CONFIG_FILE_RESPOND", config_payload(self.state_dir))
+            elif code == C("LOGFILE_LIST_INQUIRE"):
+                p = frame.json() if frame.data.strip() else {}
+                conn.send("LOGFILE_LIST_RESPOND", log_payload(self.state_dir, (p or {}).get("num", 5) if isinstance(p, dict) else 5))
+            elif code == C("HEARTBEAT_RECV"):  # 0x7266 from the pendant, echoed as 0x7267
+                conn.send("HEARTBEAT_SEND", frame.json() if frame.data.strip() else {})
+            else:
+                log.debug("file port: ignoring %s", CATALOG.name(code))
+        except ValueError as exc:  # a payload that is not the JSON it should be
+            log.info("file port: bad %s: %s", CATALOG.name(code), exc)
+
+    # --- upload
+    def _busy(self, conn: _Conn) -> bool:
+        t = self.transfer
+        return t is not None and (t.conn is not conn or t.kind == "down" or t.buf)
+
+    def _upload_request(self, conn: _Conn, p: Any) -> None:
+        p = p if isinstance(p, dict) else {}
+        name = str(p.get("name", "") or "")
+        if self._busy(conn):
+            conn.send("REQUEST_UPLOAD_RESPOND", {"answer": "busy"})
+            return
+        try:
+            size = int(float(p.get("size", -1)))
+        except (TypeError, ValueError):
+            size = -1
+        try:
+            path = resolve(self.state_dir, name)
+            if not 0 <= size <= MAX_FILE:
+                raise PathRefused(f"size {p.get('size')!r} is not a file size (0..{MAX_FILE})")
+        except PathRefused as exc:
+            conn.send("REQUEST_UPLOAD_RESPOND", {"answer": "no", "name": name, "reason": str(exc)})
+            return
+        self.transfer = _Transfer("up", conn, name, path, size)
+        conn.send("REQUEST_UPLOAD_RESPOND", {"answer": "yes"})
+
+    def _upload_data(self, conn: _Conn, data: bytes) -> None:
+        t = self.transfer
+        if t is None or t.conn is not conn or t.kind != "up":
+            return  # stray data: nothing was agreed
+        t.last = time.monotonic()
+        if len(data) > CHUNK or len(t.buf) + len(data) > t.size:
+            self.transfer = None
+            conn.send("SEND_INTERRUPT", {"reason": "more data than announced or a chunk over 2048 bytes", "name": t.name})
+            return
+        t.buf += data
+
+    def _upload_finish(self, conn: _Conn) -> None:
+        t = self.transfer
+        if t is None or t.conn is not conn or t.kind != "up":
+            return
+        self.transfer = None
+        if len(t.buf) != t.size:
+            conn.send("SEND_INTERRUPT", {"reason": f"received {len(t.buf)} of {t.size} bytes", "name": t.name})
+            return
+        data = bytes(t.buf)
+        try:
+            t.path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = t.path.with_name(t.path.name + ".part")
+            tmp.write_bytes(data)
+            tmp.replace(t.path)
+        except OSError as exc:
+            conn.send("UPLOAD_FILE_FINISH", {"finish": True, "success": False, "name": t.name, "reason": str(exc)})
+            return
+        log.info("file %s uploaded (%d bytes)", t.name, len(data))
+        conn.send(
+            "UPLOAD_FILE_FINISH",
+            {"finish": True, "success": True, "name": t.name, "size": len(data), "MD5": hashlib.md5(data).hexdigest()},
+        )
+
+    # --- download
+    async def _download_request(self, conn: _Conn, p: Any) -> None:
+        p = p if isinstance(p, dict) else {}
+        name = str(p.get("name", "") or "")
+        if self.transfer is not None:
+            conn.send("REQUEST_DOWNLOAD_RESPOND", {"answer": "busy", "name": name, "size": 0})
+            return
+        try:
+            path = resolve(self.state_dir, name)
+            data = path.read_bytes() if path.is_file() else None
+        except (PathRefused, OSError):
+            data = None
+        if data is None:
+            conn.send("REQUEST_DOWNLOAD_RESPOND", {"answer": "nofile", "name": name, "size": 0})
+            return
+        t = _Transfer("down", conn, name, path, len(data))
+        self.transfer = t
+        conn.send("REQUEST_DOWNLOAD_RESPOND", {"answer": "yes", "name": name, "size": len(data)})
+        # Chunks go out from their own task so an interrupt (0x5525) from the pendant is read meanwhile.
+        task = asyncio.get_running_loop().create_task(self._send_chunks(conn, t, data))
+        self._tasks.add(task)
+        task.add_done_callback(self._tasks.discard)
+
+    async def _send_chunks(self, conn: _Conn, t: _Transfer, data: bytes) -> None:
+        try:
+            for i in range(0, len(data), CHUNK):
+                if self.transfer is not t:
+                    return  # interrupted
+                conn.send("DOWNLOAD_FILE_DATA", data[i : i + CHUNK])
+                t.last = time.monotonic()
+                await conn.writer.drain()
+        except (ConnectionError, OSError):
+            if self.transfer is t:
+                self.transfer = None

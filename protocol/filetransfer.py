@@ -1,0 +1,209 @@
+"""File transfer on the controller's file port (5000): upload and download one file.
+
+    data = await download(host, 5000, "job/R1/Q1.JBR")
+    await upload(host, 5000, "job/R1/Q1.JBR", data)
+
+Each call opens its own connection and closes it. Errors are :class:`TransferError` subclasses
+with a text an operator can read: :class:`TransferBusy` (the controller is busy with another
+transfer), :class:`NoSuchFile`, :class:`TransferRefused` (bad name), :class:`TransferInterrupted`
+(0x5525, a dropped link or a short file), :class:`TransferTimeout`. Connection failures are
+``TransferError`` too (an ``OSError`` subclass, like the client's ``ConnectError``).
+
+Protocol (protocol-notes.md): upload 0x5501 ``{name, size}`` -> 0x5502 ``{answer}``, 0x5512 raw
+chunks of at most 2048 bytes, 0x5513 ``{finish: true}``; download 0x5504 ``{name}`` -> 0x5505
+``{answer, name, size}``, 0x5522 chunks until ``size`` bytes, then 0x5523 ``{finish: true}``.
+After an upload's finish the simulator acknowledges with 0x5513 ``{success, MD5}``; a real
+controller may stay silent, which counts as success after ``ack_wait`` seconds.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import hashlib
+from typing import Any
+
+from .catalog import CATALOG
+from .frames import Frame, FrameDecoder, encode_frame
+
+CHUNK = 2048
+C = CATALOG.code
+
+
+class TransferError(OSError):
+    """A file transfer failed; ``str()`` says what and why."""
+
+
+class TransferBusy(TransferError):
+    pass
+
+
+class NoSuchFile(TransferError):
+    pass
+
+
+class TransferRefused(TransferError):
+    pass
+
+
+class TransferInterrupted(TransferError):
+    pass
+
+
+class TransferTimeout(TransferError):
+    pass
+
+
+class _Link:
+    def __init__(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter):
+        self.reader = reader
+        self.writer = writer
+        self.decoder = FrameDecoder()
+        self.pending: list[Frame] = []
+
+    @classmethod
+    async def open(cls, host: str, port: int, timeout: float) -> "_Link":
+        try:
+            reader, writer = await asyncio.wait_for(asyncio.open_connection(host, port), timeout)
+        except asyncio.TimeoutError:
+            raise TransferTimeout(f"no answer from the file port {host}:{port} within {timeout:g} s") from None
+        except OSError as exc:
+            raise TransferError(f"cannot connect to the file port {host}:{port}: {exc.strerror or exc}") from None
+        return cls(reader, writer)
+
+    def send(self, name: str, payload: Any = None) -> None:
+        self.writer.write(encode_frame(C(name), payload, max_len=CHUNK + 64))
+
+    async def next(self, timeout: float, what: str) -> Frame:
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + timeout
+        while not self.pending:
+            left = deadline - loop.time()
+            if left <= 0:
+                raise TransferTimeout(f"the controller did not answer ({what}) within {timeout:g} s")
+            try:
+                data = await asyncio.wait_for(self.reader.read(65536), left)
+            except asyncio.TimeoutError:
+                raise TransferTimeout(f"the controller did not answer ({what}) within {timeout:g} s") from None
+            except OSError as exc:
+                raise TransferInterrupted(f"the connection broke during {what}: {exc}") from None
+            if not data:
+                raise TransferInterrupted(f"the controller closed the connection during {what}")
+            self.pending.extend(self.decoder.feed(data))
+        return self.pending.pop(0)
+
+    async def close(self) -> None:
+        try:
+            self.writer.close()
+            await self.writer.wait_closed()
+        except OSError:
+            pass
+
+
+def _json(frame: Frame) -> dict:
+    try:
+        v = frame.json()
+    except Exception:  # noqa: BLE001 - a non-JSON answer is a protocol error, reported as such
+        v = None
+    return v if isinstance(v, dict) else {}
+
+
+def _interrupted(frame: Frame, name: str) -> TransferInterrupted:
+    reason = _json(frame).get("reason")
+    return TransferInterrupted(f"transfer of {name} interrupted by the controller" + (f": {reason}" if reason else ""))
+
+
+async def upload(
+    host: str, file_port: int, name: str, data: bytes, *, timeout: float = 5.0, ack_wait: float = 1.0
+) -> str:
+    """Send ``data`` as file ``name``; returns its hex MD5. Raises a TransferError on failure."""
+    data = bytes(data)
+    link = await _Link.open(host, file_port, timeout)
+    try:
+        link.send("REQUEST_UPLOAD_FILE", {"name": name, "size": len(data)})
+        while True:
+            f = await link.next(timeout, "upload request")
+            if f.command == C("REQUEST_UPLOAD_RESPOND"):
+                break
+            if f.command == C("SEND_INTERRUPT"):
+                raise _interrupted(f, name)
+        p = _json(f)
+        answer = str(p.get("answer", "")).lower()
+        if answer == "busy":
+            raise TransferBusy(f"the controller is busy with another transfer; try {name} again shortly")
+        if answer != "yes":
+            reason = p.get("reason") or f"answer {answer or 'missing'!r}"
+            raise TransferRefused(f"upload of {name} refused: {reason}")
+        for i in range(0, len(data), CHUNK):
+            link.send("UPLOAD_FILE_DATA", data[i : i + CHUNK])
+            if i % (CHUNK * 16) == 0:
+                await link.writer.drain()
+        link.send("UPLOAD_FILE_FINISH", {"finish": True})
+        await link.writer.drain()
+        try:
+            while True:
+                f = await link.next(ack_wait, "upload finish")
+                if f.command == C("SEND_INTERRUPT"):
+                    raise _interrupted(f, name)
+                if f.command == C("UPLOAD_FILE_FINISH"):
+                    ack = _json(f)
+                    if ack.get("success") is False:
+                        raise TransferInterrupted(f"the controller could not store {name}: {ack.get('reason', 'no reason given')}")
+                    break
+        except TransferTimeout:
+            pass  # a controller that does not acknowledge: the data went out, count it done
+        except TransferInterrupted as exc:
+            if "closed the connection" not in str(exc):
+                raise
+        return hashlib.md5(data).hexdigest()
+    except OSError as exc:
+        if isinstance(exc, TransferError):
+            raise
+        raise TransferInterrupted(f"the connection broke during the upload of {name}: {exc}") from None
+    finally:
+        await link.close()
+
+
+async def download(host: str, file_port: int, name: str, *, timeout: float = 5.0) -> bytes:
+    """Fetch file ``name`` (e.g. ``job/R1/Q1.JBR``); returns its bytes. Raises a TransferError."""
+    link = await _Link.open(host, file_port, timeout)
+    try:
+        link.send("REQUEST_DOWNLOAD_FILE", {"name": name})
+        while True:
+            f = await link.next(timeout, "download request")
+            if f.command == C("REQUEST_DOWNLOAD_RESPOND"):
+                break
+            if f.command == C("SEND_INTERRUPT"):
+                raise _interrupted(f, name)
+        p = _json(f)
+        answer = str(p.get("answer", "")).lower()
+        if answer == "busy":
+            raise TransferBusy(f"the controller is busy with another transfer; try {name} again shortly")
+        if answer == "nofile":
+            raise NoSuchFile(f"the controller has no file {name}")
+        if answer != "yes":
+            raise TransferRefused(f"download of {name} refused (answer {answer or 'missing'!r})")
+        try:
+            size = int(float(p.get("size", 0)))
+        except (TypeError, ValueError):
+            raise TransferRefused(f"the controller announced {name} without a usable size") from None
+        buf = bytearray()
+        while len(buf) < size:
+            f = await link.next(timeout, f"download of {name} ({len(buf)} of {size} bytes)")
+            if f.command == C("DOWNLOAD_FILE_DATA"):
+                buf += f.data
+            elif f.command == C("SEND_INTERRUPT"):
+                raise _interrupted(f, name)
+        if len(buf) != size:
+            link.send("SEND_INTERRUPT", {})
+            raise TransferInterrupted(f"{name}: received {len(buf)} bytes, {size} announced")
+        link.send("DOWNLOAD_FILE_FINISH", {"finish": True})
+        await link.writer.drain()
+        return bytes(buf)
+    except asyncio.CancelledError:
+        try:
+            link.send("SEND_INTERRUPT", {})
+        except OSError:
+            pass
+        raise
+    finally:
+        await link.close()
