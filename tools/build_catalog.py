@@ -290,7 +290,7 @@ EXTRA: list[dict] = [
      "zh": "清除伺服错误：控制器回复 {robot, clearErrflag}"},
     {"code": 0x5512, "name": "UPLOAD_FILE_DATA", "kind": "action", "direction": "to_controller",
      "zh": "文件传输：上传文件数据块（原始字节，每块最多2048字节）"},
-    {"code": 0x5513, "name": "UPLOAD_FILE_FINISH", "kind": "action", "direction": "to_controller",
+    {"code": 0x5513, "name": "UPLOAD_FILE_FINISH", "kind": "action", "direction": "both",
      "zh": "文件传输：上传完成 {finish: true}"},
     {"code": 0x5522, "name": "DOWNLOAD_FILE_DATA", "kind": "push", "direction": "to_pendant",
      "zh": "文件传输：下载文件数据块（原始字节）"},
@@ -339,7 +339,10 @@ KIND_OVERRIDES: dict[int, str] = {
 }
 
 #: Direction overrides (default: set/inquire/action to_controller, respond/push to_pendant).
-DIRECTION_OVERRIDES: dict[int, str] = {0x5525: "both"}
+DIRECTION_OVERRIDES: dict[int, str] = {
+    0x5525: "both",
+    0x5513: "both",  # the pendant ends an upload with it; controllers answer with the same word
+}
 
 #: Replies that are not "inquiry + 1" (None: no reply at all). From protocol-notes.md.
 REPLY_OVERRIDES: dict[int, int | None] = {
