@@ -348,14 +348,17 @@ class Instruction(Payload):
         body = _render(self)
         text = ("//" if self.logout else "") + body
         if lossless:
-            shown = Instruction.from_listing(text).wire_dict()
+            # What a reader of the bare line gets (parse the body itself: it may contain " ;; ").
+            shown = Instruction.model_validate({**_parse(body), "logout": self.logout}, context={"inbound": True}).wire_dict()
             mine = self.wire_dict()
             extra = {k: v for k, v in mine.items() if shown.get(k, _MISSING) != v}
             gone = [k for k in shown if k not in mine]
             if gone:
                 extra["$del"] = gone
             if extra or EXTRA_SEP in body:
-                text += EXTRA_SEP + json.dumps(extra, separators=(",", ":"), sort_keys=True, ensure_ascii=False)
+                # ";" only occurs inside JSON strings; escaping it keeps " ;; " out of the tail.
+                tail = json.dumps(extra, separators=(",", ":"), sort_keys=True, ensure_ascii=False)
+                text += EXTRA_SEP + tail.replace(";", "\\u003b")
         return text
 
     @classmethod
