@@ -59,7 +59,7 @@ def test_every_spec_word_is_in_the_catalog():
     assert len(words) == SPEC_WORDS
     assert words == spec_codes
     assert in_appendix <= spec_codes
-    assert len(in_appendix) == 679  # the appendix lacks 43 body words (0x2103, 0x3005, 0x50B1 ...)
+    assert len(in_appendix) == 679  # the appendix lacks 42 body words (0x2103, 0x3005, 0x50B1 ...)
 
 
 @needs_spec

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Generate ``protocol/catalog.json`` from the protocol spec plus the hand-written tables below.
 
-Usage: ``python tools/build_catalog.py [SPEC] [--check] [--out PATH]``.
+Usage: ``python tools/build_catalog.py [SPEC] [--check] [--oddities] [--out PATH]``.
 SPEC defaults to ``../shared/protocol-spec.txt`` relative to the repository root.
 ``--check`` exits 1 (and writes nothing) when the committed JSON differs from what the spec gives now.
 
@@ -976,11 +976,23 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("spec", nargs="?", default=str(DEFAULT_SPEC), help="protocol-spec.txt")
     ap.add_argument("--out", default=str(DEFAULT_OUT))
     ap.add_argument("--check", action="store_true", help="only compare with the committed JSON")
+    ap.add_argument("--oddities", action="store_true", help="list what the spec says twice or only once")
     args = ap.parse_args(argv)
     spec = Path(args.spec)
     if not spec.is_file():
         print(f"build_catalog: spec not found: {spec}", file=sys.stderr)
         return 2
+    if args.oddities:
+        entries = parse_spec(spec.read_text(encoding="utf-8"))
+        body_only = [f"0x{c:04X}" for c, e in sorted(entries.items()) if not e.in_appendix]
+        app_only = [f"0x{c:04X}" for c, e in sorted(entries.items()) if not e.in_body]
+        print(f"{len(entries)} words; body only ({len(body_only)}): {' '.join(body_only)}")
+        print(f"appendix only ({len(app_only)}): {' '.join(app_only)}")
+        for c, e in sorted(entries.items()):
+            notes = e.oddities + ([] if e.spec_name else ["no name in the spec"])
+            if notes:
+                print(f"0x{c:04X} {e.spec_name or '-'}: {'; '.join(notes)}")
+        return 0
     text = render(build(spec.read_text(encoding="utf-8")))
     out = Path(args.out)
     if args.check:
