@@ -236,6 +236,7 @@ def _build() -> None:
             cmd = CATALOG.by_name(name)
             if cmd is not None:
                 MODELS[cmd.code] = cls
+                cls.commands = cls.__dict__.get("commands", ()) + (cmd.name,)
                 break
         else:
             UNRESOLVED.append(names)

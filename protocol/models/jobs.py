@@ -8,7 +8,7 @@ from typing import Annotated, Any
 
 from pydantic import AliasChoices, Field, field_validator
 
-from .base import Int, JobName, Payload, Range, Robot, Str
+from .base import Check, Int, JobName, Payload, Range, Robot, Str, _safe_name
 from .instructions import Instruction, RobotPos
 from .variables import edit_time
 
@@ -35,7 +35,10 @@ class JobFileSum(Payload):
     absolutepath: list[Str] = Field(default_factory=list)
     jobfilenum: list[Int] = Field(default_factory=list)
 
-    _as_list = field_validator("absolutepath", "jobfilenum", mode="before")(classmethod(lambda cls, v: _listish(v)))
+    @field_validator("absolutepath", "jobfilenum", mode="before")
+    @classmethod
+    def _as_list(cls, v: Any) -> Any:
+        return _listish(v)
 
 
 class JobFileEntry(Payload):
@@ -102,7 +105,9 @@ class MainJob(Payload):
     """0x3117 set / 0x3119 reply: the robot's main job (``""`` = none)."""
 
     robot: Robot = 1
-    jobName: Annotated[Str, Field(max_length=64)] = Field("", validation_alias=AliasChoices("jobName", "jobname"))
+    jobName: Annotated[Str, Check(lambda s: s == "" or _safe_name(s), "must be empty (no main job) or a plain job name")] = Field(
+        "", validation_alias=AliasChoices("jobName", "jobname")
+    )
 
 
 class InsertInstruction(Payload):
