@@ -8,12 +8,16 @@ Design: one model class per payload shape, used in both directions.
   accepted (``robottype``/``robottypes``, ``jobName``/``jobname``, ``suffixname``/``suffix``,
   ``continueRun``/``conntinueRun``), ranges are not enforced. It never raises: a payload that does
   not fit (or a command without a model) comes back as the raw decoded JSON.
-* Data to send: ``Model(...)`` or ``Model.outbound(**fields)``: strict. Unknown fields and out-of-range
-  values raise :class:`PayloadError` (a ``ProtocolError``) whose ``fields`` name the culprits and whose
-  text reads ``SpeedSet: speed: must be 1..100 (percent) or 101..103 (inching)``. ``obj.wire_dict()``
-  is the exact JSON object to put on the wire (``protocol.frames.payload_bytes`` calls it).
-  ``dump_outbound(code, dict_or_model)`` validates a payload for a command strictly and returns the
-  wire dict (the client calls it before encoding, so nothing invalid is ever sent).
+* Data to send: ``Model.outbound(**fields)`` / ``Model.strict(dict)``: strict. Unknown fields and
+  out-of-range values raise :class:`PayloadError` (a ``ProtocolError``) whose ``fields`` name the
+  culprits (dotted for nested ones: ``cmd.port``) and whose text reads
+  ``Speed: speed: must be 1..100 (percent) or 101..103 (inching)``. Plain ``Model(...)`` and
+  ``Model.model_validate(d)`` are just as strict but raise pydantic's ``ValidationError``
+  (``PayloadError.from_validation_error(exc)`` converts). ``obj.wire_dict()`` is the exact JSON object
+  to put on the wire (``protocol.frames.payload_bytes`` calls it). ``dump_outbound(code, dict_or_model)``
+  validates a payload for a command strictly and returns the wire dict (the client calls it before
+  encoding, so nothing invalid is ever sent). A controller simulator that wants to refuse a bad
+  request validates what it received with ``Model.strict(payload)``.
 
 Attribute names are the wire field names (``curToolNum``, ``jobname``...), so the spec reads
 directly onto the models. ``MODELS`` maps command code -> model class, built from catalog names.
