@@ -633,3 +633,13 @@ def test_inbound_never_raises_on_junk():
     for code in MODELS:
         for payload in junk:
             parse_payload(code, payload)  # must not raise
+
+
+def test_jog_parameters():
+    from protocol.models import JogJointParameter, JogSensitivity
+
+    p = parse_payload("JOG_JOINTPARAMETER_RESPOND", {"AxisNum": "1", "MaxSpeed": 10, "MaxAcc": 10})
+    assert isinstance(p, JogJointParameter) and p.AxisNum == 1
+    with pytest.raises(PayloadError, match="MaxSpeed"):
+        dump_outbound("JOG_JOINTPARAMETER_SET", {"AxisNum": 1, "MaxSpeed": 0, "MaxAcc": 10})
+    assert dump_outbound("JOG_SENSITIVITY_SET", JogSensitivity(Sensitivity=0.001)) == {"Sensitivity": 0.001}

@@ -139,6 +139,42 @@ class Speed(Payload):
         return f"inch {step:g}" if step is not None else f"{self.speed}%"
 
 
+class JogJointParameter(Payload):
+    """0x2604 set / 0x2606 reply: max jog speed (deg/s) and acceleration of joint ``AxisNum``."""
+
+    AxisNum: Annotated[Int, Range(1, ROBOT_AXES + MAX_EXTERNAL_AXES)]
+    MaxSpeed: Annotated[Float, Check(lambda v: 0 < v < 1e5, "must be more than 0")]
+    MaxAcc: Annotated[Float, Check(lambda v: 0 < v < 1e6, "must be more than 0")]
+
+
+class JogJointQuery(Payload):
+    """0x2605: jog parameters of joint ``AxisNum``."""
+
+    AxisNum: Annotated[Int, Range(1, ROBOT_AXES + MAX_EXTERNAL_AXES)]
+
+
+class JogRectParameter(Payload):
+    """0x2607 set / 0x2609 reply: Cartesian jog max speed (mm/s) and acceleration (mm/s2)."""
+
+    MaxSpeed: Annotated[Float, Check(lambda v: 0 < v < 1e5, "must be more than 0")]
+    MaxAcc: Annotated[Float, Check(lambda v: 0 < v < 1e6, "must be more than 0")]
+
+
+class JogSensitivity(Payload):
+    """0x260A set / 0x260C reply: jog sensitivity in degrees."""
+
+    Sensitivity: Annotated[Float, Check(lambda v: 0 < v <= 10, "must be more than 0 (degrees)")]
+
+
+class InterpolationMode(Payload):
+    """0x2801 set / 0x2803 reply: run parameters (``interpolationMethod`` 0 S-curve, 1 trapezoid)."""
+
+    interpolationMethod: Flag01 = 1
+    absolutePosResolution: Annotated[Float, Check(lambda v: v >= 0, "must be 0 or more")] = 0.01
+    runDelayTime: Annotated[Float, Check(lambda v: v >= 0, "must be 0 or more")] = 0
+    stopTime: Annotated[Float, Check(lambda v: v >= 0, "must be 0 or more")] = 0
+
+
 # -- jog, fault reset, robot switch -----------------------------------------------------------------
 
 
