@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 # Instruction types of the instruction JSON (protocol-notes.md), plus the few the notes do not
-# number (NOP, END, ENDIF, WAIT, SET) which we number ourselves; documented in docs/job-format.md.
+# number (NOP, END, ENDIF, WAIT, SET, ARCON, ARCOF) which we number ourselves; documented in docs/job-format.md.
 TYPES: dict[str, int] = {
     "NOP": 0,
     "MOVJ": 1,
@@ -74,6 +74,8 @@ TYPES: dict[str, int] = {
     "DIV": 45,
     "MOD": 46,
     "LABEL": 50,
+    "ARCON": 60,
+    "ARCOF": 61,
     "JUMP": 51,
     "UNTIL": 85,
     "ENDUNTIL": 86,
@@ -286,7 +288,7 @@ def _render(instr: dict) -> str:
         parts.append("ACC=" + _para_text(g("ParaACC")))
         parts.append("DEC=" + _para_text(g("ParaDEC")))
         return " ".join(parts)
-    if name in ("NOP", "END", "ELSE", "ENDIF", "ENDWHILE", "ENDUNTIL"):
+    if name in ("NOP", "END", "ELSE", "ENDIF", "ENDWHILE", "ENDUNTIL", "ARCON", "ARCOF"):
         return name
     if name == "TIMER":
         return f"TIMER T={fmt_num(g('time', 0))}"

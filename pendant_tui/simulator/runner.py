@@ -45,21 +45,15 @@ class RunError(Exception):
 
 
 def _robot_state(sim, robot: int):
-    robots = sim.robots
-    if isinstance(robots, dict):
-        return robots[robot]
-    return robots[robot - 1]
+    return sim.robot(robot)
 
 
 def _servo(sim, robot: int) -> int:
-    return int(getattr(_robot_state(sim, robot), "servo", 0))
+    return int(_robot_state(sim, robot).servo)
 
 
 def _mode(sim, robot: int) -> int:
-    m = getattr(sim, "mode", None)
-    if m is None:
-        m = getattr(_robot_state(sim, robot), "mode", MODE_TEACH)
-    return int(m)
+    return int(sim.mode)
 
 
 def _set_servo(sim, robot: int, value: int) -> None:
@@ -67,10 +61,7 @@ def _set_servo(sim, robot: int, value: int) -> None:
 
 
 def _set_run_status(sim, robot: int, status: int) -> None:
-    rs = _robot_state(sim, robot)
-    if getattr(rs, "run_status", None) != status:
-        rs.run_status = status
-        sim.push("PROGRAMRUN_STATUS_RESPOND", {"robot": robot, "status": status})
+    sim.set_run_status(robot, status)
 
 
 def _io(sim):
@@ -78,11 +69,7 @@ def _io(sim):
 
 
 def _set_output(sim, kind: str, port: int, value: Any) -> None:
-    setter = getattr(sim, "set_io", None)
-    if setter is not None:
-        setter(kind, port, value)
-        return
-    getattr(_io(sim), f"set_{kind}")(port, value)
+    getattr(sim, f"set_{kind}")(port, value)  # pushes the IO state (0x3603 / 0x360B)
 
 
 def _read_input(sim, kind: str, port: int) -> Any:
@@ -92,33 +79,72 @@ def _read_input(sim, kind: str, port: int) -> Any:
     return values[port - 1]
 
 
+def _base_pose(sim, robot: int, target: dict) -> list[float]:
+    """A point as a TCP pose in the base frame (what linear and circular moves take)."""
+    from .kinematics import mat_mul, mat_to_pose, pose_to_mat
+
+    motion = sim.motion
+    ctype = int(_num(target.get("ctype", 0)))
+    data = [float(x) for x in target.get("data", [])]
+    if ctype == 0:
+        joints = motion.to_joints(robot, data, 0)  # checks the soft limits
+        return mat_to_pose(motion.tcp(robot, joints))
+    if len(data) < 6:
+        raise RunError(f"a Cartesian point needs 6 values, it has {len(data)}", f"笛卡尔点需要6个数值")
+    if ctype == 3:
+        user = _robot_state(sim, robot).user_frame()
+        return mat_to_pose(mat_mul(pose_to_mat(user), pose_to_mat(data[:6])))
+    return data[:6]
+
+
+def _num(v: Any, default: float = 0.0) -> float:
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return default
+
+
+def _override(sim, robot: int) -> float:
+    """The pendant's speed % scales a job like a real controller's override (inching codes: 10 %)."""
+    sp = int(getattr(_robot_state(sim, robot), "speed", 100) or 100)
+    return (sp if 1 <= sp <= 100 else 10) / 100.0
+
+
 async def _move(sim, robot: int, kind: str, target: dict, speed: float, unit: int, acc: float, dec: float, via: dict | None = None):
     motion = sim.motion
-    kw = dict(robot=robot, speed=speed, unit=unit, acc=acc, dec=dec)
+    r = _robot_state(sim, robot)
+    acc_pct = max(1.0, min(100.0, acc or 100.0))
     if kind == "joint":
-        await motion.move_joint(target=target, **kw)
-    elif kind == "linear":
-        await motion.move_linear(target=target, **kw)
+        pct = speed if unit == 2 else speed * (10.0 if unit == 0 else 1.0) / r.cart_max_vel * 100.0
+        pct = max(0.1, min(100.0, pct))
+        ctype = int(_num(target.get("ctype", 0)))
+        data = [float(x) for x in target.get("data", [])]
+        if ctype == 0:
+            await motion.move_joint(robot, data, pct, acc_pct)
+        else:
+            await motion.move_joint_to_pose(robot, data, pct, acc_pct, coord=3 if ctype == 3 else 1)
+        return
+    mm_s = speed * 10.0 if unit == 0 else speed if unit == 1 else r.cart_max_vel * speed / 100.0
+    end = _base_pose(sim, robot, target)
+    if kind == "linear":
+        await motion.move_linear(robot, end, mm_s, acc_pct)
     else:
-        await motion.move_circular(via=via, target=target, **kw)
+        await motion.move_circular(robot, _base_pose(sim, robot, via), end, mm_s, acc_pct)
 
 
 def _stop_motion(sim, robot: int) -> None:
-    stop = getattr(sim.motion, "stop", None)
-    if stop is not None:
+    motion = getattr(sim, "motion", None)
+    if motion is not None:
         try:
-            stop(robot)
+            motion.stop(robot, "job stopped")
         except Exception:  # noqa: BLE001 - stopping must never raise into the stop path
             log.exception("motion stop failed")
 
 
 def _motion_error_types() -> tuple[type[BaseException], ...]:
-    try:
-        from .motion import MotionError  # type: ignore[attr-defined]
+    from .motion import MotionError
 
-        return (MotionError,)
-    except ImportError:
-        return ()
+    return (MotionError,)
 
 
 # ----------------------------------------------------------------------------- conditions
@@ -513,6 +539,10 @@ async def _execute_line(run: JobRun, line: int) -> int | None:
         return run.loop_head[line]
     elif name == "CRAFTLINE":
         sim.push("CRAFT_JUMP_LINE_NUM", {"robot": robot, "num": int(run.value(g("line", 0)))})
+    elif name in ("ARCON", "ARCOF"):
+        from .crafts import job_arc
+
+        job_arc(sim, robot, name == "ARCON")
     elif name == "CMDNOTE":
         pass
     else:
@@ -533,7 +563,7 @@ async def _motion_line(run: JobRun, line: int, ins: dict, name: str) -> None:
     unit = int((ins.get("ParaV") or {}).get("m_vUnit", 2 if name == "MOVJ" else 1))
     acc = run.para(ins.get("ParaACC"), 10.0)
     dec = run.para(ins.get("ParaDEC"), 10.0)
-    speed = v * run.speed_override / 100.0
+    speed = v * run.speed_override / 100.0 * _override(sim, robot)
     if name in ("MOVJ", "IMOV"):
         await _move(sim, robot, "joint", target, speed, unit, acc, dec)
     elif name in ("MOVC", "MOVCA"):
@@ -607,8 +637,8 @@ async def _run_loop(run: JobRun, start: int, single: bool) -> None:
         _fail(sim, robot, f"job {run.job.name} line {run.line}: {exc.en}", f"作业 {run.job.name} 第{run.line}行：{exc.zh}")
     except motion_errors as exc:  # type: ignore[misc]
         stop_reason = "error"
-        text = str(exc)
-        _fail(sim, robot, f"job {run.job.name} line {run.line}: {text}", f"作业 {run.job.name} 第{run.line}行：{text}")
+        en, zh = getattr(exc, "text_en", str(exc)), getattr(exc, "text_zh", str(exc))
+        _fail(sim, robot, f"job {run.job.name} line {run.line}: {en}", f"作业 {run.job.name} 第{run.line}行：{zh}")
     except ValueError as exc:  # e.g. an IO port that does not exist
         stop_reason = "error"
         _fail(sim, robot, f"job {run.job.name} line {run.line}: {exc}", f"作业 {run.job.name} 第{run.line}行：{exc}")
@@ -625,12 +655,21 @@ def _finish(sim, robot: int, run: JobRun) -> None:
     """Every way a run ends comes here: motion stopped, status 0, servo back to ready in run mode."""
     ctl = _ctrl(sim, robot)
     _stop_motion(sim, robot)
+    _arc_off(sim, robot)
     run._clock_stop()
     ctl.last_run_time = run.run_time
     run.status = RUN_STOP
     _set_run_status(sim, robot, RUN_STOP)
     if not run.trial and _servo(sim, robot) == SERVO_RUNNING and _mode(sim, robot) != MODE_TEACH:
         _set_servo(sim, robot, SERVO_READY)
+
+
+def _arc_off(sim, robot: int) -> None:
+    st = getattr(sim, "_craft_store", None)
+    if st is not None and robot in st.arc_by_job:
+        from .crafts import job_arc
+
+        job_arc(sim, robot, False)
 
 
 def _cycle_payload(sim, robot: int) -> dict:
