@@ -643,3 +643,12 @@ def test_jog_parameters():
     with pytest.raises(PayloadError, match="MaxSpeed"):
         dump_outbound("JOG_JOINTPARAMETER_SET", {"AxisNum": 1, "MaxSpeed": 0, "MaxAcc": 10})
     assert dump_outbound("JOG_SENSITIVITY_SET", JogSensitivity(Sensitivity=0.001)) == {"Sensitivity": 0.001}
+
+
+def test_error_wording_is_plain():
+    with pytest.raises(PayloadError) as info:
+        Speed.outbound(robot=1)
+    assert str(info.value) == "Speed: speed: required"
+    assert info.value.problems == [("speed", "required")]
+    with pytest.raises(PayloadError, match="robot: must be a whole number"):
+        Speed.outbound(robot="one", speed=5)

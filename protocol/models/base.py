@@ -45,6 +45,25 @@ def is_inbound(info: ValidationInfo | None) -> bool:
     return bool(ctx and ctx.get("inbound"))
 
 
+# Operator-facing wording for pydantic's built-in error types (the rest keep pydantic's text).
+_PLAIN = {
+    "missing": "required",
+    "int_parsing": "must be a whole number",
+    "int_from_float": "must be a whole number",
+    "int_type": "must be a whole number",
+    "float_parsing": "must be a number",
+    "float_type": "must be a number",
+    "bool_parsing": "must be true or false",
+    "bool_type": "must be true or false",
+    "string_type": "must be text",
+    "list_type": "must be a list",
+    "dict_type": "must be an object",
+    "model_type": "must be an object",
+    "model_attributes_type": "must be an object",
+    "finite_number": "must be a finite number",
+}
+
+
 class PayloadError(ProtocolError, ValueError):
     """An outbound payload failed validation. ``fields`` names the offending fields (dotted paths).
 
@@ -66,7 +85,7 @@ class PayloadError(ProtocolError, ValueError):
             if ctx.get("field"):  # model-level checks say which field they are about
                 loc.extend(str(ctx["field"]).split("."))
             field = ".".join(loc) or "payload"
-            msg = err.get("msg", "invalid")
+            msg = _PLAIN.get(err.get("type", ""), err.get("msg", "invalid"))
             # pydantic prefixes messages of ValueErrors raised in validators; drop the noise.
             for prefix in ("Value error, ", "Assertion failed, "):
                 if msg.startswith(prefix):
