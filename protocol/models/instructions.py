@@ -26,7 +26,7 @@ import math
 import re
 from typing import Annotated, Any
 
-from pydantic import AliasChoices, Field, ValidationInfo, field_validator, model_validator
+from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from .base import (
     Bool,
@@ -34,8 +34,6 @@ from .base import (
     Float,
     FloatList,
     Int,
-    IoLevel,
-    OneOf,
     Payload,
     PayloadError,
     Range,
@@ -301,8 +299,13 @@ class Instruction(Payload):
                     raise field_error(f"{pname}.data", f"must be {lo}..{hi}")
         if name in ("DOUT", "DIN", "AOUT", "AIN", "PULSEOUT", "WAIT") and (self.port is None or self.port < 1):
             raise field_error("port", f"{name} needs a port number of 1 or more")
-        if name in ("DOUT", "WAIT") and self.value is not None and self.value not in (0, 1):
-            raise field_error("value", f"{name} value must be 0 (OFF) or 1 (ON)")
+        if name in ("DOUT", "WAIT") and (self.value not in (0, 1) or isinstance(self.value, str)):
+            if not (name == "WAIT" and self.value is None):  # WAIT defaults to "until ON"
+                raise field_error("value", f"{name} value must be 0 (OFF) or 1 (ON)")
+        if name == "AOUT" and not isinstance(self.value, (int, float)):
+            raise field_error("value", "AOUT needs a value (volts)")
+        if name in ARITH and self.value is None:
+            raise field_error("value", f"{name} needs a value (a number or a variable)")
         if name in ("TIMER", "PULSEOUT") and (self.time is None or not (0 <= self.time < 1e6)):
             raise field_error("time", f"{name} needs a time T of 0 or more seconds")
         if name in ARITH | {"DIN", "AIN"} and not (self.varname and _VAR_RE.match(self.varname)):

@@ -6,9 +6,9 @@ from __future__ import annotations
 import math
 import re
 from datetime import datetime
-from typing import Annotated, Any
+from typing import Annotated
 
-from pydantic import AliasChoices, Field, ValidationInfo, field_validator, model_validator
+from pydantic import AliasChoices, Field, ValidationInfo, model_validator
 
 from .base import Bool, Check, Coord, Float, FloatList, Int, Payload, Range, Robot, Str, field_error, is_inbound
 
