@@ -1,0 +1,145 @@
+"""``pendant sim``, ``pendant sim-io`` and ``pendant sim-fault``.
+
+``sim-io`` and ``sim-fault`` talk to the simulator's loopback *control* port (JSON lines, see
+control.py), which ``pendant sim`` prints at start-up (default: the command port + 1, i.e. 6001).
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import logging
+import signal
+import sys
+
+DEFAULT_CONTROL_PORT = 6001
+
+
+def add_commands(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("sim", help="run the controller simulator until interrupted",
+                              description="Run a simulated controller on loopback (SIGINT/SIGTERM stop it).")
+    p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=6000, help="command port (default 6000; 0: any free port)")
+    p.add_argument("--file-port", type=int, default=5000, help="file transfer port (default 5000)")
+    p.add_argument("--control-port", type=int, default=None,
+                   help="loopback control port for sim-io/sim-fault (default: command port + 1; 0: any)")
+    p.add_argument("--state-dir", default=None, help="where jobs, points, variables and parameters persist "
+                   "(default: ~/.local/share/pendant/sim)")
+    p.add_argument("--trace", default=None, help="append every frame in and out to this JSONL file")
+    p.add_argument("--robots", type=int, default=1, choices=[1, 2, 3, 4], help="number of robots (1-4)")
+    p.add_argument("--robot-type", default="R_GENERAL_6S", choices=["R_GENERAL_6S", "R_SCARA"])
+    p.add_argument("--external-axes", type=int, default=0, choices=range(0, 6), metavar="N",
+                   help="external axes per robot, jogged as axes 8.. (default 0)")
+    p.add_argument("--preset", default="idle", choices=["idle", "ready"],
+                   help="idle: teach mode, servo stop, deadman off; ready: servo running, deadman on")
+    p.add_argument("--jog-timeout", type=float, default=0.4, help="jog watchdog in seconds (default 0.4)")
+    p.add_argument("--language", default="en", choices=["en", "zh"], help="language of pushed messages")
+    p.add_argument("-v", "--verbose", action="store_true", help="log every connection and refusal detail")
+    p.set_defaults(handler=cmd_sim)
+
+    p = subparsers.add_parser("sim-io", help="set a simulator input (or output) from outside",
+                              description="Set DIN/AIN (or DOUT/AOUT) on a running simulator through its control port.")
+    p.add_argument("address", metavar="HOST:PORT", help=f"simulator control address (default port {DEFAULT_CONTROL_PORT})")
+    p.add_argument("kind", choices=["din", "dout", "ain", "aout"])
+    p.add_argument("port", type=int, help="IO port number, from 1")
+    p.add_argument("value", help="0/1 for digital, volts for analog")
+    p.set_defaults(handler=cmd_sim_io)
+
+    p = subparsers.add_parser("sim-fault", help="inject a fault into a running simulator",
+                              description="drop | silence SECONDS | garbage | delay SECONDS | servo-error | alarm TEXT | clear")
+    p.add_argument("address", metavar="HOST:PORT", help=f"simulator control address (default port {DEFAULT_CONTROL_PORT})")
+    p.add_argument("kind", choices=["drop", "silence", "garbage", "delay", "servo-error", "alarm", "clear"])
+    p.add_argument("arg", nargs="*", help="SECONDS for silence/delay, TEXT for alarm")
+    p.set_defaults(handler=cmd_sim_fault)
+
+
+def _address(text: str) -> tuple[str, int]:
+    host, sep, port = text.rpartition(":")
+    if not sep:
+        return text or "127.0.0.1", DEFAULT_CONTROL_PORT
+    try:
+        n = int(port)
+    except ValueError:
+        raise SystemExit(f"pendant: bad port {port!r} in {text!r}") from None
+    return host or "127.0.0.1", n
+
+
+def _control(args, payload: dict) -> int:
+    from .control import request
+
+    host, port = _address(args.address)
+    try:
+        answer = asyncio.run(request(host, port, payload))
+    except (OSError, asyncio.TimeoutError) as exc:
+        print(f"pendant {args.command}: cannot reach the simulator control port {host}:{port}: {exc or 'timeout'}"
+              " (pendant sim prints its control port at start-up)", file=sys.stderr)
+        return 3
+    except ValueError as exc:
+        print(f"pendant {args.command}: bad answer from {host}:{port}: {exc}", file=sys.stderr)
+        return 1
+    if not answer.get("ok"):
+        print(f"pendant {args.command}: {answer.get('error')}", file=sys.stderr)
+        return 2
+    result = answer.get("result")
+    print(result if isinstance(result, str) else json.dumps(result, ensure_ascii=False))
+    return 0
+
+
+def cmd_sim_io(args) -> int:
+    try:
+        value = float(args.value)
+    except ValueError:
+        print(f"pendant sim-io: value {args.value!r} is not a number", file=sys.stderr)
+        return 2
+    return _control(args, {"op": args.kind, "port": args.port, "value": value})
+
+
+def cmd_sim_fault(args) -> int:
+    arg = " ".join(args.arg) if args.arg else None
+    if args.kind in ("silence", "delay"):
+        try:
+            arg = float(arg) if arg is not None else None
+        except ValueError:
+            print(f"pendant sim-fault: {args.kind} needs SECONDS, not {arg!r}", file=sys.stderr)
+            return 2
+    return _control(args, {"op": "fault", "kind": args.kind, "arg": arg})
+
+
+def cmd_sim(args) -> int:
+    from . import SimConfig, Simulator, default_state_dir
+
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
+                        format="%(asctime)s %(name)s: %(message)s", stream=sys.stderr)
+    control = args.control_port if args.control_port is not None else (args.port + 1 if args.port else 0)
+    config = SimConfig(
+        host=args.host, port=args.port, file_port=args.file_port, control_port=control,
+        state_dir=args.state_dir or default_state_dir(), trace=args.trace, robots=args.robots,
+        robot_type=args.robot_type, external_axes=args.external_axes, preset=args.preset,
+        jog_timeout=args.jog_timeout, language=args.language,
+    )
+    try:
+        return asyncio.run(_run(config))
+    except OSError as exc:
+        print(f"pendant sim: cannot start: {exc}", file=sys.stderr)
+        return 3
+
+
+async def _run(config) -> int:
+    from . import Simulator
+
+    sim = Simulator(config)
+    await sim.start()
+    print(f"pendant sim: listening on {config.host}:{sim.port} (files {sim.file_port}, control 127.0.0.1:{sim.control_port}); "
+          f"{config.robots} x {config.robot_type}, preset {config.preset}; state in {sim.state_dir}", flush=True)
+    loop = asyncio.get_running_loop()
+    done = asyncio.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        try:
+            loop.add_signal_handler(sig, done.set)
+        except (NotImplementedError, RuntimeError):  # pragma: no cover - non-Unix
+            pass
+    await done.wait()
+    print("pendant sim: stopping", flush=True)
+    await sim.stop()
+    return 0

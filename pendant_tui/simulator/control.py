@@ -1,0 +1,117 @@
+"""The simulator's control socket: JSON lines on loopback, for tests, demos and the CLI.
+
+This is not part of the controller protocol (a real controller has no such port); it stands in for
+the outside world: wiring a sensor to a DIN, or pulling a cable. One request per line, one answer per
+line::
+
+    {"op": "din", "port": 3, "value": 1}        -> {"ok": true, "result": "DIN 3 = 1"}
+    {"op": "ain", "port": 1, "value": 2.5}
+    {"op": "fault", "kind": "silence", "arg": 2}  (kinds: drop, silence, garbage, delay, servo-error, alarm, clear)
+    {"op": "status"}                            -> {"ok": true, "result": {...}}
+errors: {"ok": false, "error": "DIN port 40 does not exist (1..16)"}
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import logging
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .server import Simulator
+
+log = logging.getLogger("pendant.sim.control")
+
+
+def execute(sim: "Simulator", request: Any) -> Any:
+    """Run one control request; raises ValueError with an operator-readable text."""
+    if not isinstance(request, dict):
+        raise ValueError("a control request is a JSON object with an 'op'")
+    op = str(request.get("op", "")).lower()
+    if op in ("din", "dout", "ain", "aout"):
+        try:
+            port = int(request["port"])
+        except (KeyError, TypeError, ValueError):
+            raise ValueError(f"{op}: 'port' must be a port number") from None
+        value = request.get("value")
+        if value is None:
+            raise ValueError(f"{op}: 'value' is missing")
+        setter = {"din": sim.set_din, "dout": sim.set_dout, "ain": sim.set_ain, "aout": sim.set_aout}[op]
+        try:
+            setter(port, value)
+        except (TypeError,) as exc:
+            raise ValueError(f"{op}: bad value {value!r}: {exc}") from None
+        current = getattr(sim.io, op)[port - 1]
+        return f"{op.upper()} {port} = {current}"
+    if op == "fault":
+        return sim.fault(str(request.get("kind", "")), request.get("arg"))
+    if op == "status":
+        return {
+            "port": sim.port,
+            "file_port": sim.file_port,
+            "pendant": sim.pendant.peer if sim.pendant else None,
+            "mode": sim.mode,
+            "deadman": sim.deadman,
+            "current_robot": sim.current_robot,
+            "robots": {
+                str(i): {"servo": r.servo, "speed": r.speed, "coord": r.coord, "tool": r.tool, "user": r.user,
+                         "joints": [round(x, 4) for x in r.joints], "run_status": r.run_status}
+                for i, r in sim.robots.items()
+            },
+            "io": {"din": sim.io.din, "dout": sim.io.dout, "ain": sim.io.ain, "aout": sim.io.aout},
+            "messages": [m["data"] for m in sim.messages[-10:]],
+        }
+    raise ValueError(f"unknown op {op!r} (din, dout, ain, aout, fault, status)")
+
+
+class ControlServer:
+    def __init__(self, sim: "Simulator"):
+        self.sim = sim
+        self._server: asyncio.base_events.Server | None = None
+
+    async def start(self, host: str, port: int) -> int:
+        # loopback only: the control socket bypasses every safety rule of the pendant port
+        self._server = await asyncio.start_server(self._client, "127.0.0.1", port)
+        return self._server.sockets[0].getsockname()[1]
+
+    async def stop(self) -> None:
+        if self._server is not None:
+            self._server.close()
+            try:
+                await asyncio.wait_for(self._server.wait_closed(), 2.0)
+            except asyncio.TimeoutError:
+                pass
+            self._server = None
+
+    async def _client(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        try:
+            while True:
+                line = await reader.readline()
+                if not line:
+                    break
+                try:
+                    request = json.loads(line)
+                    answer = {"ok": True, "result": execute(self.sim, request)}
+                except (ValueError, KeyError) as exc:
+                    answer = {"ok": False, "error": str(exc).strip("'\"")}
+                writer.write(json.dumps(answer, ensure_ascii=False).encode("utf-8") + b"\n")
+                await writer.drain()
+        except (ConnectionError, OSError):
+            pass
+        finally:
+            writer.close()
+
+
+async def request(host: str, port: int, payload: dict, timeout: float = 5.0) -> dict:
+    """Send one control request and return the answer (used by the CLI)."""
+    reader, writer = await asyncio.wait_for(asyncio.open_connection(host, port), timeout)
+    try:
+        writer.write(json.dumps(payload).encode("utf-8") + b"\n")
+        await writer.drain()
+        line = await asyncio.wait_for(reader.readline(), timeout)
+    finally:
+        writer.close()
+    if not line:
+        raise ConnectionError("the simulator closed the control connection without answering")
+    return json.loads(line)
