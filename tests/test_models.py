@@ -331,6 +331,11 @@ def test_flat_schema_read_and_nested_emitted():
     assert ins.ParaV.varname == "I003" and ins.RobotPos.data == [0, 0, 90, 0, -90, 0]
 
 
+def test_bare_parameter_values_read_as_objects():
+    ins = Instruction.inbound({"type": 2, "positionId": "P0001", "ParaV": 250, "ParaACC": "30", "ParaPL": "I002"})
+    assert ins.to_listing() == "MOVL P0001 V=250mm/s PL=I002 ACC=30 DEC=10"
+
+
 def test_nested_schema_with_inline_robotpos():
     nested = {
         "type": 1,

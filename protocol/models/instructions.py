@@ -169,6 +169,12 @@ class Para(Payload):
     varname: Str = ""
     m_vUnit: Annotated[Int, Range(0, 2)] | None = None
 
+    @model_validator(mode="before")
+    @classmethod
+    def _bare_value(cls, v: Any) -> Any:
+        # Some clients send a bare number (or a variable name) where the object belongs.
+        return _flat_para(v) if isinstance(v, (int, float, str)) and not isinstance(v, bool) else v
+
     @property
     def uses_variable(self) -> bool:
         return bool(self.varname)
