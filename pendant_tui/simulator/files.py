@@ -39,6 +39,10 @@ from protocol.frames import FrameDecoder, encode_frame
 
 from .registry import handles
 
+# The server imports this module when it starts; importing the other job/craft modules here
+# registers their handlers before the first frame arrives.
+from . import crafts as _crafts, jobs as _jobs, runner as _runner, vars as _vars  # noqa: E402,F401
+
 log = logging.getLogger("pendant.sim.files")
 
 CHUNK = 2048

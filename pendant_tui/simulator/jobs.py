@@ -227,6 +227,9 @@ def refuse(sim, robot: int, exc: JobError) -> None:
 
 
 def _robot(sim, req) -> int:
+    """The request's robot; without a ``robot`` field (0x3121 has none) the current robot."""
+    if not (isinstance(req.payload, dict) and "robot" in req.payload):
+        return int(getattr(sim, "current_robot", 1) or 1)
     r = req.robot
     n = robot_count(sim)
     if not 1 <= r <= n:
@@ -516,3 +519,36 @@ def _value_var(sim, req):
         "note": str(note) if note is not None else old.get("note", ""),
     }
     store(sim).save(job)
+
+
+def resolve_point(sim, robot: int, job: str | None, name: str):
+    """For the core's go-to words: ``(values, coord)`` of a job point or a global point, or None."""
+    pname = str(name or "").strip().upper()
+    if not pname:
+        return None
+    if pname.startswith("G"):
+        from .vars import vars_store
+
+        st = vars_store(sim)
+        p = st.point(robot, pname)
+        if p is None and pname.startswith("GP"):
+            p = st.point(robot, "G" + pname[2:].lstrip("0").zfill(3))
+        return (list(p.get("pos", [])), int(p.get("coord", 0))) if p else None
+    st = store(sim)
+    try:
+        if job:
+            jname, sfx = split_name(job)
+            j = st.load(robot, jname, sfx)
+        else:
+            j = st.current(robot)
+    except JobError:
+        return None
+    p = j.points.get(pname)
+    if p is None:
+        for k, v in j.points.items():
+            if k[:1].upper() == pname[:1] and k[1:].lstrip("0") == pname[1:].lstrip("0"):
+                p = v
+                break
+    if p is None:
+        return None
+    return [float(x) for x in p.get("data", [])], int(p.get("ctype", 0))

@@ -781,6 +781,8 @@ def stop_all(sim) -> None:
 def _robot_of(sim, req) -> int:
     from .jobs import robot_count
 
+    if not (isinstance(req.payload, dict) and "robot" in req.payload):
+        return int(getattr(sim, "current_robot", 1) or 1)
     r = req.robot
     n = robot_count(sim)
     if not 1 <= r <= n:
