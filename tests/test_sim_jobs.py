@@ -1,0 +1,399 @@
+"""Simulator jobs at protocol level: job files, edits, the list with MD5, running, errors, stop,
+variables and persistence. Real Simulator on loopback ephemeral ports, real ControllerClient."""
+
+from __future__ import annotations
+
+import asyncio
+import hashlib
+
+import pytest
+
+from pendant_tui.simulator.jobfile import Job, JobFormatError, from_listing, normalize, to_listing
+from pendant_tui.simulator.server import SimConfig, Simulator
+from protocol.client import ControllerClient
+from protocol.filetransfer import download
+
+HOST = "127.0.0.1"
+
+
+class Pushes:
+    """Every frame the client receives, with a way to wait for one."""
+
+    def __init__(self, client: ControllerClient):
+        self.items: list[tuple[str, object]] = []
+        self._changed = asyncio.Event()
+        client.subscribe(None, self._on)
+
+    def _on(self, frame, payload) -> None:
+        self.items.append((frame.name, payload))
+        self._changed.set()
+
+    def of(self, name: str) -> list:
+        return [p for n, p in self.items if n == name]
+
+    async def wait(self, name: str, pred=lambda p: True, timeout: float = 5.0):
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + timeout
+        seen = 0
+        while True:
+            for n, p in self.items[seen:]:
+                if n == name and pred(p):
+                    return p
+            seen = len(self.items)
+            left = deadline - loop.time()
+            if left <= 0:
+                raise AssertionError(f"no {name} matching within {timeout} s; got {[n for n, _ in self.items][-15:]}")
+            self._changed.clear()
+            try:
+                await asyncio.wait_for(self._changed.wait(), left)
+            except asyncio.TimeoutError:
+                pass
+
+
+async def start_sim(state_dir, preset: str = "ready") -> Simulator:
+    sim = Simulator(SimConfig(port=0, file_port=0, control_port=None, state_dir=state_dir, preset=preset))
+    await sim.start()
+    return sim
+
+
+@pytest.fixture
+async def sim(tmp_path):
+    s = await start_sim(tmp_path)
+    yield s
+    await s.stop()
+
+
+@pytest.fixture
+async def client(sim):
+    c = ControllerClient(reconnect=False)
+    await c.connect(HOST, sim.port)
+    yield c
+    await c.close()
+
+
+@pytest.fixture
+def pushes(client):
+    return Pushes(client)
+
+
+def movj(point: str, speed: float = 100) -> dict:
+    return {"type": 1, "positionId": point, "ParaV": {"data": speed, "m_vUnit": 2}, "ParaACC": {"data": 100}, "ParaDEC": {"data": 100}, "ParaPL": {"data": 0}}
+
+
+async def make_job(client, name: str, instructions: list[dict], points: dict[str, list[float]] | None = None) -> None:
+    await client.send("JOBFILE_CREATE", {"robot": 1, "jobName": name})
+    for i, ins in enumerate(instructions):
+        await client.send("JOB_INSERT_INSTR", {"pos": i + 2, "cmd": ins}, validate=False)
+    for pname, data in (points or {}).items():
+        await client.send("JOB_INSERT_POS", {"robotpos": {"key": pname, "ctype": 0, "data": data}})
+
+
+async def job_list(client) -> dict[str, str]:
+    r = await client.request("JOBFILE_LIST_INQUIRE", {})
+    return {e["name"]: e["MD5"] for part in r["parts"] for e in part["jobfilelist"]}
+
+
+async def to_run_mode(client, pushes) -> None:
+    await client.send("SPEED_SET", {"robot": 1, "speed": 100})
+    await client.send("OPERATION_MODE_SET", {"mode": 2})
+    await pushes.wait("OPERATION_MODE_RESPOND", lambda p: p["mode"] == 2)
+
+
+# --------------------------------------------------------------------------------------- format
+
+
+def test_listing_round_trips_both_schemas():
+    nested = {"type": 2, "positionId": "P0002", "ParaV": {"data": 200, "m_vUnit": 1, "secondvalue": 3}, "ParaACC": {"data": 20}, "ParaDEC": {"data": 20}, "ParaPL": {"data": 0}}
+    flat = {"type": 2, "positionId": "P0002", "velocity": 200, "vUnit": 1, "acc": 20, "dec": 20, "pl": 0, "logout": True}
+    line = to_listing(flat)
+    assert line == "//MOVL P0002 V=200mm/s PL=0 ACC=20 DEC=20"
+    assert from_listing(line) == normalize(flat)
+    # a field the line cannot show rides along after ' ;; ' and comes back
+    assert from_listing(to_listing(nested)) == normalize(nested)
+    job = Job("Q1", instructions=[normalize(nested), normalize({"type": 16, "port": 3, "value": 1})],
+              points={"P0002": {"ctype": 0, "data": [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]}}, variables={"I001": {"value": 4, "note": "n"}})
+    text = job.to_text()
+    assert "NOP\nMOVL P0002 V=200mm/s PL=0 ACC=20 DEC=20 ;; " in text and "DOUT OT#(3) ON\nEND\n" in text
+    again = Job.from_text(text)
+    assert again.instructions == job.instructions and again.points == job.points and again.variables == job.variables
+
+
+def test_bad_job_text_says_which_line():
+    with pytest.raises(JobFormatError, match="line 3"):
+        Job.from_text("JOB X\n/INST\nFROB 1 2\n")
+
+
+# ------------------------------------------------------------------------------ files and edits
+
+
+async def test_create_edit_list_md5_matches_download(sim, client, pushes):
+    await make_job(client, "Q1", [movj("P0001"), {"type": 7, "time": 0.5}, {"type": 16, "port": 5, "value": 1}], {"P0001": [10, 0, 0, 0, -30, 0]})
+    await client.send("JOB_MODIFY_INSTR", {"pos": 3, "cmd": {"type": 7, "time": 1.5}})
+    await client.send("JOB_ERASE_INSTR", {"pos": 4})
+    await client.send("JOB_INSERT_INSTR", {"pos": 99, "cmd": {"type": 125, "note": "last"}})  # clamped before END
+    listing = await job_list(client)
+    data = await download(HOST, sim.file_port, "job/R1/Q1.JBR")
+    assert listing == {"Q1.JBR": hashlib.md5(data).hexdigest()}
+    lines = data.decode().split("/INST\n")[1].split("\n/POS")[0].splitlines()
+    assert lines == ["NOP", "MOVJ P0001 VJ=100% PL=0 ACC=100 DEC=100", "TIMER T=1.5", "CMDNOTE last", "END"]
+    assert "P0001 = " in data.decode()
+    assert not pushes.of("ERROR_CODE")
+    # modifying NOP is refused with a message naming the job and line
+    await client.send("JOB_MODIFY_INSTR", {"pos": 1, "cmd": {"type": 7, "time": 1}})
+    err = await pushes.wait("ERROR_CODE")
+    assert "Q1" in err["data"] and "line 1" in err["data"]
+
+
+async def test_management_words(sim, client, pushes):
+    await make_job(client, "A", [{"type": 7, "time": 0.1}])
+    await client.send("JOBFILE_COPY", {"robot": 1, "oldjobName": "A", "newjobName": "B"})
+    await client.send("JOBFILE_RENAME", {"robot": 1, "lastname": "B", "newname": "C"})
+    await client.send("JOBFILE_CREATE", {"robot": 1, "jobName": "D"})
+    await client.send("JOBFILE_DELETE", {"robot": 1, "jobfilename": "D"})
+    names = await job_list(client)
+    assert sorted(names) == ["A.JBR", "C.JBR"]
+    assert names["A.JBR"] != hashlib.md5(b"").hexdigest()
+    await client.send("JOBFILE_MAINJOB_SET", {"robot": 1, "jobName": "C"})
+    assert (await pushes.wait("JOBFILE_MAINJOB_RESPOND"))["jobName"] == "C"
+    await client.send("JOBFILE_MAINJOB_", {"robot": 1}, validate=False)
+    assert (await pushes.wait("JOBFILE_MAINJOB_RESPOND", lambda p: p["jobName"] == "C"))["robot"] == 1
+    # refusals: a name that exists, a job that does not, a name with a path in it
+    await client.send("JOBFILE_CREATE", {"robot": 1, "jobName": "A"})
+    assert "already exists" in (await pushes.wait("ERROR_CODE"))["data"]
+    await client.send("JOBFILE_OPEN", {"robot": 1, "jobName": "nope"})
+    assert "does not exist" in (await pushes.wait("ERROR_CODE", lambda p: "nope" in p["data"]))["data"]
+    await client.send("JOBFILE_CREATE", {"robot": 1, "jobName": "../x"}, validate=False)
+    await pushes.wait("ERROR_CODE", lambda p: "invalid job name" in p["data"])
+    await client.send("JOBFILE_EMPTY", {"robot": 1})
+    await pushes.wait("INFO_CODE")
+    assert await job_list(client) == {}
+
+
+async def test_more_than_ten_files_come_in_parts(sim, client):
+    for i in range(12):
+        await client.send("JOBFILE_CREATE", {"robot": 1, "jobName": f"J{i:02d}"})
+    r = await client.request("JOBFILE_LIST_INQUIRE", {})
+    assert r["summary"]["jobfilenum"] == [12]
+    assert [p["listnum"] for p in r["parts"]] == [10, 2]
+
+
+# --------------------------------------------------------------------------------------- running
+
+
+async def test_run_pushes_lines_sets_dout_and_returns_servo(sim, client, pushes):
+    await make_job(
+        client,
+        "RUN1",
+        [movj("P0001"), {"type": 16, "port": 5, "value": 1}, {"type": 7, "time": 0.05}, movj("P0002"), {"type": 125, "note": "done"}],
+        {"P0001": [5, 0, 0, 0, -20, 0], "P0002": [0, 5, 0, 0, -20, 0]},
+    )
+    await to_run_mode(client, pushes)
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "RUN1", "line": 1, "continueRun": 0})
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 2)
+    await pushes.wait("SERVO_STATUS_RESPOND", lambda p: p["status"] == 3)
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0, timeout=10)
+    nums = [p["num"] for p in pushes.of("INSTRUCTION_COMPLETION") if p["jobname"] == "RUN1"]
+    assert nums == [1, 2, 3, 4, 5, 6, 7]
+    assert sim.io.dout[4] == 1
+    await pushes.wait("GPIO_DOUT_RESPOND", lambda p: p["status"][4] == 1)
+    await pushes.wait("SERVO_STATUS_RESPOND", lambda p: p["status"] == 1)
+    assert [round(j, 3) for j in sim.robot(1).joints[:6]] == [0, 5, 0, 0, -20, 0]
+    cycle = await client.request("CYCLE_COUNT_INQUIRE", {"robot": 1})
+    assert cycle["count"] == 1 and cycle["index"] == 1
+    t = await client.request("RUNNING_TIME_INQUIRE", {"robot": 1})
+    assert t["time"] > 0.04
+
+
+async def test_missing_point_error_names_job_and_line_and_stops(sim, client, pushes):
+    await make_job(client, "BAD", [{"type": 16, "port": 2, "value": 1}, movj("P0009")])
+    await to_run_mode(client, pushes)
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "BAD", "line": 1, "continueRun": 0})
+    err = await pushes.wait("ERROR_CODE")
+    assert "BAD" in err["data"] and "line 3" in err["data"] and "P0009" in err["data"]
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0)
+    await pushes.wait("SERVO_STATUS_RESPOND", lambda p: p["status"] == 1)
+    assert sim.robot(1).run_status == 0
+
+
+async def test_unreachable_point_and_soft_limit_stop_the_run(sim, client, pushes):
+    far = {"type": 2, "RobotPos": {"ctype": 1, "data": [5000, 0, 0, 0, 0, 0]}, "velocity": 500, "vUnit": 1, "acc": 100, "dec": 100, "pl": 0}
+    await make_job(client, "FAR", [far])
+    await make_job(client, "LIM", [movj("P0001")], {"P0001": [400, 0, 0, 0, 0, 0]})
+    await to_run_mode(client, pushes)
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "FAR", "line": 1, "continueRun": 0})
+    err = await pushes.wait("ERROR_CODE", lambda p: "FAR" in p["data"])
+    assert "line 2" in err["data"]
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0)
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "LIM", "line": 1, "continueRun": 0})
+    err = await pushes.wait("ERROR_CODE", lambda p: "LIM" in p["data"])
+    assert "line 2" in err["data"] and "limit" in err["data"]
+
+
+async def test_stop_ends_a_running_job(sim, client, pushes):
+    await make_job(client, "LONG", [{"type": 7, "time": 30}])
+    await to_run_mode(client, pushes)
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "LONG", "line": 1, "continueRun": 0})
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 2)
+    line = await client.request("INSTRUCTION_SHOW_INQUIRE", {})
+    assert line == {"robot": 1, "jobname": "LONG", "num": 2}
+    # a running job cannot be edited
+    await client.send("JOB_ERASE_INSTR", {"pos": 2})
+    await pushes.wait("ERROR_CODE", lambda p: "running" in p["data"])
+    await client.send("STOP_JOB_RUN", {"robot": 1})
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0, timeout=1.0)
+    await pushes.wait("SERVO_STATUS_RESPOND", lambda p: p["status"] == 1, timeout=1.0)
+
+
+async def test_refusals_before_running(sim, client, pushes):
+    await make_job(client, "R", [{"type": 7, "time": 0.01}])
+    await client.send("OPERATION_MODE_SET", {"mode": 2})
+    await client.send("SERVO_STATUS_SET", {"robot": 1, "status": 0})
+    await pushes.wait("SERVO_STATUS_RESPOND", lambda p: p["status"] == 0)
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "R", "line": 1, "continueRun": 0})
+    assert "servo" in (await pushes.wait("ERROR_CODE"))["data"]
+    await client.send("SERVO_STATUS_SET", {"robot": 1, "status": 1})
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "NOJOB", "line": 1, "continueRun": 0})
+    assert "NOJOB" in (await pushes.wait("ERROR_CODE", lambda p: "NOJOB" in p["data"]))["data"]
+    assert not pushes.of("PROGRAMRUN_STATUS_RESPOND")
+
+
+async def test_control_flow_on_variables(sim, client, pushes):
+    prog = [
+        {"type": 41, "varname": "I001", "value": 0},
+        {"type": 13, "condition": "I001<3"},
+        {"type": 42, "varname": "I001", "value": 1},
+        {"type": 14},
+        {"type": 9, "condition": "I001==3 && IN#(1)==OFF"},
+        {"type": 16, "port": 1, "value": 1},
+        {"type": 11, "condition": "I001==2"},
+        {"type": 16, "port": 2, "value": 1},
+        {"type": 10},
+        {"type": 16, "port": 3, "value": 1},
+        {"type": 12},
+        {"type": 16, "port": 4, "value": 1, "logout": True},  # commented out: skipped
+        {"type": 51, "label": "SKIP"},
+        {"type": 16, "port": 6, "value": 1},
+        {"type": 50, "label": "SKIP"},
+        {"type": 16, "port": 7, "value": 1},
+    ]
+    await make_job(client, "FLOW", prog)
+    await to_run_mode(client, pushes)
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "FLOW", "line": 1, "continueRun": 0})
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0)
+    assert sim.io.dout[:7] == [1, 0, 0, 0, 0, 0, 1]
+    assert not pushes.of("ERROR_CODE")
+    # the WHILE body (line 4) ran three times, its head (line 3) was checked four times;
+    # the ELSEIF and ELSE branches (lines 9, 11) and the jumped-over line 15 never ran
+    nums = [p["num"] for p in pushes.of("INSTRUCTION_COMPLETION")]
+    assert nums.count(4) == 3 and nums.count(3) == 4
+    assert 9 not in nums and 11 not in nums and 15 not in nums and nums[-1] == 18
+
+
+async def test_wait_on_din_and_cycles(sim, client, pushes):
+    await make_job(client, "W", [{"type": 18, "port": 3, "value": 1, "time": 0}, {"type": 16, "port": 8, "value": 1}])
+    await to_run_mode(client, pushes)
+    await client.send("CYCLE_INDEX_SET", {"robot": 1, "index": 2})
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "W", "line": 1, "continueRun": 0})
+    await pushes.wait("INSTRUCTION_COMPLETION", lambda p: p["num"] == 1)
+    await asyncio.sleep(0.1)
+    assert sim.io.dout[7] == 0  # still waiting for DIN 3
+    sim.set_din(3, 1)
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0)
+    assert sim.io.dout[7] == 1
+    cycle = await client.request("CYCLE_COUNT_INQUIRE", {"robot": 1})
+    assert cycle == {"robot": 1, "count": 2, "index": 2}
+
+
+async def test_teach_mode_runs_one_line_and_step_mode(sim, client, pushes):
+    await make_job(client, "T", [{"type": 16, "port": 1, "value": 1}, {"type": 16, "port": 2, "value": 1}])
+    # teach mode, deadman held (preset ready): a trial run of line 2 only
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "T", "line": 2, "continueRun": 0})
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0)
+    assert sim.io.dout[:2] == [1, 0]
+    assert sim.robot(1).servo == 3  # teach mode: the deadman keeps it running
+    row = await client.request("CURRENTROWRUN_INQUIRE", {"robot": 1})
+    assert row == {"robot": 1, "jobfilename": "T", "num": 3}
+    # step mode in run mode: each start runs one line from the cursor
+    await to_run_mode(client, pushes)
+    await client.send("JOBEXE_MODE_SET", {"robot": 1, "type": 0})
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "T", "line": 3, "continueRun": 1})
+    await pushes.wait("INSTRUCTION_COMPLETION", lambda p: p["num"] == 3)
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0)
+    assert sim.io.dout[:2] == [1, 1]
+
+
+async def test_pause_and_resume(sim, client, pushes):
+    await make_job(client, "P", [{"type": 7, "time": 0.3}, {"type": 16, "port": 9, "value": 1}])
+    await to_run_mode(client, pushes)
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "P", "line": 1, "continueRun": 0})
+    await pushes.wait("INSTRUCTION_COMPLETION", lambda p: p["num"] == 1)
+    await client.send("JOBEXE_MODE_SET", {"robot": 1, "type": 1})
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 1)
+    await asyncio.sleep(0.4)
+    assert sim.io.dout[8] == 0
+    await client.send("JOBEXE_MODE_SET", {"robot": 1, "type": 2})
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0, timeout=3)
+    assert sim.io.dout[8] == 1
+
+
+async def test_reverse_switch(sim, client, pushes):
+    await client.send("REVERSEORDER_RUN", {"robot": 1, "switch": True}, validate=False)
+    assert (await pushes.wait("REVERSEORDER_RUN_RESPOND"))["switch"] is True
+    await client.send("REVERSEORDER_RUN_INQUIRE", {"robot": 1}, validate=False)
+    await pushes.wait("REVERSEORDER_RUN_RESPOND", lambda p: p["switch"] is True)
+
+
+# -------------------------------------------------------------------------------- variables
+
+
+async def test_global_and_local_variables(sim, client, pushes):
+    await client.send("GLOBAL_VARIANT_SET", {"varName": "GI001", "varType": 2, "varValue": 14.0, "varNote": "count"}, validate=False)
+    one = await client.request("GLOBAL_VARIANT_INQUIRE_560B", {"varType": 2, "varName": "GI001"}, validate=False)
+    assert one == {"varType": 2, "varName": "GI001", "varValue": 14.0, "varNote": "count"}
+    all_ = await client.request("GLOBAL_VARIANT_INQUIRE", {"varType": 2}, validate=False)
+    assert all_["varNum"] == 1 and all_["varList"][0]["varName"] == "GI001"
+    await client.send("GLOBAL_POSITION_SET", {"robot": 1, "posName": "G001", "coord": 0, "pos": [1, 2, 3, 4, 5, 6], "note": "home"}, validate=False)
+    p = await client.request("GLOBAL_POSITION_INQUIRE", {"robot": 1, "posName": "G001"}, validate=False)
+    assert p["posValue"] == [0, 0, 1, 2, 3, 4, 5, 6] and p["posNote"] == "home"
+    await make_job(client, "V", [{"type": 42, "varname": "GI001", "value": 1}], {"P0001": [1, 2, 3, 4, 5, 6]})
+    await client.send("JOB_MODIFY_VALUEVAR", {"varType": 2, "varName": "I002", "varValue": 7}, validate=False)
+    lv = await client.request("LOCAL_POS_VALUE_VAR_INQUIRE", {"robot": 1, "vartype": 2, "varname": "I002"}, validate=False)
+    assert lv["isExist"] is True and lv["value"] == 7 and lv["jobname"] == "V"
+    lp = await client.request("LOCAL_POS_P_VAR_INQUIRE", {"robot": 1, "varname": "P001"}, validate=False)
+    assert lp["pos"] == [0, 0, 1, 2, 3, 4, 5, 6]
+    # a job changes a global variable
+    await to_run_mode(client, pushes)
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "V", "line": 1, "continueRun": 0})
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0)
+    one = await client.request("GLOBAL_VARIANT_INQUIRE_560B", {"varType": 2, "varName": "GI001"}, validate=False)
+    assert one["varValue"] == 15.0
+
+
+async def test_state_survives_a_restart(tmp_path):
+    sim = await start_sim(tmp_path)
+    c = ControllerClient(reconnect=False)
+    await c.connect(HOST, sim.port)
+    await make_job(c, "KEEP", [{"type": 16, "port": 3, "value": 1}])
+    await c.send("JOBFILE_MAINJOB_SET", {"robot": 1, "jobName": "KEEP"})
+    await c.send("GLOBAL_VARIANT_SET", {"varName": "GD002", "varType": 3, "varValue": 2.5, "varNote": ""}, validate=False)
+    await c.send("ROBOT_INTERFERRANGE_SET", {"robot": 1, "num": 2, "param": {"maxX": "10", "minX": "-10", "port": 3, "value": 1, "enable": True}}, validate=False)
+    before = await job_list(c)
+    await c.close()
+    await sim.stop()
+
+    sim = await start_sim(tmp_path)
+    c = ControllerClient(reconnect=False)
+    await c.connect(HOST, sim.port)
+    try:
+        assert await job_list(c) == before
+        main = await c.request("JOBFILE_MAINJOB_", {"robot": 1}, validate=False)
+        assert main["jobName"] == "KEEP"
+        v = await c.request("GLOBAL_VARIANT_INQUIRE_560B", {"varType": 3, "varName": "GD002"}, validate=False)
+        assert v["varValue"] == 2.5
+        z = await c.request("ROBOT_INTERFERRANGE_INQUIRE", {"robot": 1, "num": 2}, validate=False)
+        assert z["param"]["maxX"] == "10" and z["param"]["enable"] is True
+        z1 = await c.request("ROBOT_INTERFERRANGE_INQUIRE", {"robot": 1, "num": 1}, validate=False)
+        assert z1["param"]["enable"] is False
+    finally:
+        await c.close()
+        await sim.stop()
