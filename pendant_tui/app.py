@@ -1,0 +1,427 @@
+"""The pendant application: shell, pages, the jog engine's clock, and safety hooks.
+
+``pendant`` (no sub-command) calls :func:`run_app`. Without ``--host`` the protocol simulator
+runs embedded (its own thread, a real TCP server on an ephemeral loopback port) and the
+pendant connects to it through the same client and sockets as to a real controller.
+
+Safety hooks (design.md): every key event passes ``on_event`` first, so any key that is not the
+held jog key stops a jog; focus loss, resize, page or modal change, disconnect, SIGHUP, a dead
+terminal and quitting all stop motion through the jog engine and ``Store.stop_all``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+import os
+import select
+import signal
+import sys
+import time
+from typing import Any, Iterable
+
+from textual import events
+from textual.app import App
+from textual.binding import Binding
+from textual.command import DiscoveryHit, Hit, Hits, Provider
+from textual.screen import Screen
+
+from . import i18n
+from .config import Config, ConfigError, load as load_config
+from .i18n import t
+from .jog import JogEngine, JogState
+from .store import Store
+
+PAINT_HZ = 20.0  # repaint at most this often (telemetry may arrive faster)
+
+#: page id -> (module, class, i18n title, direct key)
+PAGES: dict[str, tuple[str, str, str, str]] = {
+    "status": ("screens.status", "StatusPage", "page.status", "f1"),
+    "jog": ("screens.jog", "JogPage", "page.jog", "f2"),
+    "messages": ("screens.messages", "MessagesPage", "page.messages", "f3"),
+}
+
+
+def _page_factory(page_id: str):
+    def make() -> Screen:
+        module, cls_name, title, _key = PAGES[page_id]
+        try:
+            mod = __import__(module, fromlist=[cls_name])
+            cls = getattr(mod, cls_name)
+        except (ImportError, AttributeError):
+            from screens.base import PlaceholderPage
+
+            return PlaceholderPage(page_id, title)
+        return cls()
+
+    return make
+
+
+class PendantCommands(Provider):
+    """Command palette: every page and every action, by a descriptive name."""
+
+    def _commands(self) -> list[tuple[str, str, Any]]:
+        app: PendantApp = self.app  # type: ignore[assignment]
+        out: list[tuple[str, str, Any]] = []
+        for page_id, (_m, _c, title, key) in PAGES.items():
+            out.append((t("page.open", page=t(title)), key, lambda p=page_id: app.action_page(p)))
+        seen = set()
+        for node in (app.screen, app):
+            for key, bindings in node._bindings.key_to_bindings.items():
+                for b in bindings:
+                    if b.id in seen or b.action.startswith("page("):
+                        continue
+                    seen.add(b.id)
+                    desc = t(ACTION_DESCRIPTIONS.get(b.id or "", "")) if b.id in ACTION_DESCRIPTIONS else b.description
+                    if not desc:
+                        continue
+                    out.append((desc, app.get_key_display(b), lambda n=node, a=b.action: app.run_action(a, n)))
+        return out
+
+    async def discover(self) -> Hits:
+        for text, key, cb in self._commands():
+            yield DiscoveryHit(f"{text}  [{key}]", cb, help=None)
+
+    async def search(self, query: str) -> Hits:
+        matcher = self.matcher(query)
+        for text, key, cb in self._commands():
+            label = f"{text}  [{key}]"
+            score = matcher.match(label)
+            if score > 0:
+                yield Hit(score, matcher.highlight(label), cb)
+
+
+#: binding id -> i18n id of the long (palette) description; footer shows ``<id>.short``
+ACTION_DESCRIPTIONS: dict[str, str] = {
+    "stop": "act.stop",
+    "quit": "act.quit",
+    "retry": "act.retry",
+    "language": "act.language",
+}
+
+
+class PendantApp(App):
+    CSS_PATH = "app.tcss"
+    TITLE = "pendant"
+    COMMANDS = {PendantCommands}
+    ENABLE_COMMAND_PALETTE = True
+    MODES = {page_id: _page_factory(page_id) for page_id in PAGES}
+
+    BINDINGS = [
+        # Space is the STOP key on every page (priority: no widget may swallow it). Never Esc.
+        Binding("space", "stop", "act.stop.short", priority=True, id="stop"),
+        Binding("ctrl+q", "quit", "act.quit.short", priority=True, id="quit"),
+        Binding("ctrl+r", "retry", "act.retry.short", show=False, id="retry"),
+        Binding("ctrl+l", "language", "act.language", show=False, id="language"),
+        *[Binding(key, f"page('{pid}')", title, show=True, id=f"page.{pid}") for pid, (_m, _c, title, key) in PAGES.items()],
+    ]
+
+    def __init__(
+        self,
+        config: Config | None = None,
+        host: str | None = None,
+        port: int | None = None,
+        *,
+        start_page: str = "status",
+        sim_config: Any = None,
+        watch_terminal: bool | None = None,
+    ) -> None:
+        self.config = config or Config()
+        i18n.set_language(self.config.language)
+        super().__init__()
+        self.host = host
+        self.port = port or 6000
+        self.start_page = start_page if start_page in PAGES else "status"
+        self.sim_config = sim_config
+        self.simulator: Any = None
+        self.store: Store | None = None
+        self.jog = JogEngine(self._jog_start, self._jog_stop, self.config.jog, on_change=self._jog_changed)
+        self._pending: set[str] = set()
+        self._paint_handle: asyncio.TimerHandle | None = None
+        self._last_paint = 0.0
+        self._jog_timer = None
+        self._quitting = False
+        self._watch_terminal = watch_terminal
+        self._unsubs: list = []
+        self.first_paint_at: float | None = None
+        self.started_at = time.monotonic()
+        if self.config.theme:
+            try:
+                self.theme = self.config.theme
+            except Exception:
+                self.config.warnings.append(f"unknown theme {self.config.theme!r}; using the default")
+        self.localize_bindings(self)
+        if self.config.keys:
+            self.set_keymap(self.config.keys)
+
+    # ---------------------------------------------------------------- bindings, i18n
+    def localize_bindings(self, node) -> None:
+        """Binding descriptions are i18n ids: replace them by the text in the current language."""
+        orig = getattr(node, "_binding_keys", None)
+        if orig is None:
+            orig = {}
+            for key, bindings in node._bindings.key_to_bindings.items():
+                for i, b in enumerate(bindings):
+                    orig[(key, i)] = b.description
+            node._binding_keys = orig
+        for key, bindings in node._bindings.key_to_bindings.items():
+            for i, b in enumerate(bindings):
+                desc_id = orig.get((key, i), b.description)
+                if desc_id in i18n.STRINGS:
+                    bindings[i] = dataclasses.replace(b, description=t(desc_id))
+
+    # ---------------------------------------------------------------- lifecycle
+    async def on_mount(self) -> None:
+        if self.host is None:
+            try:
+                await self._start_simulator()
+            except Exception as exc:  # say what failed, no traceback
+                self.exit(return_code=2, message=t("err.simulator", error=f"{type(exc).__name__}: {exc}"))
+                return
+            label = t("conn.simulator")
+        else:
+            label = f"{self.host}:{self.port}"
+        self.store = Store(self.host, self.port, self.config, label=label)
+        self._unsubs.append(self.store.subscribe(self._store_changed))
+        self._unsubs.append(self.store.on_message(self._controller_message))
+        from .messagelog import MessageLog  # the Messages page's persistent log (kept across restarts)
+
+        self.message_log = MessageLog.from_config(getattr(self.config, "messages", None)).attach(self.store)
+        await self.store.start()
+        self._jog_timer = self.set_interval(0.01, self._jog_tick, pause=True, name="jog-tick")
+        self.set_interval(1.0, self._banner_tick, name="banner")
+        self._install_hangup_handlers()
+        for w in self.config.warnings:
+            self.notify(t("err.config", error=w), severity="warning", timeout=8)
+        await self.switch_mode(self.start_page)
+
+    async def _start_simulator(self) -> None:
+        from pendant_tui.simulator.server import EmbeddedSimulator, SimConfig
+
+        cfg = self.sim_config or SimConfig(port=0, file_port=0, language=self.config.language)
+        self.simulator = EmbeddedSimulator(cfg)
+        self.host, self.port = await asyncio.to_thread(self.simulator.start)
+
+    async def on_unmount(self) -> None:
+        await self._shutdown()
+
+    async def _shutdown(self) -> None:
+        if self.store is not None:
+            self.jog.trigger("quit", time.monotonic())
+            store, self.store = self.store, None
+            await store.close()
+            self.store = store  # keep readable for tests after exit
+        if self.simulator is not None:
+            sim, self.simulator = self.simulator, None
+            await asyncio.to_thread(sim.stop)
+        self._remove_hangup_handlers()
+
+    async def action_quit(self) -> None:
+        """Stop any motion first, then exit."""
+        if self._quitting:
+            return
+        self._quitting = True
+        self.jog.trigger("quit", time.monotonic())
+        if self.store is not None:
+            self.store.stop_all()
+            await self.store.stop_all_now(timeout=0.5)
+        self.exit()
+
+    # ---------------------------------------------------------------- hang-up / dead terminal
+    def _install_hangup_handlers(self) -> None:
+        loop = asyncio.get_running_loop()
+        self._sighup_installed = False
+        try:
+            loop.add_signal_handler(signal.SIGHUP, self._hangup, "SIGHUP")
+            self._sighup_installed = True
+        except (NotImplementedError, RuntimeError, ValueError, AttributeError):
+            pass
+        watch = self._watch_terminal
+        if watch is None:
+            watch = not self.is_headless and os.isatty(0)
+        if watch:
+            self.set_interval(0.25, self._probe_terminal, name="tty-probe")
+
+    def _remove_hangup_handlers(self) -> None:
+        if getattr(self, "_sighup_installed", False):
+            try:
+                asyncio.get_running_loop().remove_signal_handler(signal.SIGHUP)
+            except Exception:
+                pass
+            self._sighup_installed = False
+
+    def _probe_terminal(self) -> None:
+        # stdin at EOF without a SIGHUP makes Textual's input thread spin: leave instead.
+        gone = False
+        try:
+            if not os.isatty(0):
+                gone = True
+            else:
+                p = select.poll()
+                p.register(0, select.POLLHUP | select.POLLERR | select.POLLNVAL)
+                for _fd, ev in p.poll(0):
+                    if ev & (select.POLLHUP | select.POLLERR | select.POLLNVAL):
+                        gone = True
+        except (OSError, ValueError):
+            gone = True
+        if gone:
+            self._hangup("terminal gone")
+
+    def _hangup(self, why: str = "SIGHUP") -> None:
+        if self._quitting:
+            return
+        self._quitting = True
+        self.jog.trigger("hang-up", time.monotonic())
+
+        async def stop_and_exit() -> None:
+            if self.store is not None:
+                self.store.stop_all()
+                await self.store.stop_all_now(timeout=0.3)
+            self.exit(return_code=129)
+
+        asyncio.get_running_loop().create_task(stop_and_exit())
+
+    # ---------------------------------------------------------------- store -> screen
+    def _store_changed(self, changed: set[str]) -> None:
+        s = self.store.state if self.store else None
+        if s is not None and ("conn" in changed or "stale" in changed) and not s.connected:
+            self.jog.trigger("disconnected", time.monotonic())
+        elif s is not None and self.jog.moving and self.store.jog_block_reason() is not None:
+            self.jog.trigger("jogging not permitted", time.monotonic())
+        if s is not None and "conn" in changed and s.conn.value == "connected" and s.synced_at and self._had_link:
+            self.notify(t("conn.restored"), severity="information", timeout=4)
+        if s is not None and "conn" in changed and s.conn.value == "connected":
+            self._had_link = True
+        self._pending |= changed
+        if self._paint_handle is None:
+            delay = max(0.0, self._last_paint + 1.0 / PAINT_HZ - time.monotonic())
+            self._paint_handle = asyncio.get_running_loop().call_later(delay, self._paint)
+
+    _had_link = False
+
+    def _paint(self) -> None:
+        self._paint_handle = None
+        self._last_paint = time.monotonic()
+        changed, self._pending = self._pending, set()
+        screen = self.screen
+        if hasattr(screen, "store_changed"):
+            screen.store_changed(changed)
+            if self.first_paint_at is None and self.store and self.store.state.live:
+                self.first_paint_at = time.monotonic()
+
+    def _banner_tick(self) -> None:
+        s = self.store.state if self.store else None
+        if s is not None and not s.live:
+            self._store_changed({"retry_at"})
+
+    def page_shown(self, page) -> None:
+        self.jog.trigger("screen change", time.monotonic())
+
+    def page_hidden(self, page) -> None:
+        self.jog.trigger("screen change", time.monotonic())
+
+    def _controller_message(self, msg) -> None:
+        sev = {"error": "error", "warning": "warning"}.get(msg.severity, "information")
+        code = f" {msg.code}" if msg.code is not None else ""
+        title = f"{t('sev.' + msg.severity)}{code}"
+        self.notify(msg.text or msg.source, title=title, severity=sev, timeout=10 if sev == "error" else 5, markup=False)
+
+    # ---------------------------------------------------------------- jog engine glue
+    def _jog_start(self, axis: int, direction: int) -> None:
+        if self.store is not None:
+            self.store.jog(axis, direction)
+
+    def _jog_stop(self, axis: int | None) -> None:
+        if self.store is not None:
+            self.store.jog_stop(axis)
+
+    def _jog_changed(self, engine: JogEngine) -> None:
+        if self._jog_timer is not None:
+            if engine.wants_tick:
+                self._jog_timer.resume()
+            else:
+                self._jog_timer.pause()
+        screen = self.screen if self.is_running else None
+        if screen is not None and hasattr(screen, "jog_changed"):
+            screen.jog_changed(engine)
+
+    def _jog_tick(self) -> None:
+        self.jog.tick(time.monotonic())
+        if not self.jog.wants_tick and self._jog_timer is not None:
+            self._jog_timer.pause()
+
+    async def on_event(self, event: events.Event) -> None:
+        if isinstance(event, events.Key) and not event.is_forwarded:
+            screen = self.screen
+            handler = getattr(screen, "handle_jog_key", None)
+            if handler is not None and handler(event):
+                return  # a jog key on the jog page: the engine has it
+            if event.key not in self._stop_keys():
+                self.jog.other_key(time.monotonic(), event.time)
+        await super().on_event(event)
+
+    def _stop_keys(self) -> set[str]:
+        keys = self.config.keys.get("stop", "space")
+        return {k.strip() for k in keys.split(",")}
+
+    def on_app_blur(self, event: events.AppBlur) -> None:
+        self.jog.trigger("focus lost", time.monotonic())
+
+    def on_resize(self, event: events.Resize) -> None:
+        self.jog.trigger("resize", time.monotonic())
+
+    # ---------------------------------------------------------------- actions
+    def action_stop(self) -> None:
+        self.jog.stop(time.monotonic())
+        if self.store is not None:
+            self.store.stop_all()
+        screen = self.screen
+        if hasattr(screen, "stopped"):
+            screen.stopped()
+
+    def action_retry(self) -> None:
+        if self.store is not None:
+            self.store.retry_now()
+
+    async def action_page(self, page_id: str) -> None:
+        if page_id in PAGES and self.current_mode != page_id:
+            self.jog.trigger("screen change", time.monotonic())
+            await self.switch_mode(page_id)
+
+    def action_language(self) -> None:
+        i18n.set_language("en" if i18n.language() == "zh" else "zh")
+        self.localize_bindings(self)
+        for screen in self.screen_stack:
+            self.localize_bindings(screen)
+        self.refresh_bindings()
+        screen = self.screen
+        if hasattr(screen, "relabel"):
+            screen.relabel()
+        self._store_changed({"*"})
+
+
+def resolve_target(args, cfg: Config) -> tuple[str | None, int | None]:
+    host = getattr(args, "host", None)
+    port = getattr(args, "port", None)
+    if host and host in cfg.controllers:
+        c = cfg.controllers[host]
+        return c.host, port or c.port
+    return host, port
+
+
+def run_app(args) -> int:
+    """Entry point for ``pendant`` without a sub-command (args: host, port, config, language)."""
+    try:
+        cfg = load_config(getattr(args, "config", None))
+    except ConfigError as exc:
+        print(f"pendant: {exc}", file=sys.stderr)
+        return 2
+    if getattr(args, "language", None):
+        cfg.language = args.language
+    host, port = resolve_target(args, cfg)
+    if port is not None and not 0 < port < 65536:
+        print(f"pendant: --port {port} is not a port number", file=sys.stderr)
+        return 2
+    app = PendantApp(cfg, host, port)
+    app.run()
+    return app.return_code or 0

@@ -1,0 +1,203 @@
+"""UI strings in English and Chinese. Every text the operator sees goes through ``t()``.
+
+``t("servo.running")`` -> "Running" / "运行". Unknown ids come back as the id itself (visible,
+never a crash); ``{name}`` placeholders are filled from keyword arguments.
+"""
+
+from __future__ import annotations
+
+_LANG = "en"
+
+STRINGS: dict[str, tuple[str, str]] = {
+    # app / pages
+    "app.title": ("Teach pendant", "示教器"),
+    "page.status": ("Status", "状态"),
+    "page.jog": ("Jog", "点动"),
+    "page.messages": ("Messages", "消息"),
+    "page.unavailable": ("This page is not available yet.", "此页面尚不可用。"),
+    "page.open": ("Open the {page} page", "打开{page}页面"),
+    # connection
+    "conn.connecting": ("Connecting", "连接中"),
+    "conn.connected": ("Connected", "已连接"),
+    "conn.syncing": ("Syncing", "同步中"),
+    "conn.lost": ("Link lost", "连接断开"),
+    "conn.none": ("Not connected", "未连接"),
+    "conn.reconnecting": ("Reconnecting", "重连中"),
+    "conn.closed": ("Closed", "已关闭"),
+    "conn.simulator": ("simulator", "仿真器"),
+    "conn.banner.lost": (
+        "Link to the controller lost: {detail}. Values shown are stale. Reconnecting in {secs} s - press {key} to retry now.",
+        "与控制器的连接断开：{detail}。显示的数值已过期。{secs} 秒后重连 - 按 {key} 立即重试。",
+    ),
+    "conn.banner.connecting": ("Connecting to {target}...", "正在连接 {target}..."),
+    "conn.banner.syncing": ("Connected to {target}; reading the controller state...", "已连接 {target}；正在读取控制器状态..."),
+    "conn.banner.failed": (
+        "Not connected: {detail}. Retrying in {secs} s - press {key} to retry now.",
+        "未连接：{detail}。{secs} 秒后重试 - 按 {key} 立即重试。",
+    ),
+    "conn.restored": ("Connection restored; controller state re-read.", "连接已恢复；已重新读取控制器状态。"),
+    "conn.stale": ("stale", "过期"),
+    # status bar labels
+    "sb.robot": ("Robot", "机器人"),
+    "sb.mode": ("Mode", "模式"),
+    "sb.servo": ("Servo", "伺服"),
+    "sb.deadman": ("Deadman", "使能"),
+    "sb.program": ("Program", "程序"),
+    "sb.speed": ("Speed", "速度"),
+    "sb.frame": ("Frame", "坐标"),
+    "sb.tool": ("Tool", "工具"),
+    "sb.user": ("User", "用户"),
+    "sb.alarms": ("{n} alarm(s)", "{n} 个报警"),
+    "sb.no_alarms": ("No alarms", "无报警"),
+    "sb.unknown": ("?", "?"),
+    # values
+    "mode.0": ("Teach", "示教"),
+    "mode.1": ("Remote", "远程"),
+    "mode.2": ("Run", "运行"),
+    "servo.0": ("Stop", "停止"),
+    "servo.1": ("Ready", "就绪"),
+    "servo.2": ("Error", "错误"),
+    "servo.3": ("Running", "运行"),
+    "deadman.0": ("Off", "断开"),
+    "deadman.1": ("On", "接通"),
+    "run.0": ("Stopped", "停止"),
+    "run.1": ("Paused", "暂停"),
+    "run.2": ("Running", "运行"),
+    "coord.0": ("Joint", "关节"),
+    "coord.1": ("Cartesian", "直角"),
+    "coord.2": ("Tool", "工具"),
+    "coord.3": ("User", "用户"),
+    "speed.inch": ("inch {step}", "微动 {step}"),
+    # severities
+    "sev.info": ("Info", "信息"),
+    "sev.warning": ("Warning", "警告"),
+    "sev.error": ("Error", "错误"),
+    "msg.teachbox_out": ("Controller reports the teach box unplugged.", "控制器报告示教盒已拔出。"),
+    "msg.teachbox_in": ("Controller reports the teach box plugged in again.", "控制器报告示教盒已重新插入。"),
+    # actions (footer / palette)
+    "act.stop": ("STOP all motion", "停止所有运动"),
+    "act.stop.short": ("STOP", "停止"),
+    "act.quit": ("Quit (stops motion first)", "退出（先停止运动）"),
+    "act.quit.short": ("Quit", "退出"),
+    "act.retry": ("Reconnect to the controller now", "立即重新连接控制器"),
+    "act.retry.short": ("Reconnect", "重连"),
+    "act.frame": ("Cycle coordinate frame (joint, Cartesian, tool, user)", "切换坐标系（关节、直角、工具、用户）"),
+    "act.frame.short": ("Frame", "坐标"),
+    "act.speed_up": ("Jog speed up (inching steps, then %)", "点动速度加（微动档，然后百分比）"),
+    "act.speed_up.short": ("Speed+", "速度+"),
+    "act.speed_down": ("Jog speed down (towards inching)", "点动速度减（至微动档）"),
+    "act.speed_down.short": ("Speed-", "速度-"),
+    "act.tool_next": ("Select next tool number", "选择下一个工具号"),
+    "act.tool_next.short": ("Tool+", "工具+"),
+    "act.tool_prev": ("Select previous tool number", "选择上一个工具号"),
+    "act.user_next": ("Select next user frame", "选择下一个用户坐标"),
+    "act.user_next.short": ("User+", "用户+"),
+    "act.user_prev": ("Select previous user frame", "选择上一个用户坐标"),
+    "act.mode": ("Cycle operation mode (teach, remote, run)", "切换操作模式（示教、远程、运行）"),
+    "act.mode.short": ("Mode", "模式"),
+    "act.teach": ("Switch to teach mode", "切换到示教模式"),
+    "act.servo": ("Servo ready / servo off", "伺服就绪 / 伺服停止"),
+    "act.servo.short": ("Servo", "伺服"),
+    "act.deadman": ("Deadman enable on / off", "使能开关 接通 / 断开"),
+    "act.deadman.short": ("Deadman", "使能"),
+    "act.reset": ("Reset faults", "复位故障"),
+    "act.reset.short": ("Reset", "复位"),
+    "act.home": ("Go home (asks first)", "回零（先确认）"),
+    "act.home.short": ("Home", "回零"),
+    "act.calibrate": ("Calibrate key repeat (hold a key for two seconds)", "校准按键重复（按住一个键两秒）"),
+    "act.calibrate.short": ("Calibrate", "校准"),
+    "act.language": ("Switch language (English / Chinese)", "切换语言（英文 / 中文）"),
+    "act.robot_next": ("Select next robot", "选择下一个机器人"),
+    # jog page
+    "jog.title": ("Jog", "点动"),
+    "jog.axis": ("Axis", "轴"),
+    "jog.value": ("Value", "数值"),
+    "jog.limits": ("Soft limits", "软限位"),
+    "jog.keys": ("Keys", "按键"),
+    "jog.moving": ("moving", "运动中"),
+    "jog.mode.continuous": ("continuous (hold the key)", "连续（按住按键）"),
+    "jog.mode.inching": ("inching (one step per press)", "微动（每按一次一步）"),
+    "jog.ready": ("Ready to jog: hold an axis key.", "可以点动：按住轴键。"),
+    "jog.state.idle": ("idle", "空闲"),
+    "jog.state.armed": ("armed - keep holding", "已准备 - 继续按住"),
+    "jog.state.moving": ("MOVING {axis} {dir}", "运动中 {axis} {dir}"),
+    "jog.state.inching": ("inching step {axis} {dir}", "微动一步 {axis} {dir}"),
+    "jog.state.latched": ("STOPPED ({reason}) - release all keys", "已停止（{reason}）- 松开所有按键"),
+    "why.disconnected": ("Cannot jog: not connected to the controller. Press {key} to reconnect.", "无法点动：未连接控制器。按 {key} 重连。"),
+    "why.syncing": ("Cannot jog: still reading the controller state.", "无法点动：正在读取控制器状态。"),
+    "why.not_teach": ("Cannot jog: not in teach mode. Press {key} to switch to teach mode.", "无法点动：不在示教模式。按 {key} 切换到示教模式。"),
+    "why.servo_error": ("Cannot jog: servo error. Press {key} to reset faults.", "无法点动：伺服错误。按 {key} 复位故障。"),
+    "why.servo_stop": ("Cannot jog: servo is stopped. Press {key} for servo ready.", "无法点动：伺服停止。按 {key} 伺服就绪。"),
+    "why.deadman_off": ("Cannot jog: deadman is off. Press {key} to enable the deadman.", "无法点动：使能开关断开。按 {key} 接通使能。"),
+    "why.servo_not_running": ("Cannot jog: servo is not running yet (waiting for the controller).", "无法点动：伺服尚未运行（等待控制器）。"),
+    "why.program_running": ("Cannot jog: a program is running. Press {key} to stop it.", "无法点动：程序正在运行。按 {key} 停止。"),
+    "why.latched": ("Jog stopped: {reason}. Release all keys to jog again.", "点动已停止：{reason}。松开所有按键后才能再次点动。"),
+    "reason.another key": ("another key was pressed", "按下了其他键"),
+    "reason.focus lost": ("the window lost focus", "窗口失去焦点"),
+    "reason.resize": ("the terminal was resized", "终端大小改变"),
+    "reason.screen change": ("the page changed", "页面切换"),
+    "reason.stale key event": ("a delayed key event", "按键事件延迟"),
+    "reason.burst of key events": ("a burst of buffered key events", "缓冲的按键突发"),
+    "reason.disconnected": ("the link was lost", "连接断开"),
+    "reason.stop key": ("STOP pressed", "按下停止"),
+    "reason.hang-up": ("the terminal hung up", "终端挂断"),
+    "reason.quit": ("quitting", "正在退出"),
+    "reason.jogging not permitted": ("jogging is no longer permitted", "不再允许点动"),
+    "jog.home.confirm": (
+        "Move robot {robot} to its home position? It moves on its own: keep clear. Enter = go, any other key = cancel. Space stops.",
+        "让机器人 {robot} 回到原点？机器人将自动运动：请远离。Enter = 执行，其他键 = 取消。空格键停止。",
+    ),
+    "jog.home.sent": ("Go home sent. Press space to stop.", "已发送回零。按空格键停止。"),
+    "jog.stopped": ("All motion stopped.", "所有运动已停止。"),
+    "jog.denied": ("{why}", "{why}"),
+    # calibration
+    "cal.title": ("Key-repeat calibration", "按键重复校准"),
+    "cal.prompt": (
+        "Hold any letter key (for example x) for two seconds, then release it. Nothing moves during calibration. Esc cancels.",
+        "按住任意字母键（例如 x）两秒钟然后松开。校准期间机器人不会运动。Esc 取消。",
+    ),
+    "cal.progress": ("Measuring... {n} key events", "测量中... {n} 个按键事件"),
+    "cal.result": (
+        "Initial delay {delay} ms, repeat every {interval} ms. Jog timeouts: start window {window} ms, release after {timeout} ms. Saved to {path}. Press Enter.",
+        "初始延迟 {delay} ms，重复间隔 {interval} ms。点动超时：启动窗口 {window} ms，松开判定 {timeout} ms。已保存到 {path}。按 Enter。",
+    ),
+    "cal.failed": ("Too few repeats seen ({n}); hold the key longer. Press Enter to try again, Esc to cancel.", "重复次数太少（{n}）；请按住更久。按 Enter 重试，Esc 取消。"),
+    "cal.save_failed": ("Could not save the config: {error}", "无法保存配置：{error}"),
+    # generic
+    "yes": ("yes", "是"),
+    "no": ("no", "否"),
+    "err.config": ("Config problem: {error}", "配置问题：{error}"),
+    "err.simulator": ("pendant: the embedded simulator did not start ({error}). Use --host to connect to a controller.", "pendant：内置仿真器未能启动（{error}）。请用 --host 连接控制器。"),
+    "err.request": ("The controller did not answer: {error}", "控制器无应答：{error}"),
+}
+
+
+def set_language(lang: str | None) -> str:
+    global _LANG
+    _LANG = "zh" if (lang or "").lower().startswith(("zh", "cn", "chinese")) else "en"
+    return _LANG
+
+
+def language() -> str:
+    return _LANG
+
+
+def t(key: str, /, **kw) -> str:
+    pair = STRINGS.get(key)
+    text = key if pair is None else (pair[1] if _LANG == "zh" and pair[1] else pair[0])
+    if kw:
+        try:
+            return text.format(**kw)
+        except (KeyError, IndexError, ValueError):
+            return text
+    return text
+
+
+def value_name(kind: str, value) -> str:
+    """A state value in words (``value_name("servo", 3)`` -> "Running"); unknown values stay visible."""
+    if value is None:
+        return t("sb.unknown")
+    key = f"{kind}.{value}"
+    if key in STRINGS:
+        return t(key)
+    return f"{kind} {value}"

@@ -1,0 +1,273 @@
+"""Hold-to-jog engine: turns key presses (the only signal a terminal gives) into jog start/stop.
+
+Terminals report no key release. Holding a key produces one press, an initial delay, then
+auto-repeats, so "released" can only be inferred from repeats stopping. The engine (see
+design.md, "Jogging without key-release events"):
+
+- continuous mode: the first press arms; a repeat of the same key within ``initial_window``
+  starts motion (``start(axis, direction)``); every repeat extends the deadline by
+  ``repeat_timeout``; a missed deadline means released -> ``stop(axis)``. While moving the
+  start command is re-sent every ``resend_interval`` from ``tick`` (the controller's watchdog
+  stops the axis when that stream ends).
+- inching mode: a press after quiet makes one step (one start, then stop when the key goes
+  quiet); repeats of the held key make no further steps.
+- anything unusual (another key, focus loss, resize, screen change, stale or bursty key
+  events, disconnect, hang-up, quitting) stops at once and *latches*: jog keys are ignored
+  until no key event arrived for ``quiet`` seconds.
+
+Pure logic: no Textual, no asyncio. Time is passed in (monotonic seconds) so tests use a fake
+clock; the app calls ``tick(now)`` from its event loop while ``wants_tick`` is true.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+from typing import Callable
+
+
+class JogState(str, Enum):
+    IDLE = "idle"
+    ARMED = "armed"  # first press seen, waiting for the first auto-repeat
+    MOVING = "moving"  # continuous jog in progress
+    INCHING = "inching"  # one inching step sent, waiting for the key to go quiet
+    LATCHED = "latched"  # stopped by an unusual event, waiting for keys to go quiet
+
+
+@dataclass
+class JogTiming:
+    """Seconds. Defaults suit common terminals (initial delay 250-600 ms, repeat 25-50 ms)."""
+
+    initial_window: float = 0.75  # longest wait for the first repeat after the press
+    repeat_timeout: float = 0.18  # no repeat for this long while moving = released
+    resend_interval: float = 0.1  # re-send the start command at least this often (<= 0.2)
+    quiet: float = 0.4  # a latch clears after this long without any key event
+    stale: float = 0.25  # a key event older than this when handled is stale (loop stalled)
+    burst_gap: float = 0.004  # repeats closer than this are a burst (buffered input)...
+    burst_count: int = 3  # ...and this many in a row stop the jog
+
+    def validated(self) -> "JogTiming":
+        """Clamp to safe ranges so a bad config cannot make the engine unsafe."""
+        return JogTiming(
+            initial_window=min(max(self.initial_window, 0.1), 1.5),
+            repeat_timeout=min(max(self.repeat_timeout, 0.04), 0.6),
+            resend_interval=min(max(self.resend_interval, 0.02), 0.2),
+            quiet=min(max(self.quiet, 0.1), 2.0),
+            stale=min(max(self.stale, 0.05), 1.0),
+            burst_gap=min(max(self.burst_gap, 0.0), 0.02),
+            burst_count=min(max(int(self.burst_count), 2), 20),
+        )
+
+
+def timing_from_calibration(initial_delay: float, repeat_interval: float, base: JogTiming | None = None) -> JogTiming:
+    """Derive timeouts from a measured key-repeat initial delay and interval (seconds)."""
+    base = base or JogTiming()
+    t = JogTiming(
+        initial_window=initial_delay * 1.3 + 0.08,
+        repeat_timeout=max(repeat_interval * 3.0, repeat_interval + 0.05),
+        resend_interval=base.resend_interval,
+        quiet=max(repeat_interval * 6.0, 0.3),
+        stale=base.stale,
+        burst_gap=min(base.burst_gap, repeat_interval / 4.0),
+        burst_count=base.burst_count,
+    )
+    return t.validated()
+
+
+@dataclass(frozen=True)
+class JogKey:
+    axis: int  # 1..7 robot axes, 8.. external
+    direction: int  # +1 / -1
+
+
+class JogEngine:
+    """State machine; ``start``/``stop`` are called synchronously and must not block."""
+
+    def __init__(
+        self,
+        start: Callable[[int, int], None],
+        stop: Callable[[int | None], None],
+        timing: JogTiming | None = None,
+        *,
+        on_change: Callable[["JogEngine"], None] | None = None,
+    ) -> None:
+        self._start = start
+        self._stop = stop
+        self.timing = (timing or JogTiming()).validated()
+        self.on_change = on_change
+        self.state = JogState.IDLE
+        self.key: JogKey | None = None  # key armed / moving / inching
+        self.inching = False  # set by the owner from the controller speed (101..103)
+        self.deadline = 0.0  # ARMED: end of the initial window; MOVING/INCHING: release deadline
+        self.latch_until = 0.0
+        self.latch_reason = ""
+        self.last_key_time = -1e9
+        self.last_send = 0.0
+        self._prev_event_time = -1e9
+        self._burst = 0
+        self.starts_sent = 0
+        self.stops_sent = 0
+        self._now = 0.0
+
+    # -- queries -------------------------------------------------------------------------
+    @property
+    def moving(self) -> bool:
+        return self.state in (JogState.MOVING, JogState.INCHING)
+
+    @property
+    def wants_tick(self) -> bool:
+        return self.state is not JogState.IDLE
+
+    def set_timing(self, timing: JogTiming) -> None:
+        self.timing = timing.validated()
+
+    # -- inputs --------------------------------------------------------------------------
+    def key_event(self, key: JogKey, now: float, event_time: float | None = None, *, permitted: bool = True) -> None:
+        """A jog key press or auto-repeat. ``event_time``: when the terminal input was read."""
+        self._now = now
+        t = self.timing
+        et = now if event_time is None else event_time
+        if now - et > t.stale:
+            self._record_key(et)
+            self.trigger("stale key event", now)
+            return
+        gap = et - self._prev_event_time
+        same = self.key == key
+        self._record_key(et)
+        if self.state is JogState.LATCHED:
+            self.latch_until = max(self.latch_until, now + t.quiet)
+            return
+        if self.state is JogState.MOVING:
+            if not same:
+                self.trigger("another key", now)
+                return
+            if now > self.deadline:
+                # The release deadline passed before this event was handled: it is a new press.
+                self._send_stop()
+                self._set(JogState.IDLE)
+            else:
+                if gap < t.burst_gap:
+                    self._burst += 1
+                    if self._burst >= t.burst_count - 1:
+                        self.trigger("burst of key events", now)
+                        return
+                else:
+                    self._burst = 0
+                self.deadline = now + t.repeat_timeout
+                if not permitted:
+                    self.trigger("jogging not permitted", now)
+                return
+        if self.state is JogState.INCHING:
+            if same and now <= self.deadline:
+                self.deadline = now + t.repeat_timeout  # still the same hold: no second step
+                return
+            if not same:
+                self.trigger("another key", now)
+                return
+            self._send_stop()
+            self._set(JogState.IDLE)
+        if not permitted:
+            self.key = None
+            self._set(JogState.IDLE)
+            return
+        if self.inching:
+            self.key = key
+            self._burst = 0
+            self._send_start()
+            self.deadline = now + max(t.repeat_timeout, t.initial_window)
+            self._set(JogState.INCHING)
+            return
+        if self.state is JogState.ARMED and same and now <= self.deadline:
+            self._burst = 0
+            self._send_start()
+            self.deadline = now + t.repeat_timeout
+            self._set(JogState.MOVING)
+            return
+        # IDLE, or ARMED with another key / after the window: (re-)arm, nothing moves yet.
+        self.key = key
+        self._burst = 0
+        self.deadline = now + t.initial_window
+        self._set(JogState.ARMED)
+
+    def other_key(self, now: float, event_time: float | None = None) -> None:
+        """Any non-jog key: stops a jog in progress (and latches); harmless otherwise."""
+        self._now = now
+        self._record_key(now if event_time is None else event_time)
+        if self.state in (JogState.MOVING, JogState.INCHING, JogState.ARMED):
+            self.trigger("another key", now)
+        elif self.state is JogState.LATCHED:
+            self.latch_until = max(self.latch_until, now + self.timing.quiet)
+
+    def trigger(self, reason: str, now: float) -> None:
+        """Stop now and latch (focus loss, resize, screen change, disconnect, hang-up...)."""
+        self._now = now
+        was_moving = self.moving
+        recent = now - self.last_key_time < self.timing.quiet
+        if was_moving:
+            self._send_stop()
+        if was_moving or self.state in (JogState.ARMED, JogState.LATCHED) or recent:
+            self.key = None
+            self.latch_reason = reason
+            self.latch_until = max(now, self.last_key_time) + self.timing.quiet
+            self._set(JogState.LATCHED)
+
+    def stop(self, now: float) -> None:
+        """Operator STOP: stop what moves; latch only while keys are still arriving."""
+        self.trigger("stop key", now)
+
+    def tick(self, now: float) -> None:
+        self._now = now
+        t = self.timing
+        if self.state is JogState.MOVING:
+            if now > self.deadline:
+                self._send_stop()
+                self.key = None
+                self._set(JogState.IDLE)
+            elif now - self.last_send >= t.resend_interval:
+                self._send_start()
+        elif self.state is JogState.INCHING:
+            if now > self.deadline:
+                self._send_stop()
+                self.key = None
+                self._set(JogState.IDLE)
+        elif self.state is JogState.ARMED:
+            if now > self.deadline:
+                self.key = None
+                self._set(JogState.IDLE)
+        elif self.state is JogState.LATCHED:
+            if now >= self.latch_until:
+                self.latch_reason = ""
+                self._set(JogState.IDLE)
+
+    def next_wakeup(self, now: float) -> float | None:
+        """Seconds until ``tick`` has something to do (None: idle)."""
+        t = self.timing
+        if self.state is JogState.MOVING:
+            return max(0.0, min(self.deadline, self.last_send + t.resend_interval) - now)
+        if self.state in (JogState.INCHING, JogState.ARMED):
+            return max(0.0, self.deadline - now)
+        if self.state is JogState.LATCHED:
+            return max(0.0, self.latch_until - now)
+        return None
+
+    # -- internals -----------------------------------------------------------------------
+    def _record_key(self, et: float) -> None:
+        self._prev_event_time = et
+        self.last_key_time = max(self.last_key_time, et)
+
+    def _send_start(self) -> None:
+        assert self.key is not None
+        self.last_send = self._now
+        self.starts_sent += 1
+        self._start(self.key.axis, self.key.direction)
+
+    def _send_stop(self) -> None:
+        axis = self.key.axis if self.key else None
+        self.stops_sent += 1
+        self._stop(axis)
+
+    def _set(self, state: JogState) -> None:
+        changed = state is not self.state
+        self.state = state
+        if changed and self.on_change is not None:
+            self.on_change(self)

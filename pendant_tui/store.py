@@ -1,0 +1,809 @@
+"""The one robot state store: controller state in, operator intents out.
+
+Layering: the store owns the ``ControllerClient``; screens read ``store.state`` /
+``store.messages`` and call intent methods (``set_servo_ready()``, ``jog(axis, dir)``...); they
+never touch the client. Every inbound frame (reply or push: the protocol does not tell them
+apart) updates ``state`` through one dispatch table; listeners registered with ``subscribe``
+are told which fields changed.
+
+Connection: the store runs its own connect / re-sync / reconnect loop (the client is created
+with ``reconnect=False`` so the store can show a countdown and offer "retry now"). After every
+(re)connect it first stops all motion, then re-reads the whole controller state (the
+connect-time queries of protocol-notes.md); until that is done, and whenever the link is down,
+``state.stale`` is true and screens must mark values as stale.
+
+Polls: each poll schedules its next run only after the previous answer arrived (or timed
+out), so they never pile up. Pages declare what they show with ``want(kind, owner)``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import enum
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+from protocol.catalog import CATALOG
+
+from .config import Config
+
+C = CATALOG.code  # command words by name, never literals
+
+SPEED_STEPS: tuple[int, ...] = (103, 102, 101, 1, 2, 5, 10, 20, 30, 50, 75, 100)
+INCH_STEP_TEXT = {101: "0.1", 102: "0.01", 103: "0.001"}
+POLL_KINDS = ("positions", "motor", "counters")
+
+
+class Conn(str, enum.Enum):
+    CONNECTING = "connecting"
+    SYNCING = "syncing"  # connected, reading the controller state
+    CONNECTED = "connected"
+    LOST = "lost"  # link lost (or connect failed); waiting to retry, see retry_at
+    CLOSED = "closed"
+
+
+@dataclass
+class ControllerMessage:
+    time: float  # epoch seconds (local clock, when received)
+    severity: str  # "error" | "warning" | "info"
+    text: str
+    code: int | None = None  # controller error code, when it gave one
+    robot: int | None = None
+    command: int = 0  # the command word it came in on
+    source: str = ""  # catalog name of that word
+    payload: Any = None
+
+
+@dataclass
+class StoreState:
+    """Everything screens show. ``None`` = not known (yet)."""
+
+    conn: Conn = Conn.CONNECTING
+    conn_detail: str = ""  # what happened (connect error, why the link was lost)
+    target: str = ""  # "simulator" or "host:port"
+    retry_at: float | None = None  # time.monotonic() of the next automatic reconnect
+    stale: bool = True  # values are not live (not connected, or not re-read yet)
+    synced_at: float | None = None  # time.monotonic() of the last complete re-sync
+    version: str | None = None
+    robot_count: int | None = None
+    robot: int = 1  # current robot
+    multi_robot_mode: int | None = None
+    robot_type: Any = None
+    controller_limits: dict | None = None  # 0x2E0C as received
+    mode: int | None = None  # 0 teach, 1 remote, 2 run
+    servo: int | None = None  # 0 stop, 1 ready, 2 error, 3 running
+    deadman: int | None = None  # 0 off, 1 on
+    speed: int | None = None  # 1..100 %, 101..103 inching
+    coord: int | None = None  # 0 joint, 1 Cartesian, 2 tool, 3 user
+    tool: int | None = None
+    user: int | None = None
+    run_status: int | None = None  # 0 stop, 1 pause, 2 run
+    job: str | None = None
+    line: int | None = None
+    positions: dict[int, list[float]] = field(default_factory=dict)  # coord -> values
+    positions_at: float | None = None  # time.monotonic() of the last position answer
+    soft_limits: dict[int, tuple[float, float]] = field(default_factory=dict)  # axis -> (neg, pos)
+    motor_speed: list[float] | None = None  # 0x2A05 vel
+    motor_speed_max: list[float] | None = None
+    torque: list[float] | None = None  # 0x2A07 torq
+    torque_max: list[float] | None = None
+    cycle_count: int | None = None
+    cycle_total: int | None = None
+    run_time: float | None = None
+    alarms: list[ControllerMessage] = field(default_factory=list)  # errors since the last fault reset
+    teach_box_plugged: bool | None = None
+    last_frame_at: float | None = None
+
+    @property
+    def connected(self) -> bool:
+        return self.conn in (Conn.SYNCING, Conn.CONNECTED)
+
+    @property
+    def live(self) -> bool:
+        return self.conn is Conn.CONNECTED and not self.stale
+
+    @property
+    def inching(self) -> bool:
+        return self.speed is not None and self.speed > 100
+
+
+def _num(v: Any, kind=int, default=None):
+    """Tolerant number: real controllers send "16", 1.0, true..."""
+    try:
+        if isinstance(v, str):
+            v = float(v.strip())
+        return kind(v)
+    except (TypeError, ValueError, OverflowError):
+        return default
+
+
+def _floats(v: Any) -> list[float] | None:
+    if not isinstance(v, (list, tuple)):
+        return None
+    out = []
+    for x in v:
+        f = _num(x, float)
+        if f is None:
+            return None
+        out.append(f)
+    return out
+
+
+def _first(p: dict, *names, default=None):
+    for n in names:
+        if n in p:
+            return p[n]
+    return default
+
+
+Listener = Callable[[set[str]], None]
+MessageListener = Callable[[ControllerMessage], None]
+
+
+class Store:
+    """See module docstring. Create, ``await start()``, ``await close()``."""
+
+    def __init__(
+        self,
+        host: str,
+        port: int = 6000,
+        config: Config | None = None,
+        *,
+        label: str | None = None,
+        client_factory: Callable[..., Any] | None = None,
+    ) -> None:
+        self.config = config or Config()
+        self.host = host
+        self.port = port
+        self.state = StoreState(target=label or f"{host}:{port}")
+        self.messages: list[ControllerMessage] = []
+        self.client: Any = None
+        self.jog_commands_sent = 0
+        self._client_factory = client_factory
+        self._listeners: list[Listener] = []
+        self._msg_listeners: list[MessageListener] = []
+        self._dirty: set[str] = set()
+        self._interest: dict[str, set[int]] = {k: set() for k in POLL_KINDS}
+        self._interest_changed = asyncio.Event()
+        self._retry = asyncio.Event()
+        self._lost: asyncio.Event | None = None
+        self._closing = False
+        self._main: asyncio.Task | None = None
+        self._tasks: list[asyncio.Task] = []
+        self._outq: asyncio.Queue | None = None
+        self._homing = False
+        self._handlers = self._build_handlers()
+
+    # ------------------------------------------------------------------ observation API
+    def subscribe(self, callback: Listener) -> Callable[[], None]:
+        """``callback(changed_field_names)`` after state changes. Returns an unsubscribe."""
+        self._listeners.append(callback)
+        return lambda: self._listeners.remove(callback) if callback in self._listeners else None
+
+    def on_message(self, callback: MessageListener) -> Callable[[], None]:
+        """``callback(ControllerMessage)`` for every controller message (also in ``messages``)."""
+        self._msg_listeners.append(callback)
+        return lambda: self._msg_listeners.remove(callback) if callback in self._msg_listeners else None
+
+    def want(self, kind: str, owner: object) -> None:
+        """A page shows ``kind`` ("positions", "motor", "counters"): poll it at the fast rate."""
+        self._interest[kind].add(id(owner))
+        self._interest_changed.set()
+
+    def unwant(self, kind: str | None, owner: object) -> None:
+        for k in [kind] if kind else POLL_KINDS:
+            self._interest[k].discard(id(owner))
+        self._interest_changed.set()
+
+    def _set(self, name: str, value: Any) -> None:
+        if getattr(self.state, name) != value:
+            setattr(self.state, name, value)
+            self._dirty.add(name)
+
+    def _flush(self) -> None:
+        if not self._dirty:
+            return
+        changed, self._dirty = self._dirty, set()
+        for cb in list(self._listeners):
+            try:
+                cb(changed)
+            except Exception:  # a broken listener must not break the link
+                pass
+
+    # ------------------------------------------------------------------ lifecycle
+    async def start(self) -> None:
+        self._outq = asyncio.Queue()
+        self._main = asyncio.create_task(self._run(), name="store-connection")
+        self._tasks.append(asyncio.create_task(self._sender(), name="store-sender"))
+
+    async def close(self) -> None:
+        """Stop motion (best effort, bounded), then close the link."""
+        self._closing = True
+        await self.stop_all_now(timeout=0.5)
+        for t in [self._main, *self._tasks]:
+            if t:
+                t.cancel()
+        for t in [self._main, *self._tasks]:
+            if t:
+                try:
+                    await t
+                except (asyncio.CancelledError, Exception):
+                    pass
+        await self._close_client()
+        self._set("conn", Conn.CLOSED)
+        self._set("stale", True)
+        self._flush()
+
+    def retry_now(self) -> None:
+        """Manual reconnect: skip the rest of the countdown."""
+        self._retry.set()
+
+    async def _close_client(self) -> None:
+        c, self.client = self.client, None
+        if c is not None:
+            try:
+                await asyncio.wait_for(c.close(), 1.0)
+            except Exception:
+                pass
+
+    def _make_client(self):
+        cc = self.config.connection
+        if self._client_factory is not None:
+            return self._client_factory()
+        from protocol.client import ControllerClient
+
+        return ControllerClient(heartbeat_interval=cc.heartbeat_interval, link_timeout=cc.link_timeout, reconnect=False)
+
+    async def _run(self) -> None:
+        failures = 0
+        while not self._closing:
+            self._set("conn", Conn.CONNECTING)
+            self._set("retry_at", None)
+            self._set("stale", True)
+            self._flush()
+            self._drain_outq()  # nothing queued while down may be sent later (jogs!)
+            client = self._make_client()
+            try:
+                await client.connect(self.host, self.port, timeout=self.config.connection.timeout)
+            except Exception as exc:  # ConnectError and anything odd: say it, retry
+                failures += 1
+                try:
+                    await client.close()
+                except Exception:
+                    pass
+                await self._wait_retry(failures, _describe(exc))
+                continue
+            failures = 0
+            self.client = client
+            self._lost = asyncio.Event()
+            unsub = client.subscribe(None, self._on_frame)
+            try:
+                client.on_state_change(self._on_client_state)
+            except Exception:
+                pass
+            self._set("conn", Conn.SYNCING)
+            self._set("conn_detail", "")
+            self._flush()
+            await self._send_now("JOG_OPERATION_STOP", {})  # never inherit motion across a reconnect
+            await self.sync()
+            pollers = []
+            if not self._lost.is_set():
+                self._set("conn", Conn.CONNECTED)
+                self._set("stale", False)
+                self._set("synced_at", time.monotonic())
+                self._flush()
+                pollers = [asyncio.create_task(self._poller(k), name=f"poll-{k}") for k in ("positions", "motor", "counters", "state")]
+                pollers.append(asyncio.create_task(self._read_limits(), name="limits"))
+                await self._lost.wait()
+            for p in pollers:
+                p.cancel()
+            try:
+                unsub()
+            except Exception:
+                pass
+            await self._close_client()
+            if self._closing:
+                return
+            self._set("stale", True)
+            self._drain_outq()
+            await self._wait_retry(1, self.state.conn_detail or "link lost")
+
+    async def _wait_retry(self, failures: int, detail: str) -> None:
+        cc = self.config.connection
+        delay = min(cc.reconnect_max, cc.reconnect_min * (2 ** max(0, failures - 1)))
+        self._set("conn", Conn.LOST)
+        self._set("conn_detail", detail)
+        self._set("retry_at", time.monotonic() + delay)
+        self._flush()
+        self._retry.clear()
+        try:
+            await asyncio.wait_for(self._retry.wait(), delay)
+        except asyncio.TimeoutError:
+            pass
+
+    def _on_client_state(self, state, detail: str = "") -> None:
+        name = getattr(state, "name", str(state)).upper()
+        if name in ("LOST", "CLOSED", "RECONNECTING") and self._lost is not None and not self._lost.is_set():
+            self._set("conn_detail", detail or name.lower())
+            self._lost.set()
+            self._mark_lost()
+
+    def _mark_lost(self) -> None:
+        self._set("conn", Conn.LOST)
+        self._set("stale", True)
+        self._flush()
+
+    # ------------------------------------------------------------------ sync and polls
+    async def _ask(self, name: str, payload: Any = None, timeout: float = 2.0) -> Any:
+        c = self.client
+        if c is None:
+            return None
+        try:
+            return await c.request(name, payload, timeout=timeout)
+        except Exception as exc:
+            self._request_failed(name, exc)
+            return None
+
+    def _request_failed(self, name: str, exc: Exception) -> None:
+        # A dead link shows up here first; the client's state callback confirms it.
+        if isinstance(exc, (ConnectionError, EOFError)) and self._lost is not None and not self._lost.is_set():
+            self._set("conn_detail", _describe(exc))
+            self._lost.set()
+            self._mark_lost()
+
+    async def sync(self) -> None:
+        """Re-read the whole controller state (connect-time queries of real pendants)."""
+        r = {"robot": self.state.robot}
+        first = [
+            ("VERSIONNUM_INQUIRE", {"version": ""}),
+            ("ROBOT_SUM_INQUIRE", None),
+            ("ROBOT_INQUIRE", None),
+            ("ROBOT_TYPE_INQUIRE", None),
+            ("CONTROLLER_LIMIT_INQUIRE", None),
+            ("OPERATION_MODE_INQUIRE", None),
+        ]
+        await asyncio.gather(*(self._ask(n, p) for n, p in first))
+        r = {"robot": self.state.robot}
+        per_robot = [
+            ("SERVO_STATUS_INQUIRE", r),
+            ("DEADMAN_STATUS_INQUIRE", None),
+            ("SPEED_INQUIRE", r),
+            ("COORD_MODE_INQUIRE", r),
+            ("TOOLNUMBER_INQUIRE", r),
+            ("USERCOORDINATE_INQUIRE", r),
+            ("PROGRAMRUN_STATUS_INQUIRE", r),
+            ("INSTRUCTION_SHOW_INQUIRE", {}),
+        ]
+        await asyncio.gather(*(self._ask(n, p) for n, p in per_robot))
+        await self._poll_positions()
+        self._flush()
+
+    def _period(self, kind: str) -> float | None:
+        p = self.config.poll
+        wanted = bool(self._interest.get(kind))
+        if kind == "positions":
+            return 1.0 / max(p.positions_hz, 0.5) if wanted else p.background_positions_s
+        if kind == "motor":
+            return 1.0 / max(p.telemetry_hz, 0.2) if wanted else None
+        if kind == "counters":
+            return 1.0 if wanted else None
+        if kind == "state":
+            return p.state_s
+        return None
+
+    async def _poller(self, kind: str) -> None:
+        while True:
+            period = self._period(kind)
+            if period is None:
+                self._interest_changed.clear()
+                await self._interest_changed.wait()
+                continue
+            t0 = time.monotonic()
+            if kind == "positions":
+                await self._poll_positions()
+            elif kind == "motor":
+                await self._ask("CURRENTVEL_INQUIRE", {"robot": self.state.robot}, timeout=1.0)
+                await self._ask("CURRENTTORQ_INQUIR", {"robot": self.state.robot}, timeout=1.0)
+            elif kind == "counters":
+                await self._ask("CYCLE_COUNT_INQUIRE", {"robot": self.state.robot}, timeout=1.0)
+                await self._ask("RUNNING_TIME_INQUIRE", {"robot": self.state.robot}, timeout=1.0)
+                await self._ask("INSTRUCTION_SHOW_INQUIRE", {}, timeout=1.0)
+            elif kind == "state":
+                r = {"robot": self.state.robot}
+                for n, p in (("SERVO_STATUS_INQUIRE", r), ("OPERATION_MODE_INQUIRE", None), ("DEADMAN_STATUS_INQUIRE", None), ("PROGRAMRUN_STATUS_INQUIRE", r)):
+                    await self._ask(n, p, timeout=1.0)
+            self._flush()
+            # The next poll is scheduled only now, after the answer: polls never pile up.
+            wait = max(0.0, period - (time.monotonic() - t0))
+            self._interest_changed.clear()
+            try:
+                await asyncio.wait_for(self._interest_changed.wait(), wait if wait > 0 else 0.001)
+            except asyncio.TimeoutError:
+                pass
+
+    async def _poll_positions(self) -> None:
+        robot = self.state.robot
+        coords = [0, 1]
+        if self.state.coord in (2, 3):
+            coords.append(self.state.coord)
+        for coord in coords:  # one at a time: the replies all use the same word
+            await self._ask("CURRENTPOS_INQUIRE", {"robot": robot, "coord": coord}, timeout=1.0)
+
+    async def _read_limits(self) -> None:
+        for axis in range(1, 8):
+            ans = await self._ask("JOINTPARAMETER_INQUIRE", {"AxisNum": axis, "robot": self.state.robot}, timeout=0.7)
+            if ans is None:
+                break  # controller does not answer this: limits stay unknown
+        self._flush()
+
+    # ------------------------------------------------------------------ inbound frames
+    def _on_frame(self, frame, payload=None) -> None:
+        self.state.last_frame_at = time.monotonic()
+        if payload is None:
+            try:
+                payload = frame.json()
+            except Exception:
+                payload = None
+        handler = self._handlers.get(frame.command)
+        if handler is None:
+            return
+        p = payload if isinstance(payload, dict) else {}
+        try:
+            handler(p, frame.command, payload)
+        except Exception:  # a malformed payload must never take the pendant down
+            pass
+        self._flush()
+
+    def _for_other_robot(self, p: dict) -> bool:
+        rb = _num(p.get("robot"))
+        return rb is not None and rb not in (0, self.state.robot)
+
+    def _build_handlers(self) -> dict[int, Callable[[dict, int, Any], None]]:
+        h: dict[int, Callable[[dict, int, Any], None]] = {}
+
+        def field_handler(fieldname: str, *keys: str, robot_scoped: bool = True, kind=int):
+            def fn(p, _code, _raw):
+                if robot_scoped and self._for_other_robot(p):
+                    return
+                v = _num(_first(p, *keys), kind)
+                if v is not None:
+                    self._set(fieldname, v)
+
+            return fn
+
+        h[C("SERVO_STATUS_RESPOND")] = field_handler("servo", "status")
+        h[C("OPERATION_MODE_RESPOND")] = field_handler("mode", "mode", robot_scoped=False)
+        h[C("COORD_MODE_RESPOND")] = field_handler("coord", "coord")
+        h[C("DEADMAN_STATUS_RESPOND")] = field_handler("deadman", "deadman", robot_scoped=False)
+        h[C("SPEED_RESPOND")] = field_handler("speed", "speed")
+        h[C("TOOLNUMBER_RESPOND")] = field_handler("tool", "curToolNum", "toolNum")
+        h[C("USERCOORDINATE_RESPOND")] = field_handler("user", "curUserNum", "userNum")
+        h[C("PROGRAMRUN_STATUS_RESPOND")] = field_handler("run_status", "status", "runStatus", "state")
+        h[C("ROBOT_SUM_RESPOND")] = field_handler("robot_count", "sum", robot_scoped=False)
+
+        def version(p, _c, raw):
+            v = p.get("version") if p else (raw if isinstance(raw, str) else None)
+            if v is not None:
+                self._set("version", str(v))
+
+        h[C("VERSIONNUM_RESPOND")] = version
+
+        def robot(p, _c, _r):
+            rb = _num(p.get("robot"))
+            if rb:
+                self._set("robot", rb)
+            md = _num(p.get("mode"))
+            if md is not None:
+                self._set("multi_robot_mode", md)
+
+        h[C("ROBOT_RESPOND")] = robot
+
+        def robot_type(p, _c, _r):
+            self._set("robot_type", _first(p, "type", "robotType"))
+
+        h[C("ROBOT_TYPE_RESPOND")] = robot_type
+
+        def limits(p, _c, _r):
+            self._set("controller_limits", p)
+            n = _num(p.get("robotsum"))
+            if n and self.state.robot_count is None:
+                self._set("robot_count", n)
+
+        h[C("CONTROLLER_LIMIT_RESPOND")] = limits
+
+        def line(p, _c, _r):
+            if self._for_other_robot(p):
+                return
+            job = _first(p, "jobname", "jobName")
+            if job is not None:
+                self._set("job", str(job))
+            n = _num(_first(p, "num", "line"))
+            if n is not None:
+                self._set("line", n)
+
+        h[C("INSTRUCTION_COMPLETION")] = line
+        h[C("INSTRUCTION_SHOW_RESPOND")] = line
+
+        def position(p, _c, _r):
+            if self._for_other_robot(p):
+                return
+            pos = _floats(p.get("pos"))
+            if pos is None:
+                return
+            coord = _num(p.get("coord"), default=-1)
+            if coord == -1:
+                coord = self.state.coord if self.state.coord is not None else 0
+            old = self.state.positions.get(coord)
+            self.state.positions_at = time.monotonic()
+            if old != pos:
+                self.state.positions = {**self.state.positions, coord: pos}
+                self._dirty.add("positions")
+
+        h[C("CURRENTPOS_RESPOND")] = position
+
+        def joint_params(p, _c, _r):
+            j = p.get("Joint", p)
+            if isinstance(j, list):
+                j = j[0] if j else {}
+            if not isinstance(j, dict):
+                return
+            axis = _num(j.get("AxisNum"))
+            lo, hi = _num(j.get("NegSWLimit"), float), _num(j.get("PosSWLimit"), float)
+            if axis and lo is not None and hi is not None and hi > lo:
+                self.state.soft_limits = {**self.state.soft_limits, axis: (lo, hi)}
+                self._dirty.add("soft_limits")
+
+        h[C("JOINTPARAMETER_RESPOND")] = joint_params
+
+        def vel(p, _c, _r):
+            self._set("motor_speed", _floats(p.get("vel")))
+            self._set("motor_speed_max", _floats(p.get("maxVel")))
+
+        h[C("CURRENTVEL_RESPOND")] = vel
+
+        def torq(p, _c, _r):
+            self._set("torque", _floats(p.get("torq")))
+            self._set("torque_max", _floats(p.get("maxTorq")))
+
+        h[C("CURRENTTORQ_RESPON")] = torq
+
+        def cycle(p, _c, _r):
+            if self._for_other_robot(p):
+                return
+            self._set("cycle_count", _num(p.get("count")))
+            self._set("cycle_total", _num(p.get("index")))
+
+        h[C("CYCLE_COUNT_RESPOND")] = cycle
+
+        def runtime(p, _c, _r):
+            if not self._for_other_robot(p):
+                self._set("run_time", _num(p.get("time"), float))
+
+        h[C("RUNNING_TIME_RESPOND")] = runtime
+
+        # Controller messages, by severity.
+        def prompt(p, code, raw):
+            kind = _num(p.get("kind"), default=0)
+            sev = {0: "info", 1: "warning", 2: "error", 3: "error"}.get(kind, "info")
+            self._message(sev, _text(p, raw), code, p, err_code=None)
+
+        h[C("MESSAGE_PROMPT")] = prompt
+        for name, sev in (
+            ("ERROR_CODE", "error"),
+            ("WARING_CODE", "warning"),
+            ("INFO_CODE", "info"),
+            ("SEVERO_ERROR", "error"),
+            ("ROBOT_ERROR", "error"),
+            ("CONTROLLER_ERROR", "error"),
+            ("MEMORY_ERROR", "error"),
+            ("WARING_TYPE", "warning"),
+            ("INFO_TYPE", "info"),
+            ("ENCODER_UNDERVOL_RESPOND", "warning"),
+        ):
+            code = CATALOG.find(name)
+            if code is not None:
+                h[code.code] = (lambda s: lambda p, c, raw: self._message(s, _text(p, raw), c, p, err_code=_num(p.get("code"))))(sev)
+
+        def teachbox(plugged: bool):
+            def fn(p, c, raw):
+                self._set("teach_box_plugged", plugged)
+                from .i18n import t
+
+                self._message("info" if plugged else "warning", _text(p, raw) or t("msg.teachbox_in" if plugged else "msg.teachbox_out"), c, p, err_code=None)
+
+            return fn
+
+        h[C("TEACHBOX_STATE_RECV")] = teachbox(False)
+        h[C("TEACHBOX_RECONNECT")] = teachbox(True)
+
+        def fault_reset_reply(p, _c, _r):
+            self._set("alarms", [])
+
+        h[C("FAULT_RESET") + 1] = fault_reset_reply  # 0x3202 is not in the catalog yet
+        return h
+
+    def _message(self, severity: str, text: str, command: int, payload: Any, err_code: int | None) -> None:
+        msg = ControllerMessage(
+            time=time.time(),
+            severity=severity,
+            text=text,
+            code=err_code,
+            robot=_num(payload.get("robot")) if isinstance(payload, dict) else None,
+            command=command,
+            source=CATALOG.name(command),
+            payload=payload,
+        )
+        self.messages.append(msg)
+        if len(self.messages) > 5000:
+            del self.messages[:1000]
+        if severity == "error":
+            self._set("alarms", [*self.state.alarms, msg][-50:])
+        self._dirty.add("messages")
+        for cb in list(self._msg_listeners):
+            try:
+                cb(msg)
+            except Exception:
+                pass
+
+    # ------------------------------------------------------------------ sending
+    def _drain_outq(self) -> None:
+        q = self._outq
+        while q is not None and not q.empty():
+            q.get_nowait()
+
+    async def _sender(self) -> None:
+        # One sender keeps the order of commands (a jog start must never overtake its stop).
+        assert self._outq is not None
+        while True:
+            name, payload = await self._outq.get()
+            await self._send_now(name, payload)
+
+    async def _send_now(self, name: str, payload: Any) -> bool:
+        c = self.client
+        if c is None or not self.state.connected:
+            return False
+        try:
+            await c.send(name, payload)
+            return True
+        except Exception as exc:
+            self._request_failed(name, exc)
+            return False
+
+    def _queue(self, name: str, payload: Any = None) -> bool:
+        if self._outq is None or self.client is None or not self.state.connected:
+            return False
+        self._outq.put_nowait((name, payload))
+        return True
+
+    # ------------------------------------------------------------------ intents
+    def jog(self, axis: int, direction: int) -> bool:
+        """Start (or keep alive) a jog of one axis. The caller (the jog engine) re-sends it."""
+        self.jog_commands_sent += 1
+        return self._queue("JOG_OPERATION_MOVE", {"axis": int(axis), "direction": 1 if direction > 0 else -1})
+
+    def jog_stop(self, axis: int | None = None) -> bool:
+        return self._queue("JOG_OPERATION_STOP", {"axis": int(axis)} if axis else {})
+
+    def stop_all(self) -> bool:
+        """STOP: every jog, a go-home, and a running program."""
+        ok = self._queue("JOG_OPERATION_STOP", {})
+        if self._homing or self.state.run_status in (1, 2):
+            self._queue("STOP_JOB_RUN", {"robot": self.state.robot})
+            self._homing = False
+        return ok
+
+    async def stop_all_now(self, timeout: float = 0.5) -> None:
+        """Send stops directly (quit, hang-up), bounded in time."""
+        c = self.client
+        if c is None:
+            return
+        try:
+            await asyncio.wait_for(self._send_now("JOG_OPERATION_STOP", {}), timeout)
+            stop_all = getattr(c, "stop_all_motion", None)
+            if stop_all is not None:
+                await asyncio.wait_for(stop_all(), timeout)
+            if self._homing or self.state.run_status in (1, 2):
+                await asyncio.wait_for(self._send_now("STOP_JOB_RUN", {"robot": self.state.robot}), timeout)
+        except Exception:
+            pass
+
+    def set_servo_ready(self) -> bool:
+        return self._queue("SERVO_STATUS_SET", {"robot": self.state.robot, "status": 1})
+
+    def set_servo_off(self) -> bool:
+        return self._queue("SERVO_STATUS_SET", {"robot": self.state.robot, "status": 0})
+
+    def set_deadman(self, on: bool) -> bool:
+        return self._queue("DEADMAN_STATUS_SET", {"deadman": 1 if on else 0})
+
+    def set_mode(self, mode: int) -> bool:
+        return self._queue("OPERATION_MODE_SET", {"mode": int(mode)})
+
+    def set_speed(self, speed: int) -> bool:
+        return self._queue("SPEED_SET", {"robot": self.state.robot, "speed": int(speed)})
+
+    def speed_step(self, delta: int) -> bool:
+        """Move through SPEED_STEPS (inching 0.001 -> 0.1, then 1..100 %)."""
+        cur = self.state.speed
+        if cur is None:
+            return False
+        order = list(SPEED_STEPS)
+        if cur in order:
+            i = order.index(cur)
+        else:  # a % value between the steps
+            i = max((k for k, s in enumerate(order) if s <= 100 and s <= cur), default=3)
+            if delta < 0 and order[i] < cur:
+                i += 1
+        i = min(max(i + delta, 0), len(order) - 1)
+        return self.set_speed(order[i])
+
+    def set_coord(self, coord: int) -> bool:
+        return self._queue("COORD_MODE_SET", {"robot": self.state.robot, "coord": int(coord)})
+
+    def cycle_coord(self) -> bool:
+        return self.set_coord(((self.state.coord or 0) + 1) % 4)
+
+    def set_tool(self, number: int) -> bool:
+        return self._queue("TOOLNUMBER_SWITCH", {"robot": self.state.robot, "curToolNum": int(number)})
+
+    def set_user(self, number: int) -> bool:
+        return self._queue("USERCOORDINATE_SWITCH", {"robot": self.state.robot, "userNum": int(number)})
+
+    def select_robot(self, robot: int) -> bool:
+        return self._queue("ROBOT_SWITCH", {"mode": self.state.multi_robot_mode or 0, "robot": int(robot)})
+
+    def reset_faults(self) -> bool:
+        ok = self._queue("FAULT_RESET", {"robot": self.state.robot})
+        if ok:
+            self._set("alarms", [])
+            self._flush()
+        return ok
+
+    def go_home(self) -> bool:
+        """Motion: only call after the operator confirmed; STOP (stop_all) ends it."""
+        ok = self._queue("GO_HOME", {"robot": self.state.robot, "type": 0})
+        self._homing = ok
+        return ok
+
+    def stop_job(self) -> bool:
+        return self._queue("STOP_JOB_RUN", {"robot": self.state.robot})
+
+    def jog_block_reason(self) -> str | None:
+        """Why jogging is impossible now (an i18n id ``why.*``), or None when it is possible."""
+        s = self.state
+        if not s.connected or s.conn is Conn.LOST:
+            return "why.disconnected"
+        if s.stale or s.conn is Conn.SYNCING:
+            return "why.syncing"
+        if s.mode != 0:
+            return "why.not_teach"
+        if s.run_status == 2:
+            return "why.program_running"
+        if s.servo == 2:
+            return "why.servo_error"
+        if s.servo == 0 or s.servo is None:
+            return "why.servo_stop"
+        if s.deadman != 1:
+            return "why.deadman_off"
+        if s.servo != 3:
+            return "why.servo_not_running"
+        return None
+
+
+def _text(p: dict, raw: Any) -> str:
+    if p:
+        v = _first(p, "data", "text", "msg", "message", "info")
+        if isinstance(v, str) and v:
+            return v
+        if v is not None:
+            return str(v)
+        return ", ".join(f"{k}={v}" for k, v in p.items())
+    if isinstance(raw, (bytes, bytearray)):
+        return raw.decode("utf-8", "replace")
+    return "" if raw is None else str(raw)
+
+
+def _describe(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text or type(exc).__name__

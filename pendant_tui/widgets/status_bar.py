@@ -1,0 +1,159 @@
+"""The status bar shown on every page, and the connection banner under it.
+
+Both render from ``store.state`` and are updated in place (``update``) by the page when the
+store reports a change; they never recompose. Values are words, with colour as a help only;
+when the state is stale every value carries a "?" and the connection item says so.
+"""
+
+from __future__ import annotations
+
+import time
+
+from rich.text import Text
+from textual.widgets import Static
+
+from ..i18n import t, value_name
+from ..store import INCH_STEP_TEXT, Conn, StoreState
+
+SERVO_STYLE = {0: "bold", 1: "bold yellow", 2: "bold white on red", 3: "bold green"}
+MODE_STYLE = {0: "bold cyan", 1: "bold magenta", 2: "bold yellow"}
+CONN_STYLE = {
+    Conn.CONNECTED: "bold green",
+    Conn.SYNCING: "bold yellow",
+    Conn.CONNECTING: "bold yellow",
+    Conn.LOST: "bold white on red",
+    Conn.CLOSED: "bold white on red",
+}
+CONN_MARK = {Conn.CONNECTED: "●", Conn.SYNCING: "◐", Conn.CONNECTING: "○", Conn.LOST: "✖", Conn.CLOSED: "✖"}
+
+
+def speed_text(speed: int | None) -> str:
+    if speed is None:
+        return t("sb.unknown")
+    if speed > 100:
+        return t("speed.inch", step=INCH_STEP_TEXT.get(speed, str(speed)))
+    return f"{speed}%"
+
+
+def conn_text(s: StoreState) -> str:
+    key = {
+        Conn.CONNECTED: "conn.connected",
+        Conn.SYNCING: "conn.syncing",
+        Conn.CONNECTING: "conn.connecting",
+        Conn.LOST: "conn.lost",
+        Conn.CLOSED: "conn.closed",
+    }[s.conn]
+    if s.conn is Conn.LOST and s.synced_at is None:
+        key = "conn.none"
+    return t(key)
+
+
+class StatusBar(Static):
+    """Two lines: link, robot, mode, servo, deadman, alarms / program, speed, frame, tool, user."""
+
+    DEFAULT_CSS = """
+    StatusBar { height: 2; width: 1fr; background: $panel; color: $text; padding: 0 1; }
+    """
+
+    def __init__(self, **kw) -> None:
+        super().__init__("", **kw)
+        self._last: Text | None = None
+
+    def show_state(self, s: StoreState) -> None:
+        text = self.render_state(s, self.size.width or 80)
+        if self._last is None or text.plain != self._last.plain or text.spans != self._last.spans:
+            self._last = text
+            self.update(text)
+
+    def on_resize(self) -> None:
+        app = self.app
+        store = getattr(app, "store", None)
+        if store is not None:
+            self.show_state(store.state)
+
+    @staticmethod
+    def render_state(s: StoreState, width: int = 80) -> Text:
+        compact = width < 110
+        stale = s.stale
+        q = "?" if stale else ""
+        vstyle = (lambda st: "dim italic") if stale else (lambda st: st)
+        sep = "  " if compact else "  │  "
+
+        unknown = t("sb.unknown")
+
+        def item(line: Text, label: str, value: str, style: str = "bold") -> None:
+            if line.plain:
+                line.append(sep, "dim")
+            if label:
+                line.append(label + " ", "dim" if not stale else "dim italic")
+            line.append(value + (q if value != unknown else ""), vstyle(style))
+
+        l1 = Text(no_wrap=True, overflow="ellipsis")
+        conn_style = CONN_STYLE[s.conn]
+        l1.append(f"{CONN_MARK[s.conn]} {conn_text(s)} ", conn_style)
+        l1.append(s.target, "bold" if not stale else "dim")
+        if stale:
+            l1.append(f" ({t('conn.stale')})", "bold red")
+        n = s.robot_count
+        robot = f"{s.robot}/{n}" if n else f"{s.robot}"
+        item(l1, t("sb.robot"), robot)
+        item(l1, t("sb.mode"), value_name("mode", s.mode).upper(), MODE_STYLE.get(s.mode, "bold"))
+        item(l1, t("sb.servo"), value_name("servo", s.servo).upper(), SERVO_STYLE.get(s.servo, "bold"))
+        item(l1, t("sb.deadman"), value_name("deadman", s.deadman).upper(), "bold green" if s.deadman == 1 else "bold")
+
+        l2 = Text(no_wrap=True, overflow="ellipsis")
+        prog = value_name("run", s.run_status)
+        if s.job:
+            prog += f" {s.job}"
+            if s.line is not None:
+                prog += f":{s.line}"
+        item(l2, t("sb.program"), prog, "bold green" if s.run_status == 2 else ("bold yellow" if s.run_status == 1 else "bold"))
+        item(l2, t("sb.speed"), speed_text(s.speed), "bold magenta" if s.inching else "bold")
+        item(l2, t("sb.frame"), value_name("coord", s.coord).upper(), "bold cyan")
+        item(l2, t("sb.tool"), "?" if s.tool is None else str(s.tool))
+        item(l2, t("sb.user"), "?" if s.user is None else str(s.user))
+        alarms = len(s.alarms) + (1 if s.servo == 2 and not s.alarms else 0)
+        l2.append(sep, "dim")
+        if alarms:
+            l2.append(f"⚠ {t('sb.alarms', n=alarms)}", "bold white on red")
+        else:
+            l2.append(t("sb.no_alarms"), "dim")
+        out = Text(no_wrap=True, overflow="ellipsis")
+        out.append_text(l1)
+        out.append("\n")
+        out.append_text(l2)
+        return out
+
+
+class ConnectionBanner(Static):
+    """A one-line banner while not live: connecting, syncing, or lost with a countdown."""
+
+    DEFAULT_CSS = """
+    ConnectionBanner { height: auto; width: 1fr; padding: 0 1; display: none; }
+    ConnectionBanner.-lost { background: $error; color: $text; text-style: bold; display: block; }
+    ConnectionBanner.-connecting { background: $warning 40%; color: $text; display: block; }
+    """
+
+    retry_key = "ctrl+r"
+
+    def __init__(self, **kw) -> None:
+        super().__init__("", **kw)
+        self._last = ""
+
+    def show_state(self, s: StoreState) -> None:
+        if s.conn is Conn.CONNECTED and not s.stale:
+            text, cls = "", ""
+        elif s.conn is Conn.LOST or s.conn is Conn.CLOSED:
+            secs = max(0, round((s.retry_at or time.monotonic()) - time.monotonic()))
+            key = "conn.banner.failed" if s.synced_at is None else "conn.banner.lost"
+            text = t(key, detail=s.conn_detail or "?", secs=secs, key=self.retry_key, target=s.target)
+            cls = "-lost"
+        elif s.conn is Conn.SYNCING:
+            text, cls = t("conn.banner.syncing", target=s.target), "-connecting"
+        else:
+            text, cls = t("conn.banner.connecting", target=s.target), "-connecting"
+        if text != self._last:
+            self._last = text
+            self.update(text)
+        self.set_class(cls == "-lost", "-lost")
+        self.set_class(cls == "-connecting", "-connecting")
