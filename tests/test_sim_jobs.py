@@ -244,6 +244,18 @@ async def test_stop_ends_a_running_job(sim, client, pushes):
     await pushes.wait("SERVO_STATUS_RESPOND", lambda p: p["status"] == 1, timeout=1.0)
 
 
+async def test_mode_change_during_a_timer_stops_the_job(sim, client, pushes):
+    await make_job(client, "LONG2", [{"type": 7, "time": 30}, {"type": 16, "port": 10, "value": 1}])
+    await to_run_mode(client, pushes)
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "LONG2", "line": 1, "continueRun": 0})
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 2)
+    await client.send("OPERATION_MODE_SET", {"mode": 0})
+    err = await pushes.wait("ERROR_CODE", timeout=1.0)
+    assert "LONG2" in err["data"] and "servo" in err["data"]
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0, timeout=1.0)
+    assert sim.io.dout[9] == 0
+
+
 async def test_refusals_before_running(sim, client, pushes):
     await make_job(client, "R", [{"type": 7, "time": 0.01}])
     await client.send("OPERATION_MODE_SET", {"mode": 2})

@@ -22,10 +22,12 @@ A job file (``job/R1/Q1.JBR``) is UTF-8 text with ``\\n`` line ends, in three se
 - Line 1 of the listing is always ``NOP`` and the last is ``END``; instruction lines sit between
   them. Line numbers (0x3121 ``pos``, 0x3501 ``num``) count from ``NOP`` = 1.
 - ``//`` before an instruction means commented out (the instruction JSON's ``logout`` flag).
-- Each instruction is one line in the pendant's listing style. Whatever the instruction JSON
-  carries that the listing cannot say (``ParaV.secondvalue``, unknown keys, an unknown type) follows
-  on the same line after `` ;; `` as compact JSON, so every field round-trips; a line written by
-  hand without that tail is complete as it stands.
+- Each instruction is one line in the pendant's listing style, made and read by
+  ``protocol.models.instructions.Instruction`` (``to_listing(lossless=True)`` / ``from_listing``),
+  the one implementation the pendant uses too. Whatever the instruction JSON carries that the
+  listing cannot say (``ParaV.secondvalue``, unknown keys, an unknown type) follows on the same
+  line after `` ;; `` as compact JSON, so every field round-trips; a line written by hand without
+  that tail is complete as it stands.
 - ``/POS`` holds the points the job owns (``P0001``, ``E0001``) as compact JSON objects,
   ``/VAR`` its local numeric variables (``B``/``I``/``D`` prefix: bool/int/double; text after
   `` ; `` is the variable's note).

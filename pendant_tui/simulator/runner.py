@@ -469,14 +469,14 @@ async def _execute_line(run: JobRun, line: int) -> int | None:
     await asyncio.sleep(LINE_TIME)
     g = ins.get
     if name == "TIMER":
-        await asyncio.sleep(max(0.0, run.value(g("time", 0))))
+        await _sleep(run, run.value(g("time", 0)))
     elif name == "DOUT":
         _set_output(sim, "dout", int(run.value(g("port", 0))), 1 if run.value(g("value", 0)) else 0)
     elif name == "PULSEOUT":
         port = int(run.value(g("port", 0)))
         _set_output(sim, "dout", port, 1)
         try:
-            await asyncio.sleep(max(0.0, run.value(g("time", 0))))
+            await _sleep(run, run.value(g("time", 0)))
         finally:
             _set_output(sim, "dout", port, 0)
     elif name == "AOUT":
@@ -489,7 +489,14 @@ async def _execute_line(run: JobRun, line: int) -> int | None:
         timeout = run.value(g("time", 0))
         _read_input(sim, "din", port)  # refuses a port that does not exist
         io = _io(sim)
-        await io.wait_for(lambda: io.din[port - 1] == want, timeout if timeout > 0 else None)
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + timeout if timeout > 0 else None
+        while io.din[port - 1] != want:
+            _check_servo(run)
+            left = 0.1 if deadline is None else min(0.1, deadline - loop.time())
+            if left <= 0:
+                break  # WAIT with a timeout goes on when the time is up
+            await io.wait_for(lambda: io.din[port - 1] == want, left)
     elif name == "SPEED":
         sp = run.value(g("speed", 100))
         if not 0 < sp <= 100:
@@ -556,6 +563,23 @@ async def _execute_line(run: JobRun, line: int) -> int | None:
     return nxt
 
 
+def _check_servo(run: JobRun) -> None:
+    # a job never carries on after the servo left running (deadman, mode change, fault)
+    if _servo(run.sim, run.robot) != SERVO_RUNNING:
+        raise RunError("the servo is no longer running", "伺服未运行")
+
+
+async def _sleep(run: JobRun, seconds: float) -> None:
+    loop = asyncio.get_running_loop()
+    end = loop.time() + max(0.0, seconds)
+    while True:
+        _check_servo(run)
+        left = end - loop.time()
+        if left <= 0:
+            return
+        await asyncio.sleep(min(0.05, left))
+
+
 async def _motion_line(run: JobRun, line: int, ins: dict, name: str) -> None:
     sim, robot = run.sim, run.robot
     target = run.point(ins, line)
@@ -595,8 +619,7 @@ async def _run_loop(run: JobRun, start: int, single: bool) -> None:
     stop_reason = "end"
     try:
         while True:
-            if _servo(sim, robot) != SERVO_RUNNING:
-                raise RunError("the servo is no longer running", "伺服未运行")
+            _check_servo(run)
             run.line = line
             ctl.cursor_line = line
             if ctl.reverse:
@@ -736,7 +759,10 @@ def start(sim, robot: int, name: str, line: int | None = None, continue_run: boo
         _set_servo(sim, robot, SERVO_RUNNING)
     run._clock_start()
     _set_run_status(sim, robot, RUN_RUNNING)
-    run.task = asyncio.get_running_loop().create_task(_run_loop(run, start_line, single=run.trial))
+    # the core's spawn: its tasks are cancelled when the simulator stops
+    spawn = getattr(sim, "_spawn", None)
+    coro = _run_loop(run, start_line, single=run.trial)
+    run.task = spawn(coro, f"job-{robot}-{run.job.name}") if spawn else asyncio.get_running_loop().create_task(coro)
 
 
 def stop(sim, robot: int) -> bool:
