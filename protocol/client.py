@@ -636,23 +636,14 @@ class ControllerClient:
         p = _Pending(code, words, loop.create_future())
         # Registered before writing: the reply may arrive before write() returns to us.
         self._waiters.setdefault(words[0], collections.deque()).append(p)
+        # A timer on the future itself: cheaper than wait_for(), which wraps it in more futures.
+        timer = loop.call_later(timeout, self._expire, p, timeout)
         try:
             self._write(code, data)
             await self._drain()
-            try:
-                return await asyncio.wait_for(asyncio.shield(p.future), timeout)
-            except asyncio.TimeoutError:
-                got = ""
-                if len(words) > 1 and p.summary is not None:
-                    got = f" (got {CATALOG.name(words[0])} and {len(p.parts)} parts, no {CATALOG.name(words[-1])})"
-                raise RequestTimeout(
-                    f"no {CATALOG.name(words[0])} reply to {CATALOG.name(code)} within {timeout:.3g} s{got}",
-                    command=code,
-                    reply=words[0],
-                    timeout=timeout,
-                    partial=got,
-                ) from None
+            return await p.future
         finally:
+            timer.cancel()
             if not p.future.done():
                 p.future.cancel()
             queue = self._waiters.get(words[0])
@@ -661,6 +652,24 @@ class ControllerClient:
             for w in words[1:]:
                 if self._collecting.get(w) is p:
                     del self._collecting[w]
+
+    @staticmethod
+    def _expire(p: _Pending, timeout: float) -> None:
+        if p.future.done():
+            return
+        words, code = p.words, p.command
+        got = ""
+        if len(words) > 1 and p.summary is not None:
+            got = f" (got {CATALOG.name(words[0])} and {len(p.parts)} parts, no {CATALOG.name(words[-1])})"
+        p.future.set_exception(
+            RequestTimeout(
+                f"no {CATALOG.name(words[0])} reply to {CATALOG.name(code)} within {timeout:.3g} s{got}",
+                command=code,
+                reply=words[0],
+                timeout=timeout,
+                partial=got,
+            )
+        )
 
     async def send(self, cmd: int | str, payload: Any = None, *, validate: bool = True) -> None:
         """Send a command that gets no reply (jog, moves, SETs). Raises NotConnected, PayloadError."""

@@ -7,6 +7,8 @@ the sync word.
 from __future__ import annotations
 
 import json
+import json.encoder
+import json.scanner
 import struct
 import zlib
 from typing import Any
@@ -29,9 +31,26 @@ _HEAD = struct.Struct(">HH")
 _CRC = struct.Struct(">I")
 _PREFIX = struct.Struct(">HHH")  # sync, len, cmd
 
-# A prebuilt encoder: json.dumps() with keyword arguments builds a new JSONEncoder on every call.
-# allow_nan=False: NaN/Infinity are not JSON and a controller would reject the frame silently.
-_encode_json = json.JSONEncoder(separators=(",", ":"), ensure_ascii=True, allow_nan=False).encode
+# JSON codec hot paths. json.dumps()/JSONEncoder.encode build a C encoder object on every call,
+# and json.loads goes through two Python layers and a regex; the C encoder/scanner made once here
+# do the same work in about half the time (the codec benchmark's small frames are dominated by it).
+# allow_nan=False: NaN/Infinity are not JSON and a controller would drop the frame silently.
+def _unserialisable(obj: Any) -> Any:
+    raise TypeError(f"Object of type {type(obj).__name__} is not JSON serializable")
+
+
+_c_encoder = getattr(json.encoder, "c_make_encoder", None)
+if _c_encoder is not None:
+    _c_encode = _c_encoder(None, _unserialisable, json.encoder.encode_basestring_ascii, None, ":", ",", False, False, False)
+
+    def _encode_json(payload: Any) -> str:
+        return "".join(_c_encode(payload, 0))
+
+else:  # pragma: no cover - Pythons without the C accelerator
+    _encode_json = json.JSONEncoder(separators=(",", ":"), ensure_ascii=True, allow_nan=False).encode
+
+_c_scanner = getattr(json.scanner, "c_make_scanner", None)
+_scan_json = (_c_scanner or json.scanner.py_make_scanner)(json.JSONDecoder())
 
 
 class ProtocolError(Exception):
@@ -53,7 +72,7 @@ def payload_bytes(payload: Any) -> bytes:
         return bytes(payload)
     if isinstance(payload, str):
         return payload.encode("utf-8")
-    if not isinstance(payload, (dict, list)):
+    if type(payload) is not dict and type(payload) is not list:
         dump = getattr(payload, "wire_dict", None)  # pydantic outbound models
         if dump is not None:
             return _json_bytes(dump())
@@ -65,7 +84,13 @@ def encode_frame(command: int, payload: Any = None, *, max_len: int = DEFAULT_MA
     if type(command) is not int or not 0 <= command <= 0xFFFF:
         if isinstance(command, bool) or not isinstance(command, int) or not 0 <= command <= 0xFFFF:
             raise ProtocolError(f"command word {command!r} is not a 16-bit integer")
-    data = payload_bytes(payload)
+    if type(payload) is dict:  # the common case, inlined
+        try:
+            data = _encode_json(payload).encode("ascii")
+        except (TypeError, ValueError, RecursionError) as exc:
+            raise ProtocolError(f"payload cannot be sent as JSON: {exc}") from None
+    else:
+        data = payload_bytes(payload)
     n = len(data)
     if n > max_len:
         raise ProtocolError(
@@ -146,15 +171,23 @@ def decode_payload(data: bytes, command: int | None = None) -> Any:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ProtocolError(_what(command) + f"data is not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-    if text[-1] == "\x00":  # C strings sent with their terminator; json.loads skips other whitespace
-        text = text.rstrip("\r\n\x00 \t")
-        if not text:
-            return None
+    try:
+        value, end = _scan_json(text, 0)
+    except (StopIteration, ValueError, RecursionError):
+        return _decode_slow(text, command)
+    if end != len(text) and text[end:].strip("\r\n\x00 \t"):
+        return _decode_slow(text, command)
+    return value
+
+
+def _decode_slow(text: str, command: int | None) -> Any:
+    """Leading whitespace, trailing NULs, errors: the general path, with a clear message."""
+    text = text.strip("\r\n\x00 \t")  # C strings sent with their terminator, stray newlines
+    if not text:
+        return None
     try:
         return json.loads(text)
     except ValueError as exc:
-        if not text.strip():
-            return None
         raise ProtocolError(_what(command) + f"data is not JSON: {exc}") from None
     except RecursionError:
         raise ProtocolError(_what(command) + "data is JSON nested too deeply") from None
@@ -229,28 +262,46 @@ class FrameDecoder:
 
     def _feed(self, data: bytes) -> list[Frame]:
         buf = self._buf
-        if buf:
-            buf += data
-            src = buf
-        elif isinstance(data, bytes):
-            src = data  # common case: no leftover, decode the read in place (no copy)
-        else:
-            src = bytes(data)
-        n = len(src)
+        if type(data) is not bytes:
+            data = bytes(data)
         out: list[Frame] = []
+        if buf:
+            # Leftover from the last read: decode in the bytearray only until past the leftover,
+            # then go on in the new bytes themselves (frames slice out of bytes with one copy).
+            old = len(buf)
+            buf += data
+            pos, kept = self._scan(buf, 0, old, out)
+            if kept or pos < old:
+                self._finish(buf, pos, kept, out)
+                return out
+            del buf[:]
+            pos -= old
+        else:
+            pos = 0
+        # Look-ahead state belongs to a head kept at offset 0 of the buffer, not to ``data``.
+        self._la_valid = False
+        pos, kept = self._scan(data, pos, len(data), out)
+        self._finish(data, pos, kept, out)
+        return out
+
+    def _scan(self, src: bytes | bytearray, pos: int, limit: int, out: list[Frame]) -> tuple[int, bool]:
+        """Decode frames starting before ``limit``; returns (position, head kept for look-ahead)."""
+        n = len(src)
         append = out.append
-        pos = 0
         stats = self.stats
         prefix = _PREFIX.unpack_from
         crc_unpack = _CRC.unpack_from
         max_len = self.max_len
-        la_kept = False
-        is_bytes = src is not buf
+        is_bytes = type(src) is bytes
         view = memoryview(src)
+        # Literals rather than the named constants: this loop is the receive hot path.
+        # 10 = OVERHEAD, 6 = HEADER_LEN, 0x4E66 = SYNC_WORD.
+        count = len(out)
+        stop = min(limit, n - 9)  # a frame needs 10 bytes: pos < n - 9
         try:
-            while n - pos >= OVERHEAD:
+            while pos < stop:
                 sync, length, command = prefix(src, pos)
-                if sync != SYNC_WORD:
+                if sync != 0x4E66:
                     nxt = src.find(SYNC, pos + 1)
                     if nxt < 0:
                         break
@@ -261,52 +312,58 @@ class FrameDecoder:
                     stats.skipped_bytes += 1
                     pos += 1
                     continue
-                end = pos + OVERHEAD + length
+                end = pos + 10 + length
                 if end > n:
                     # Incomplete head: is there a complete valid frame further on?
                     later = self._lookahead(src, view, pos, n)
                     if later < 0:
-                        la_kept = True
-                        break
+                        stats.frames += len(out) - count
+                        return pos, True
                     stats.lookahead_recoveries += 1
                     stats.skipped_bytes += later - pos
                     pos = later
                     continue
-                body_end = end - CRC_LEN
+                body_end = end - 4
                 if crc32(view[pos + 2 : body_end]) != crc_unpack(src, body_end)[0]:
                     stats.bad_crc += 1
                     stats.skipped_bytes += 1
                     pos += 1
                     continue
                 # Frames hold bytes: slice a bytes source directly, copy out of the bytearray once.
-                append(Frame(command, src[pos + HEADER_LEN : body_end] if is_bytes else bytes(view[pos + HEADER_LEN : body_end])))
+                append(Frame(command, src[pos + 6 : body_end] if is_bytes else bytes(view[pos + 6 : body_end])))
                 pos = end
-            if not la_kept and pos < n and (n - pos < 2 or src[pos] != 0x4E or src[pos + 1] != 0x66):
-                # Fewer than a frame's worth of bytes, or garbage without a sync word: drop what
-                # cannot start a frame. A trailing 0x4E may be the first half of a sync word.
-                nxt = src.find(SYNC, pos + 1)
-                if nxt < 0:
-                    nxt = n - 1 if src[n - 1] == 0x4E else n
-                stats.skipped_bytes += nxt - pos
-                pos = nxt
+            stats.frames += len(out) - count
+            return pos, False
         finally:
             view.release()
-        stats.frames += len(out)
-        if not la_kept:
+
+    def _finish(self, src: bytes | bytearray, pos: int, kept: bool, out: list[Frame]) -> None:
+        """Drop what cannot start a frame, keep the rest in the buffer, carry look-ahead state over."""
+        n = len(src)
+        stats = self.stats
+        if not kept and pos < n and (n - pos < 2 or src[pos] != 0x4E or src[pos + 1] != 0x66):
+            # Fewer than a frame's worth of bytes, or garbage without a sync word: drop what
+            # cannot start a frame. A trailing 0x4E may be the first half of a sync word.
+            nxt = src.find(SYNC, pos + 1)
+            if nxt < 0:
+                nxt = n - 1 if src[n - 1] == 0x4E else n
+            stats.skipped_bytes += nxt - pos
+            pos = nxt
+        if not kept:
             self._la_valid = False
         elif pos:
             self._la_shift(pos)
+        buf = self._buf
         if src is buf:
             if pos:
                 del buf[:pos]
         elif pos < n:
-            buf += src[pos:]
+            buf += memoryview(src)[pos:]
         if len(buf) > self.max_buffer:  # pragma: no cover - unreachable with max_len < max_buffer
             drop = len(buf) - self.max_buffer
             stats.skipped_bytes += drop
             del buf[:drop]
             self._la_valid = False
-        return out
 
     def _la_shift(self, by: int) -> None:
         self._la_scanned -= by

@@ -94,7 +94,13 @@ def test_bad_command_word_refused(command):
         encode_frame(command, {})
 
 
-@pytest.mark.parametrize("payload", [{"v": math.nan}, {"v": math.inf}, {"v": object()}, {1j: 1}])
+def _circular():
+    d = {}
+    d["self"] = d
+    return d
+
+
+@pytest.mark.parametrize("payload", [{"v": math.nan}, {"v": math.inf}, {"v": object()}, {1j: 1}, [math.nan], _circular()])
 def test_unsendable_payload_is_a_protocol_error(payload):
     with pytest.raises(ProtocolError, match="cannot be sent as JSON"):
         encode_frame(SERVO_SET, payload)
@@ -125,6 +131,12 @@ def test_decode_payload_tolerance():
         decode_payload(b"\xff\xfe{}", SERVO_R)
     with pytest.raises(ProtocolError, match=r"frame 0x.*: data is not JSON"):
         decode_payload(b'{"robot"=1}', SERVO_R)
+    assert decode_payload(b' \r\n {"a": [1, 2.5, "x"]} ') == {"a": [1, 2.5, "x"]}
+    assert decode_payload(b"0") == 0 and decode_payload(b"null\n") is None
+    with pytest.raises(ProtocolError, match="Extra data"):
+        decode_payload(b'{"a":1} {"b":2}')
+    with pytest.raises(ProtocolError, match="data is not JSON"):
+        decode_payload(b'{"a":1')
     with pytest.raises(ProtocolError, match="nested too deeply"):
         decode_payload(b"[" * 100000 + b"]" * 100000)
 
