@@ -409,3 +409,24 @@ async def test_state_survives_a_restart(tmp_path):
     finally:
         await c.close()
         await sim.stop()
+
+
+async def test_linear_and_circular_moves_reach_their_points(sim, client, pushes):
+    here = (await client.request("CURRENTPOS_INQUIRE", {"robot": 1, "coord": 1}))["pos"][:6]
+    x, y, z = here[:3]
+    pts = {"P0001": [x, y, z - 20, *here[3:]], "P0002": [x + 40, y + 40, z - 20, *here[3:]], "P0003": [x + 80, y, z - 20, *here[3:]]}
+
+    def mv(t, n):
+        return {"type": t, "positionId": n, "velocity": 500, "vUnit": 1, "acc": 100, "dec": 100, "pl": 0}
+
+    await client.send("JOBFILE_CREATE", {"robot": 1, "jobName": "ARC"})
+    for i, ins in enumerate([mv(2, "P0001"), mv(3, "P0001"), mv(3, "P0002"), mv(3, "P0003")]):
+        await client.send("JOB_INSERT_INSTR", {"pos": i + 2, "cmd": ins}, validate=False)
+    for n, v in pts.items():
+        await client.send("JOB_INSERT_POS", {"robotpos": {"key": n, "ctype": 1, "data": v}})
+    await to_run_mode(client, pushes)
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "ARC", "line": 1, "continueRun": 0})
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0, timeout=10)
+    assert not pushes.of("ERROR_CODE")
+    end = (await client.request("CURRENTPOS_INQUIRE", {"robot": 1, "coord": 1}))["pos"][:3]
+    assert [round(a - b, 1) for a, b in zip(end, pts["P0003"][:3])] == [0, 0, 0]

@@ -449,6 +449,14 @@ def is_running(sim, robot: int) -> bool:
 
 def _fail(sim, robot: int, en: str, zh: str) -> None:
     sim.message("error", 0, en, zh, robot=robot)
+    _log(sim, f"robot {robot}: {en}")
+
+
+def _log(sim, text: str) -> None:
+    """The controller log (log/logInfo.0, listed by 0x5542 and downloadable)."""
+    from .files import append_log
+
+    append_log(sim.state_dir, text)
 
 
 async def _execute_line(run: JobRun, line: int) -> int | None:
@@ -683,6 +691,7 @@ def _finish(sim, robot: int, run: JobRun) -> None:
     ctl.last_run_time = run.run_time
     run.status = RUN_STOP
     _set_run_status(sim, robot, RUN_STOP)
+    _log(sim, f"robot {robot}: job {run.job.name} stopped at line {run.line} after {run.run_time:.1f} s")
     if not run.trial and _servo(sim, robot) == SERVO_RUNNING and _mode(sim, robot) != MODE_TEACH:
         _set_servo(sim, robot, SERVO_READY)
 
@@ -759,6 +768,7 @@ def start(sim, robot: int, name: str, line: int | None = None, continue_run: boo
         _set_servo(sim, robot, SERVO_RUNNING)
     run._clock_start()
     _set_run_status(sim, robot, RUN_RUNNING)
+    _log(sim, f"robot {robot}: job {run.job.name} {'resumed' if resume else 'started'} at line {start_line}")
     # the core's spawn: its tasks are cancelled when the simulator stops
     spawn = getattr(sim, "_spawn", None)
     coro = _run_loop(run, start_line, single=run.trial)
