@@ -112,6 +112,19 @@ def _payload_of(frame: Frame) -> Any:
         return frame.data
 
 
+def _as_int(value: Any) -> int | None:
+    """An integer sent as int, whole float or digit string (controllers' types drift)."""
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, int):
+        return value
+    if isinstance(value, float) and value.is_integer():
+        return int(value)
+    if isinstance(value, str) and value.strip().lstrip("-").isdigit():
+        return int(value)
+    return None
+
+
 def _describe_os_error(exc: BaseException) -> str:
     if isinstance(exc, ConnectionResetError):
         return "connection reset by controller"
@@ -381,8 +394,11 @@ class ControllerClient:
                 delay = min(max(delay * 2, 0.05), cap)
                 continue
             self._set_state(ConnectionState.CONNECTED, f"reconnected to {self.address} (attempt {attempt})")
-            self._reconnect_task = None
-            await self._after_connect()
+            try:
+                await self._after_connect()  # close() meanwhile cancels this task, hook included
+            finally:
+                if self._reconnect_task is asyncio.current_task():
+                    self._reconnect_task = None
             return
 
     # ---------------------------------------------------------------- reading
@@ -457,8 +473,8 @@ class ControllerClient:
             p.future.set_result({"summary": p.summary, "parts": p.parts, "end": payload})
 
     def _heartbeat_echo(self, payload: Any) -> None:
-        value = payload.get("time") if isinstance(payload, dict) else None
-        sent = self._hb_outstanding.pop(value, None) if isinstance(value, int) else None
+        value = _as_int(payload.get("time")) if isinstance(payload, dict) else None
+        sent = self._hb_outstanding.pop(value, None) if value is not None else None
         if sent is None:
             self.heartbeat_mismatches += 1
             log.warning("heartbeat echo %r matches no heartbeat sent", payload)

@@ -41,7 +41,7 @@ class FakeController:
     """A minimal controller: echoes heartbeats, answers through ``handlers``, records what it got."""
 
     def __init__(self, echo: str = "same"):
-        self.echo = echo  # "same", "wrong" or "none"
+        self.echo = echo  # "same", "string", "float", "wrong" or "none"
         self.handlers: dict[int, object] = {}
         self.received: asyncio.Queue[Frame] = asyncio.Queue()
         self.log: list[Frame] = []
@@ -66,6 +66,10 @@ class FakeController:
                     self.received.put_nowait(frame)
                     if frame.command == HB and self.echo != "none":
                         t = frame.json()["time"] + (1 if self.echo == "wrong" else 0)
+                        if self.echo == "string":  # types drift on real controllers
+                            t = str(t)
+                        elif self.echo == "float":
+                            t = float(t)
                         writer.write(encode_frame(HB_ECHO, {"time": t}))
                     handler = self.handlers.get(frame.command)
                     if handler is not None:
@@ -143,7 +147,9 @@ def servo_handler():
 # ---------------------------------------------------------------- heartbeat
 
 
-async def test_heartbeat_sent_when_idle_and_echo_checked(ctl):
+@pytest.mark.parametrize("echo", ["same", "string", "float"])
+async def test_heartbeat_sent_when_idle_and_echo_checked(ctl, echo):
+    ctl.echo = echo
     c = ControllerClient(heartbeat_interval=0.1, link_timeout=2.0, reconnect=False)
     await c.connect("127.0.0.1", ctl.port)
     try:
