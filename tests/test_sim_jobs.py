@@ -430,3 +430,12 @@ async def test_linear_and_circular_moves_reach_their_points(sim, client, pushes)
     assert not pushes.of("ERROR_CODE")
     end = (await client.request("CURRENTPOS_INQUIRE", {"robot": 1, "coord": 1}))["pos"][:3]
     assert [round(a - b, 1) for a, b in zip(end, pts["P0003"][:3])] == [0, 0, 0]
+
+
+async def test_unclosed_block_is_refused_before_anything_moves(sim, client, pushes):
+    await make_job(client, "OPEN", [{"type": 13, "condition": "I001<3"}, {"type": 16, "port": 11, "value": 1}])
+    await to_run_mode(client, pushes)
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "OPEN", "line": 1, "continueRun": 0})
+    err = await pushes.wait("ERROR_CODE")
+    assert "OPEN" in err["data"] and "line 2" in err["data"] and "never closed" in err["data"]
+    assert not pushes.of("PROGRAMRUN_STATUS_RESPOND") and sim.io.dout[10] == 0

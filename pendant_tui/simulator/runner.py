@@ -24,7 +24,7 @@ import re
 import time
 from typing import Any
 
-from .jobfile import NAMES, TYPES, Job, coerce_var, var_type
+from .jobfile import NAMES, Job, coerce_var, var_type
 from .registry import handles
 from .state import MODE_REMOTE, MODE_RUN, MODE_TEACH, RUN_PAUSE, RUN_RUNNING, RUN_STOP, SERVO_READY, SERVO_RUNNING
 
@@ -751,7 +751,10 @@ def start(sim, robot: int, name: str, line: int | None = None, continue_run: boo
             job = jobs.store(sim).load(robot, jname, sfx)
         except jobs.JobError as exc:
             raise RunError(exc.en, exc.zh) from None
-        run = JobRun(sim, robot, job)
+        try:
+            run = JobRun(sim, robot, job)
+        except RunError as exc:  # IF without ENDIF and the like: say which job
+            raise RunError(f"job {jname}: {exc.en}", f"作业 {jname}：{exc.zh}") from None
         if continue_run and ctl.cursor_job == jname:
             start_line = ctl.cursor_line
         elif line and line > 0:
