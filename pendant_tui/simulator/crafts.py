@@ -457,7 +457,7 @@ def _handop_get(sim, req):
 def _spot(sim, req):
     st = crafts(sim)
     for k in ("spotWeldCurrent", "spotWeldVoltage", "spotWeldMaxTime"):
-        if k in (req.payload or {}):
+        if isinstance(req.payload, dict) and k in req.payload:
             st.handop[k] = _num(req.get(k))
     st.save_weld()
     _handop_push(sim)

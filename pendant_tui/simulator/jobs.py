@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import re
 from pathlib import Path
@@ -483,8 +484,10 @@ def _robotpos(req, job: Job) -> tuple[str, dict]:
             n += 1
         name = f"P{n:04d}"
     data = rp.get("data", rp.get("pos"))
-    if not isinstance(data, list) or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in data):
-        raise JobError(f"point {name} has no numeric 'data' list", f"点 {name} 数据无效")
+    if not isinstance(data, list) or not all(
+        isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in data
+    ):
+        raise JobError(f"point {name} has no 'data' list of finite numbers", f"点 {name} 数据无效")
     rp["data"] = [float(x) for x in data]
     rp.pop("pos", None)
     rp.setdefault("ctype", 0)
@@ -514,8 +517,15 @@ def _value_var(sim, req):
         vtype = var_type(name)
     note = _get(req, "varNote", "note")
     old = job.variables.get(name.upper(), {})
+    raw = _get(req, "varValue", "value", default=0)
+    try:
+        ok = math.isfinite(float(raw))
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise JobError(f"local variable {name}: 'varValue' must be a finite number", f"局部变量 {name} 数值无效")
     job.variables[name.upper()] = {
-        "value": coerce_var(name, _get(req, "varValue", "value", default=0), vtype),
+        "value": coerce_var(name, raw, vtype),
         "note": str(note) if note is not None else old.get("note", ""),
     }
     store(sim).save(job)

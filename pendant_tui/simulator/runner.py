@@ -339,6 +339,8 @@ class JobRun:
         n = name.upper()
         if not re.match(r"^G?[BID]\d{1,4}$", n):
             raise RunError(f"{n} is not a numeric variable (B001, I001, D001, GI001...)", f"{n} 不是数值变量")
+        if not math.isfinite(value) or abs(value) > 1e15:
+            raise RunError(f"{n} would become {value:g}: out of range", f"{n} 数值溢出")
         if n.startswith("G"):
             from .vars import vars_store
 
@@ -746,8 +748,8 @@ def start(sim, robot: int, name: str, line: int | None = None, continue_run: boo
             name = ctl.cursor_job or jobs.store(sim).main_job.get(robot, "")
         if not name:
             raise RunError("no job given and no main job set", "未指定作业文件")
-        jname, sfx = jobs.split_name(name)
         try:
+            jname, sfx = jobs.split_name(name)
             job = jobs.store(sim).load(robot, jname, sfx)
         except jobs.JobError as exc:
             raise RunError(exc.en, exc.zh) from None

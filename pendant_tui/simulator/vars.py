@@ -11,6 +11,7 @@ Local variables and points are answered from the job running on that robot, else
 
 from __future__ import annotations
 
+import math
 import re
 from typing import Any
 
@@ -136,7 +137,9 @@ def _set_point(sim, req):
     try:
         values = [float(x) for x in pos]
     except ValueError:
-        return _err(sim, req.robot, f"global point {name}: 'pos' must be a list of numbers", f"全局点 {name} 数据无效")
+        values = []
+    if not values or not all(math.isfinite(v) for v in values):
+        return _err(sim, req.robot, f"global point {name}: 'pos' must be a list of finite numbers", f"全局点 {name} 数据无效")
     vars_store(sim).set_point(req.robot, name, _int(req.get("coord", 0)), values, str(req.get("note", "") or ""))
     sim.push("GLOBAL_POSITION_RESPOUND", _point_payload(sim, req.robot, name))
 
@@ -168,7 +171,10 @@ def _set_var(sim, req):
     if not _GV.match(name):
         return _err(sim, req.robot, f"invalid global variable name {name!r} (GB001, GI001, GD001)", f"全局变量名 {name!r} 无效")
     vtype = _int(req.get("varType"), var_type(name)) or var_type(name)
-    vars_store(sim).set_var(name, req.get("varValue", 0), req.get("varNote"), vtype)
+    value = _num(req.get("varValue", 0), math.nan)
+    if not math.isfinite(value):
+        return _err(sim, req.robot, f"global variable {name}: 'varValue' must be a finite number", f"全局变量 {name} 数值无效")
+    vars_store(sim).set_var(name, value, req.get("varNote"), vtype)
     sim.push("GLOBAL_VARIANT_RESPOUND", _var_payload(sim, name, vtype))
 
 
