@@ -181,3 +181,20 @@ async def test_config_and_log_lists_and_download(sim):
 async def test_connect_error_is_clear():
     with pytest.raises(TransferError, match="cannot connect to the file port"):
         await download(HOST, 1, "job/R1/Q1.JBR", timeout=1.0)
+
+
+async def test_garbage_and_non_json_requests_get_answers_not_silence(sim):
+    raw = await Raw.open(sim.file_port)
+    try:
+        raw.writer.write(b"\x4e\x66garbage\x00\x01" + bytes(range(40)))
+        raw.send("REQUEST_UPLOAD_FILE", b"not json")
+        f = await raw.next()
+        assert f.command == C("REQUEST_UPLOAD_RESPOND") and f.json()["answer"] == "no"
+        raw.send("REQUEST_DOWNLOAD_FILE", b"\xff\xfe")
+        f = await raw.next()
+        assert f.command == C("REQUEST_DOWNLOAD_RESPOND") and f.json()["answer"] == "nofile"
+        raw.send("HEARTBEAT_RECV", {"time": 5})
+        f = await raw.next()
+        assert f.command == C("HEARTBEAT_SEND") and f.json() == {"time": 5}
+    finally:
+        await raw.close()

@@ -35,7 +35,7 @@ from pathlib import Path, PurePosixPath
 from typing import Any
 
 from protocol.catalog import CATALOG
-from protocol.frames import FrameDecoder, encode_frame
+from protocol.frames import FrameDecoder, ProtocolError, encode_frame
 
 from .registry import handles
 
@@ -281,8 +281,12 @@ class FileServer:
                 conn.send("HEARTBEAT_SEND", frame.json() if frame.data.strip() else {})
             else:
                 log.debug("file port: ignoring %s", CATALOG.name(code))
-        except ValueError as exc:  # a payload that is not the JSON it should be
+        except (ValueError, ProtocolError) as exc:  # a payload that is not the JSON it should be
             log.info("file port: bad %s: %s", CATALOG.name(code), exc)
+            if code == C("REQUEST_UPLOAD_FILE"):
+                conn.send("REQUEST_UPLOAD_RESPOND", {"answer": "no", "reason": "the request is not JSON {name, size}"})
+            elif code == C("REQUEST_DOWNLOAD_FILE"):
+                conn.send("REQUEST_DOWNLOAD_RESPOND", {"answer": "nofile", "name": "", "size": 0})
 
     # --- upload
     def _busy(self, conn: _Conn) -> bool:
