@@ -163,6 +163,8 @@ def from_dict(data: dict[str, Any], cfg: Config | None = None) -> Config:
                 raise ConfigError('[keys] maps binding ids to key names, e.g. stop = "space"')
             cfg.keys.update({str(k): v for k, v in value.items()})
         elif key == "jog":
+            # measured_* are written by the calibration for the record; they are not settings.
+            value = {k: v for k, v in value.items() if not str(k).startswith("measured_")} if isinstance(value, dict) else value
             _fill(cfg.jog, value, "jog", w)
             cfg.jog = cfg.jog.validated()
         elif key == "poll":

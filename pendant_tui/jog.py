@@ -271,3 +271,27 @@ class JogEngine:
         self.state = state
         if changed and self.on_change is not None:
             self.on_change(self)
+
+
+#: Default jog key map (binding id -> key), remappable through ``[keys]`` in the config.
+DEFAULT_JOG_KEYS: dict[str, str] = {}
+for _axis, (_plus, _minus) in enumerate(zip("qwertyu", "asdfghj"), start=1):
+    DEFAULT_JOG_KEYS[f"jog.axis{_axis}.plus"] = _plus
+    DEFAULT_JOG_KEYS[f"jog.axis{_axis}.minus"] = _minus
+
+
+def jog_keymap(overrides: dict[str, str] | None = None) -> dict[str, JogKey]:
+    """key name -> JogKey, from the defaults and the config's ``[keys]`` overrides."""
+    ids = dict(DEFAULT_JOG_KEYS)
+    for k, v in (overrides or {}).items():
+        if k in ids:
+            ids[k] = v
+    out: dict[str, JogKey] = {}
+    for binding_id, keys in ids.items():
+        axis = int(binding_id[len("jog.axis") :].split(".")[0])
+        direction = 1 if binding_id.endswith(".plus") else -1
+        for key in keys.split(","):
+            key = key.strip()
+            if key:
+                out[key] = JogKey(axis, direction)
+    return out

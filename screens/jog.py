@@ -1,0 +1,497 @@
+"""Jog page: hold-to-jog axis keys, frame / speed / tool / user / mode / servo / deadman keys,
+a live axis table with soft-limit bars, and why jogging is impossible when it is.
+
+Axis keys go straight to the app's JogEngine (``handle_jog_key``, called by the app before any
+binding); every other key stops a jog first (the app does that too). Widgets are updated in
+place from the store at the app's paint rate; rows repaint only when their text changes.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+from rich.text import Text
+from textual import events
+from textual.app import ComposeResult
+from textual.binding import Binding
+from textual.containers import Vertical
+from textual.screen import ModalScreen
+from textual.widgets import Static
+
+from pendant_tui.i18n import t, value_name
+from pendant_tui.jog import JogEngine, JogKey, JogState, jog_keymap, timing_from_calibration
+from pendant_tui.widgets.status_bar import speed_text
+from screens.base import PendantPage
+
+AXIS_NAMES = {
+    0: ("J1", "J2", "J3", "J4", "J5", "J6", "J7"),
+    1: ("X", "Y", "Z", "A", "B", "C", "PSI"),
+    2: ("TX", "TY", "TZ", "TA", "TB", "TC", "PSI"),
+    3: ("UX", "UY", "UZ", "UA", "UB", "UC", "PSI"),
+}
+BAR_WIDTH = 21
+
+
+def axis_unit(coord: int, axis: int) -> str:
+    if coord == 0 or axis > 3:
+        return "°"
+    return "mm"
+
+
+def limit_bar(value: float, lo: float, hi: float, width: int = BAR_WIDTH) -> tuple[str, str]:
+    """A text bar with a marker at the value; returns (bar, style). Near a limit the marker is '!'."""
+    span = hi - lo
+    frac = 0.0 if span <= 0 else (value - lo) / span
+    frac = min(max(frac, 0.0), 1.0)
+    pos = round(frac * (width - 1))
+    near = frac < 0.05 or frac > 0.95
+    mark = "!" if near else "●"
+    bar = "".join(mark if i == pos else "─" for i in range(width))
+    style = "bold red" if frac <= 0.0 or frac >= 1.0 else ("bold yellow" if near else "cyan")
+    return bar, style
+
+
+class AxisRow(Static):
+    DEFAULT_CSS = "AxisRow { height: 1; width: 1fr; }"
+
+    def __init__(self, axis: int, **kw) -> None:
+        super().__init__("", **kw)
+        self.axis = axis
+        self._plain = None
+
+    def show(self, text: Text) -> None:
+        key = (text.plain, tuple((s.start, s.end, str(s.style)) for s in text.spans))
+        if key != self._plain:  # repaint only on change: keeps terminal output small
+            self._plain = key
+            self.update(text)
+
+
+class JogPage(PendantPage):
+    PAGE_ID = "jog"
+    TITLE_KEY = "page.jog"
+    WANTS = ("positions",)
+
+    BINDINGS = [
+        Binding("c", "frame", "act.frame.short", id="jog.frame"),
+        Binding("plus,equals_sign", "speed(1)", "act.speed_up.short", key_display="+", id="jog.speed_up"),
+        Binding("minus", "speed(-1)", "act.speed_down.short", key_display="-", id="jog.speed_down"),
+        Binding("o", "tool(1)", "act.tool_next.short", show=False, id="jog.tool_next"),
+        Binding("O", "tool(-1)", "act.tool_prev", show=False, id="jog.tool_prev"),
+        Binding("p", "user(1)", "act.user_next.short", show=False, id="jog.user_next"),
+        Binding("P", "user(-1)", "act.user_prev", show=False, id="jog.user_prev"),
+        Binding("m", "mode", "act.mode.short", show=False, id="jog.mode"),
+        Binding("M", "remote", "act.remote", show=False, id="jog.remote"),
+        Binding("v", "servo", "act.servo.short", id="jog.servo"),
+        Binding("b", "deadman", "act.deadman.short", id="jog.deadman"),
+        Binding("x", "reset", "act.reset.short", show=False, id="jog.reset"),
+        Binding("i", "home", "act.home.short", show=False, id="jog.home"),
+        Binding("k", "calibrate", "act.calibrate.short", show=False, id="jog.calibrate"),
+    ]
+
+    DEFAULT_CSS = """
+    JogPage #jog-head { height: 1; padding: 0 1; }
+    JogPage #jog-why { height: auto; padding: 0 1; }
+    JogPage #jog-why.-ok { color: $success; }
+    JogPage #jog-why.-blocked { color: $warning; text-style: bold; }
+    JogPage #jog-why.-latched { background: $error; color: $text; text-style: bold; }
+    JogPage #jog-table { height: auto; padding: 0 1; margin-top: 1; }
+    JogPage #jog-table-head { height: 1; color: $text-muted; }
+    JogPage #jog-legend { height: auto; padding: 0 1; margin-top: 1; color: $text-muted; }
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._keys: dict[str, JogKey] = {}
+        self._axis_keys: dict[JogKey, str] = {}
+        self._flash_until = 0.0
+        self._flash_text = ""
+        self._last_head = self._last_why = self._last_legend = None
+
+    # ------------------------------------------------------------------ layout
+    def compose_page(self) -> ComposeResult:
+        yield Static("", id="jog-head")
+        yield Static("", id="jog-why")
+        with Vertical(id="jog-table"):
+            yield Static("", id="jog-table-head")
+            for axis in range(1, 8):
+                yield AxisRow(axis, id=f"axis-{axis}")
+        yield Static("", id="jog-legend")
+
+    def on_mount(self) -> None:
+        super().on_mount()
+        cfg = getattr(self.app, "config", None)
+        self._keys = jog_keymap(cfg.keys if cfg else None)
+        self._axis_keys = {}
+        for key, jk in self._keys.items():
+            self._axis_keys.setdefault(jk, key)
+        self.relabel()
+
+    def relabel(self) -> None:
+        self._last_head = self._last_why = self._last_legend = None
+        self.query_one("#jog-table-head", Static).update(self._table_head())
+        self.store_changed({"*"})
+
+    def _table_head(self) -> Text:
+        return Text(f"{t('jog.keys'):<7}{t('jog.axis'):<5}{t('jog.value'):>12}   {t('jog.limits')}", no_wrap=True)
+
+    # ------------------------------------------------------------------ key path
+    def handle_jog_key(self, event: events.Key) -> bool:
+        """Called by the app for every key before bindings; True = it was a jog key."""
+        jk = self._keys.get(event.key)
+        if jk is None or self.app.screen is not self:
+            return False
+        store = self.store
+        engine: JogEngine = self.app.jog
+        now = time.monotonic()
+        reason = store.jog_block_reason() if store is not None else "why.disconnected"
+        engine.inching = bool(store and store.state.inching)
+        if jk.axis > self._axis_count():
+            reason = reason or "why.no_axis"
+        engine.key_event(jk, now, event.time, permitted=reason is None)
+        if reason is not None and engine.state is not JogState.LATCHED:
+            self._flash(self._why_text(reason))
+        self._update_rows()
+        return True
+
+    def jog_changed(self, engine: JogEngine) -> None:
+        self._update_head()
+        self._update_why()
+        self._update_rows()
+
+    def stopped(self) -> None:
+        self._flash(t("jog.stopped"))
+
+    def _flash(self, text: str, secs: float = 2.0) -> None:
+        self._flash_text = text
+        self._flash_until = time.monotonic() + secs
+        self._update_why()
+        self.set_timer(secs + 0.05, self._update_why)
+
+    # ------------------------------------------------------------------ painting
+    def on_store_change(self, changed) -> None:
+        self._update_head()
+        self._update_why()
+        self._update_rows()
+        self._update_legend()
+
+    def _axis_count(self) -> int:
+        s = self.store.state if self.store else None
+        if s is None:
+            return 6
+        n = max((len(v) for v in s.positions.values()), default=6)
+        return min(max(n, 6), 7)
+
+    def _update_head(self) -> None:
+        s = self.store.state
+        engine: JogEngine = self.app.jog
+        mode = t("jog.mode.inching") if s.inching else t("jog.mode.continuous")
+        head = Text(no_wrap=True, overflow="ellipsis")
+        head.append(f"{t('sb.frame')} ", "dim")
+        head.append(value_name("coord", s.coord).upper(), "bold cyan")
+        head.append(f"  {t('sb.speed')} ", "dim")
+        head.append(speed_text(s.speed), "bold magenta" if s.inching else "bold")
+        head.append(f" {mode}", "dim")
+        head.append("  │ ", "dim")
+        head.append(self._engine_text(engine), "bold reverse" if engine.moving else "bold")
+        if head.plain != self._last_head:
+            self._last_head = head.plain
+            self.query_one("#jog-head", Static).update(head)
+
+    def _engine_text(self, engine: JogEngine) -> str:
+        st = engine.state
+        if st in (JogState.MOVING, JogState.INCHING) and engine.key:
+            names = AXIS_NAMES.get(self.store.state.coord or 0, AXIS_NAMES[0])
+            name = names[engine.key.axis - 1] if engine.key.axis <= 7 else f"E{engine.key.axis - 7}"
+            return t("jog.state." + st.value, axis=name, dir="+" if engine.key.direction > 0 else "-")
+        if st is JogState.LATCHED:
+            return t("jog.state.latched", reason=t("reason." + engine.latch_reason))
+        return t("jog.state." + st.value)
+
+    def _why_text(self, reason: str) -> str:
+        keys = {
+            "why.disconnected": self._key_for("retry"),
+            "why.not_teach": self._key_for("jog.mode"),
+            "why.servo_error": self._key_for("jog.reset"),
+            "why.servo_stop": self._key_for("jog.servo"),
+            "why.deadman_off": self._key_for("jog.deadman"),
+            "why.program_running": self._key_for("stop"),
+        }
+        return t(reason, key=keys.get(reason, ""))
+
+    def _key_for(self, binding_id: str) -> str:
+        for node in (self, self.app):
+            for _key, bindings in node._bindings.key_to_bindings.items():
+                for b in bindings:
+                    if b.id == binding_id:
+                        return self.app.get_key_display(b)
+        return binding_id
+
+    def _update_why(self) -> None:
+        engine: JogEngine = self.app.jog
+        store = self.store
+        widget = self.query_one("#jog-why", Static)
+        if engine.state is JogState.LATCHED:
+            text, cls = t("why.latched", reason=t("reason." + engine.latch_reason)), "-latched"
+        elif time.monotonic() < self._flash_until:
+            text, cls = self._flash_text, "-blocked"
+        else:
+            reason = store.jog_block_reason() if store else "why.disconnected"
+            if reason is None:
+                text, cls = t("jog.ready"), "-ok"
+            else:
+                text, cls = self._why_text(reason), "-blocked"
+        if (text, cls) != self._last_why:
+            self._last_why = (text, cls)
+            widget.update(text)
+            for c in ("-ok", "-blocked", "-latched"):
+                widget.set_class(c == cls, c)
+
+    def _update_rows(self) -> None:
+        store = self.store
+        if store is None:
+            return
+        s = store.state
+        engine: JogEngine = self.app.jog
+        coord = s.coord if s.coord in AXIS_NAMES else 0
+        names = AXIS_NAMES[coord]
+        values = s.positions.get(coord) or (s.positions.get(0) if coord == 0 else None)
+        n = self._axis_count()
+        stale = s.stale
+        for axis in range(1, 8):
+            row = self.query_one(f"#axis-{axis}", AxisRow)
+            row.display = axis <= n
+            if axis > n:
+                continue
+            plus = self._axis_keys.get(JogKey(axis, 1), "?")
+            minus = self._axis_keys.get(JogKey(axis, -1), "?")
+            line = Text(no_wrap=True, overflow="ellipsis")
+            moving = engine.moving and engine.key is not None and engine.key.axis == axis
+            armed = engine.state is JogState.ARMED and engine.key is not None and engine.key.axis == axis
+            line.append(f"{plus}/{minus}".ljust(7), "bold")
+            line.append(f"{names[axis - 1]:<5}", "bold cyan")
+            unit = axis_unit(coord, axis)
+            if values is not None and axis <= len(values):
+                v = values[axis - 1]
+                vtxt = f"{v:>10.3f}{unit:<2}"
+                line.append(vtxt + ("?" if stale else " "), "dim italic" if stale else "bold")
+            else:
+                v = None
+                line.append(f"{'?':>10}  " + " ", "dim")
+            line.append(" ")
+            lim = s.soft_limits.get(axis) if coord == 0 else None
+            if lim is not None and v is not None:
+                lo, hi = lim
+                bar, style = limit_bar(v, lo, hi)
+                line.append(f"{lo:>6.0f} ", "dim")
+                line.append(bar, "dim" if stale else style)
+                line.append(f" {hi:<6.0f}", "dim")
+            elif coord != 0:
+                line.append(f"{'':>6} {'(' + t('jog.limits') + ': ' + value_name('coord', 0) + ')':<{BAR_WIDTH}} {'':<6}", "dim")
+            else:
+                line.append(" " * (BAR_WIDTH + 14))
+            if moving:
+                d = "+" if engine.key.direction > 0 else "-"
+                arrow = "▶" if engine.key.direction > 0 else "◀"
+                line.append(f" {arrow} {t('jog.moving')} {d}", "bold reverse green")
+            elif armed:
+                line.append(" … " + t("jog.state.armed").split(" ")[0], "yellow")
+            row.show(line)
+
+    def _update_legend(self) -> None:
+        k = self._key_for
+        items = [
+            (k("jog.frame"), t("act.frame.short")),
+            (f"{k('jog.speed_up')}/{k('jog.speed_down')}", t("sb.speed")),
+            (f"{k('jog.tool_next')}/{k('jog.tool_prev')}", t("sb.tool")),
+            (f"{k('jog.user_next')}/{k('jog.user_prev')}", t("sb.user")),
+            (k("jog.mode"), t("act.teach")),
+            (k("jog.servo"), t("act.servo.short")),
+            (k("jog.deadman"), t("act.deadman.short")),
+            (k("jog.reset"), t("act.reset.short")),
+            (k("jog.home"), t("act.home.short")),
+            (k("jog.calibrate"), t("act.calibrate.short")),
+            (k("stop"), t("act.stop.short")),
+        ]
+        text = Text()
+        for i, (key, label) in enumerate(items):
+            if i:
+                text.append("  ")
+            text.append(key, "bold")
+            text.append(" " + label)
+        if text.plain != self._last_legend:
+            self._last_legend = text.plain
+            self.query_one("#jog-legend", Static).update(text)
+
+    # ------------------------------------------------------------------ actions
+    def action_frame(self) -> None:
+        self.store.cycle_coord()
+
+    def action_speed(self, delta: int) -> None:
+        self.store.speed_step(delta)
+
+    def action_tool(self, delta: int) -> None:
+        cur = self.store.state.tool or 0
+        self.store.set_tool((cur + delta) % 16)
+
+    def action_user(self, delta: int) -> None:
+        cur = self.store.state.user or 0
+        self.store.set_user((cur + delta) % 16)
+
+    def action_mode(self) -> None:
+        # Not teach -> teach (what the "why" line asks for); teach -> run.
+        self.store.set_mode(0 if self.store.state.mode != 0 else 2)
+
+    def action_remote(self) -> None:
+        self.store.set_mode(1)
+
+    def action_servo(self) -> None:
+        s = self.store.state
+        if s.servo == 2:
+            self._flash(self._why_text("why.servo_error"))
+        elif s.servo in (1, 3):
+            self.store.set_servo_off()
+        else:
+            self.store.set_servo_ready()
+
+    def action_deadman(self) -> None:
+        self.store.set_deadman(self.store.state.deadman != 1)
+
+    def action_reset(self) -> None:
+        self.store.reset_faults()
+
+    def action_home(self) -> None:
+        reason = self.store.jog_block_reason()
+        if reason is not None:
+            self._flash(self._why_text(reason))
+            return
+
+        def done(go: bool | None) -> None:
+            if go and self.store.jog_block_reason() is None:
+                self.store.go_home()
+                self._flash(t("jog.home.sent"), 4.0)
+
+        self.app.push_screen(ConfirmHome(self.store.state.robot), done)
+
+    def action_calibrate(self) -> None:
+        self.app.push_screen(CalibrationScreen())
+
+
+class ConfirmHome(ModalScreen[bool]):
+    DEFAULT_CSS = """
+    ConfirmHome { align: center middle; }
+    ConfirmHome > Static { width: 70; max-width: 95%; height: auto; padding: 1 2; border: heavy $warning; background: $surface; }
+    """
+
+    def __init__(self, robot: int) -> None:
+        super().__init__()
+        self.robot = robot
+
+    def compose(self) -> ComposeResult:
+        yield Static(t("jog.home.confirm", robot=self.robot))
+
+    def on_key(self, event: events.Key) -> None:
+        event.stop()
+        self.dismiss(event.key == "enter")
+
+
+class CalibrationScreen(ModalScreen[None]):
+    """Hold a key ~2 s: measures the terminal's initial repeat delay and repeat interval."""
+
+    DEFAULT_CSS = """
+    CalibrationScreen { align: center middle; }
+    CalibrationScreen > Static { width: 76; max-width: 95%; height: auto; padding: 1 2; border: heavy $accent; background: $surface; }
+    """
+
+    QUIET = 0.5  # the key counts as released after this long without a repeat
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.times: list[float] = []
+        self.key: str | None = None
+        self.result: tuple[float, float] | None = None
+        self._timer = None
+        self._finished = False
+
+    def compose(self) -> ComposeResult:
+        yield Static(t("cal.title") + "\n\n" + t("cal.prompt"), id="cal-text")
+
+    def on_key(self, event: events.Key) -> None:
+        event.stop()
+        if self._finished:
+            if event.key == "enter" and self.result is None:
+                self._restart()
+            elif event.key in ("enter", "escape"):
+                self.dismiss(None)
+            return
+        if event.key == "escape" and not self.times:
+            self.dismiss(None)
+            return
+        if self.key is None:
+            self.key = event.key
+        if event.key != self.key:
+            return
+        self.times.append(event.time)
+        self.query_one("#cal-text", Static).update(t("cal.title") + "\n\n" + t("cal.progress", n=len(self.times)))
+        if self._timer is not None:
+            self._timer.stop()
+        self._timer = self.set_timer(self.QUIET, self._finish)
+
+    def _restart(self) -> None:
+        self.times, self.key, self._finished = [], None, False
+        self.query_one("#cal-text", Static).update(t("cal.title") + "\n\n" + t("cal.prompt"))
+
+    def _finish(self) -> None:
+        self._finished = True
+        self.result = measure_repeat(self.times)
+        text = self.query_one("#cal-text", Static)
+        if self.result is None:
+            text.update(t("cal.title") + "\n\n" + t("cal.failed", n=max(0, len(self.times) - 1)))
+            return
+        delay, interval = self.result
+        app = self.app
+        timing = timing_from_calibration(delay, interval, app.config.jog)
+        app.config.jog = timing
+        app.jog.set_timing(timing)
+        from pendant_tui.config import default_path, save_values
+
+        path = app.config.path or default_path()
+        try:
+            save_values(
+                path,
+                "jog",
+                {
+                    "initial_window": round(timing.initial_window, 3),
+                    "repeat_timeout": round(timing.repeat_timeout, 3),
+                    "quiet": round(timing.quiet, 3),
+                    "measured_initial_delay": round(delay, 3),
+                    "measured_repeat_interval": round(interval, 4),
+                },
+            )
+            where = str(path)
+        except (OSError, ValueError) as exc:
+            where = t("cal.save_failed", error=str(exc))
+        text.update(
+            t("cal.title")
+            + "\n\n"
+            + t(
+                "cal.result",
+                delay=round(delay * 1000),
+                interval=round(interval * 1000),
+                window=round(timing.initial_window * 1000),
+                timeout=round(timing.repeat_timeout * 1000),
+                path=where,
+            )
+        )
+
+
+def measure_repeat(times: list[float]) -> tuple[float, float] | None:
+    """(initial delay, repeat interval) from the event times of one held key; None if too few."""
+    if len(times) < 6:
+        return None
+    delay = times[1] - times[0]
+    gaps = [b - a for a, b in zip(times[1:], times[2:])]
+    interval = statistics.median(gaps)
+    if interval <= 0 or delay <= 0:
+        return None
+    return delay, interval
