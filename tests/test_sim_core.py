@@ -25,6 +25,7 @@ class Link:
         self.decoder = FrameDecoder()
         self.frames: list = []
         self.cursor = 0
+        self.consumed: set[int] = set()  # frames already returned by expect/ask
         self.closed = asyncio.Event()
         self._new = asyncio.Event()
         self._task = asyncio.get_running_loop().create_task(self._read())
@@ -52,17 +53,26 @@ class Link:
         self.writer.write(encode_frame(CATALOG.code(name), payload))
         await self.writer.drain()
 
-    async def expect(self, name: str, timeout: float = 2.0, where=None):
-        """The payload of the next frame ``name`` (after the cursor) matching ``where``; moves the cursor."""
+    async def expect(self, name: str, timeout: float = 2.0, where=None, start: int | None = None):
+        """The payload of the next frame ``name`` (after the cursor) matching ``where``; moves the cursor.
+
+        With ``start``, searches from that index and leaves the cursor alone."""
+        if start is not None:
+            saved, self.cursor = self.cursor, start
+            try:
+                return await self.expect(name, timeout, where)
+            finally:
+                self.cursor = saved
         code = CATALOG.code(name)
         loop = asyncio.get_running_loop()
         deadline = loop.time() + timeout
         while True:
             for i in range(self.cursor, len(self.frames)):
                 f = self.frames[i]
-                if f.command == code:
+                if f.command == code and i not in self.consumed:
                     payload = f.json()
                     if where is None or where(payload):
+                        self.consumed.add(i)
                         self.cursor = i + 1
                         return payload
             left = deadline - loop.time()
@@ -75,9 +85,10 @@ class Link:
                 pass
 
     async def ask(self, name: str, payload, reply: str, timeout: float = 2.0):
-        self.skip()
+        """Send a query and wait for its reply (pushes before it stay unread for ``expect``)."""
+        start = len(self.frames)
         await self.send(name, payload)
-        return await self.expect(reply, timeout)
+        return await self.expect(reply, timeout, start=start)
 
     def skip(self) -> None:
         self.cursor = len(self.frames)

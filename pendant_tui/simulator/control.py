@@ -61,6 +61,8 @@ def execute(sim: "Simulator", request: Any) -> Any:
             },
             "io": {"din": sim.io.din, "dout": sim.io.dout, "ain": sim.io.ain, "aout": sim.io.aout},
             "messages": [m["data"] for m in sim.messages[-10:]],
+            "ticks": sim.motion.ticks if sim.motion else 0,
+            "tick_seconds": sim.motion.tick_seconds if sim.motion else 0.0,
         }
     raise ValueError(f"unknown op {op!r} (din, dout, ain, aout, fault, status)")
 

@@ -364,8 +364,12 @@ def jog_stop(sim, req: Request) -> None:
     robot = sim.robot_of(req)
     axis = _int(req.get("axis"))
     if axis is None:
-        # {} (or no data) means every axis, and ends a direct move too
-        sim.motion.stop(robot, "0x2902 stop all")
+        # {} (or no data) means every axis; in teach mode it ends a direct move too (a running job
+        # in run mode is stopped with 0x2503, not by a pendant's routine stop-all)
+        if sim.mode == MODE_TEACH:
+            sim.motion.stop(robot, "0x2902 stop all")
+        else:
+            sim.motion.jog_stop(robot)
     else:
         sim.motion.jog_stop(robot, axis)
 

@@ -139,6 +139,14 @@ class DHLink:
     #: for a prismatic axis: +1 moves along the link's z, -1 against it
     direction: float = 1.0
 
+    @property
+    def ca(self) -> float:
+        return math.cos(self.alpha * DEG)
+
+    @property
+    def sa(self) -> float:
+        return math.sin(self.alpha * DEG)
+
 
 class IKError(Exception):
     """No joint solution near the seed (out of reach, singular, or beyond the joint limits)."""
@@ -160,38 +168,44 @@ class Kinematics:
         return len(self.links)
 
     # FK ------------------------------------------------------------------------------------------------
-    def flange(self, joints: list[float]) -> Mat:
-        t = identity()
+    def _chain(self, joints: list[float], tool: list[float] | None, want_axes: bool = False):
+        """Forward pass: (TCP transform, [(z axis, origin) of each joint] if ``want_axes``)."""
         if self.upside_down:
-            t = [[1.0, 0.0, 0.0, 0.0], [0.0, -1.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+            r00, r01, r02, r10, r11, r12, r20, r21, r22 = 1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0
+        else:
+            r00, r01, r02, r10, r11, r12, r20, r21, r22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+        px = py = pz = 0.0
+        axes = [] if want_axes else None
+        cos, sin = math.cos, math.sin
         for link, q in zip(self.links, joints):
+            if want_axes:
+                axes.append(((r02, r12, r22), (px, py, pz)))
             if link.prismatic:
                 theta, d = link.theta * DEG, link.d + link.direction * q
             else:
                 theta, d = (link.theta + q) * DEG, link.d
-            ct, st = math.cos(theta), math.sin(theta)
-            ca, sa = math.cos(link.alpha * DEG), math.sin(link.alpha * DEG)
+            ct, st = cos(theta), sin(theta)
+            ca, sa = link.ca, link.sa
             a = link.a
-            # t = t * A_i, A_i = Rz(theta) Tz(d) Tx(a) Rx(alpha), expanded to save multiplications
-            ai = (
-                (ct, -st * ca, st * sa, a * ct),
-                (st, ct * ca, -ct * sa, a * st),
-                (0.0, sa, ca, d),
-            )
-            t = [
-                [
-                    row[0] * ai[0][j] + row[1] * ai[1][j] + row[2] * ai[2][j] + (row[3] if j == 3 else 0.0)
-                    for j in range(4)
-                ]
-                for row in t[:3]
-            ] + [[0.0, 0.0, 0.0, 1.0]]
-        return t
-
-    def fk_mat(self, joints: list[float], tool: list[float] | None = None) -> Mat:
-        t = self.flange(joints)
+            # frame i = frame i-1 * Rz(theta) Tz(d) Tx(a) Rx(alpha)
+            lx, ly, lz = a * ct, a * st, d
+            px, py, pz = (px + r00 * lx + r01 * ly + r02 * lz, py + r10 * lx + r11 * ly + r12 * lz,
+                          pz + r20 * lx + r21 * ly + r22 * lz)
+            m00, m01, m02 = ct, -st * ca, st * sa
+            m10, m11, m12 = st, ct * ca, -ct * sa
+            r00, r01, r02 = r00 * m00 + r01 * m10, r00 * m01 + r01 * m11 + r02 * sa, r00 * m02 + r01 * m12 + r02 * ca
+            r10, r11, r12 = r10 * m00 + r11 * m10, r10 * m01 + r11 * m11 + r12 * sa, r10 * m02 + r11 * m12 + r12 * ca
+            r20, r21, r22 = r20 * m00 + r21 * m10, r20 * m01 + r21 * m11 + r22 * sa, r20 * m02 + r21 * m12 + r22 * ca
+        t = [[r00, r01, r02, px], [r10, r11, r12, py], [r20, r21, r22, pz], [0.0, 0.0, 0.0, 1.0]]
         if tool and any(tool):
             t = mat_mul(t, pose_to_mat(tool))
-        return t
+        return t, axes
+
+    def flange(self, joints: list[float]) -> Mat:
+        return self._chain(joints, None)[0]
+
+    def fk_mat(self, joints: list[float], tool: list[float] | None = None) -> Mat:
+        return self._chain(joints, tool)[0]
 
     def fk(self, joints: list[float], tool: list[float] | None = None) -> list[float]:
         """TCP pose ``[x, y, z, A, B, C]`` in the base frame."""
@@ -220,24 +234,28 @@ class Kinematics:
         q = list(seed[:n]) + [0.0] * max(0, n - len(seed))
         # rotation errors weighted so 1 rad ~ 100 mm: keeps the damped step well conditioned
         w_rot = 100.0
-        lam = 0.5
+        lam = 0.1
         err_norm = None
         for _ in range(max_iter):
-            cur = self.fk_mat(q, tool)
+            cur, axes = self._chain(q, tool, want_axes=True)
             e = self._error(target, cur)
             pos_err = math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
             rot_err = math.sqrt(sum(x * x for x in e[3:]))
             if pos_err < tol_mm and rot_err < tol_rad:
                 break
             ew = e[:3] + [x * w_rot for x in e[3:]]
-            # numeric Jacobian
-            h = 1e-4
+            pe = (cur[0][3], cur[1][3], cur[2][3])
+            # geometric Jacobian per degree (per mm for a prismatic axis)
             cols = []
-            for j in range(n):
-                qj = q[:]
-                qj[j] += h
-                ej = self._error(self.fk_mat(qj, tool), cur)
-                cols.append([v / h for v in (ej[:3] + [x * w_rot for x in ej[3:]])])
+            for (z, o), link in zip(axes, self.links):
+                if link.prismatic:
+                    lin = [x * link.direction for x in z]
+                    ang = [0.0, 0.0, 0.0]
+                else:
+                    rx, ry, rz = pe[0] - o[0], pe[1] - o[1], pe[2] - o[2]
+                    lin = [(z[1] * rz - z[2] * ry) * DEG, (z[2] * rx - z[0] * rz) * DEG, (z[0] * ry - z[1] * rx) * DEG]
+                    ang = [z[0] * DEG * w_rot, z[1] * DEG * w_rot, z[2] * DEG * w_rot]
+                cols.append(lin + ([ang[2]] if self.cart_dof == 4 else ang))
             m = len(ew)
             # (J^T J + lam^2 I) dq = J^T e
             jtj = [[sum(cols[i][k] * cols[j][k] for k in range(m)) for j in range(n)] for i in range(n)]
