@@ -439,3 +439,23 @@ async def test_unclosed_block_is_refused_before_anything_moves(sim, client, push
     err = await pushes.wait("ERROR_CODE")
     assert "OPEN" in err["data"] and "line 2" in err["data"] and "never closed" in err["data"]
     assert not pushes.of("PROGRAMRUN_STATUS_RESPOND") and sim.io.dout[10] == 0
+
+
+async def test_second_robot_has_its_own_jobs(tmp_path):
+    sim = Simulator(SimConfig(port=0, file_port=0, control_port=None, state_dir=tmp_path, robots=2, preset="ready"))
+    await sim.start()
+    c = ControllerClient(reconnect=False)
+    await c.connect(HOST, sim.port)
+    p = Pushes(c)
+    try:
+        await c.send("JOBFILE_CREATE", {"robot": 2, "jobName": "R2JOB"})
+        await c.send("JOBFILE_CREATE", {"robot": 1, "jobName": "R1JOB"})
+        r = await c.request("JOBFILE_LIST_INQUIRE", {})
+        assert r["summary"] == {"absolutepath": ["/job/R1/", "/job/R2/"], "jobfilenum": [1, 1]}
+        assert [(x["robot"], x["jobfilelist"][0]["name"]) for x in r["parts"]] == [(1, "R1JOB.JBR"), (2, "R2JOB.JBR")]
+        assert (tmp_path / "job" / "R2" / "R2JOB.JBR").is_file()
+        await c.send("JOBFILE_CREATE", {"robot": 3, "jobName": "X"})
+        assert "robot 3 does not exist" in (await p.wait("ERROR_CODE"))["data"]
+    finally:
+        await c.close()
+        await sim.stop()
