@@ -257,22 +257,30 @@ async def _watch(host: str, port: int, only: set[int] | None, args: argparse.Nam
 
 
 def cmd_catalog(args: argparse.Namespace) -> int:
-    from rich.table import Table
-
     commands = list(CATALOG) if not args.query else CATALOG.search(args.query)
     if not commands:
         raise CliError(f"no command matches {args.query!r}", EXIT_FAIL)
+    rows = []
+    for c in commands:
+        reply = " ".join(f"0x{w:04X}" for w in ControllerClient.reply_words(c.code))
+        rows.append((c.hex, c.name, reply, c.describe("zh" if args.zh else "en")))
+    if not sys.stdout.isatty():
+        # Piped (grep, less): one line per command, never wrapped.
+        width = max(len(r[1]) for r in rows)
+        rwidth = max(len(r[2]) for r in rows)
+        for code, name, reply, text in rows:
+            sys.stdout.write(f"{code}  {name:<{width}}  {reply:<{rwidth}}  {text}".rstrip() + "\n")
+        return 0
+    from rich.table import Table
+
     table = Table(show_header=True, header_style="bold", box=None, pad_edge=False)
     table.add_column("code", no_wrap=True)
     table.add_column("name", no_wrap=True, style="green")
     table.add_column("reply", no_wrap=True)
     table.add_column("description")
-    for c in commands:
-        words = ControllerClient.reply_words(c.code)
-        reply = " ".join(f"0x{w:04X}" for w in words)
-        table.add_row(c.hex, c.name, reply, c.describe("zh" if args.zh else "en"))
-    console = _console()
-    console.print(table)
+    for row in rows:
+        table.add_row(*row)
+    _console().print(table)
     return 0
 
 

@@ -236,7 +236,7 @@ def test_catalog_lists_all_and_filters():
     everything = pendant("catalog")
     assert everything.returncode == 0
     assert "SERVO_STATUS_SET" in everything.stdout and "HEARTBEAT_RECV" in everything.stdout
-    assert len(everything.stdout.splitlines()) >= len(CATALOG)
+    assert len(everything.stdout.splitlines()) == len(CATALOG)  # piped: one line per command
     servo = pendant("catalog", "servo")
     assert servo.returncode == 0
     assert "SERVO_STATUS_INQUIRE" in servo.stdout and "HEARTBEAT_RECV" not in servo.stdout
@@ -289,3 +289,18 @@ def test_decode_bad_input(tmp_path):
     proc = pendant("decode", str(broken))
     assert proc.returncode == 2
     assert_one_line_error(proc, "line 2")
+
+
+def test_decode_raw_capture_and_bad_crc(tmp_path):
+    capture = tmp_path / "capture.bin"
+    good = encode_frame(SERVO_R, {"robot": 1, "status": 2})
+    bad = bytearray(encode_frame(SERVO_R, {"robot": 2, "status": 2}))
+    bad[-1] ^= 0xFF
+    capture.write_bytes(b"\x00\x01" + bytes(bad) + good)
+    proc = pendant("decode", str(capture))
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.count("SERVO_STATUS_RESPOND") == 1 and '"robot":1' in proc.stdout
+    assert "1 frame(s) with a bad CRC dropped" in proc.stderr
+    only_bad = pendant("decode", stdin=bytes(bad).hex(" "))
+    assert only_bad.returncode == 1 and only_bad.stdout == ""
+    assert "0 frame(s)" in only_bad.stderr and "Traceback" not in only_bad.stderr
