@@ -257,6 +257,9 @@ class ControllerClient:
         except ConnectError as exc:
             self._set_state(ConnectionState.CLOSED, str(exc))
             raise
+        except BaseException:  # cancelled (a caller's timeout) or a bad argument: not left "connecting"
+            self._set_state(ConnectionState.CLOSED, f"connect to {self.address} abandoned")
+            raise
         self._set_state(ConnectionState.CONNECTED, f"connected to {self.address}")
         await self._after_connect()
 

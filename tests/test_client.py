@@ -516,3 +516,18 @@ async def test_trace_file_contents(ctl, tmp_path):
     assert lines[1]["payload"] == {"robot": 1, "status": 0}
     assert lines[2]["payload"] is None and lines[2]["hex"] == "0102"
     assert all(isinstance(r["t"], float) and t0 - 1 < r["t"] < time.time() + 1 for r in lines)
+
+
+async def test_cancelled_connect_leaves_the_client_reusable(ctl):
+    # A listener that never accepts within the connect: a full backlog is hard to make portably,
+    # so cancel the connect from outside right away instead.
+    c = ControllerClient(heartbeat_interval=None, link_timeout=None, reconnect=False)
+    task = asyncio.create_task(c.connect("127.0.0.1", ctl.port))
+    await asyncio.sleep(0)
+    task.cancel()
+    with pytest.raises(asyncio.CancelledError):
+        await task
+    assert c.state is ConnectionState.CLOSED
+    await c.connect("127.0.0.1", ctl.port)
+    assert c.connected
+    await c.close()
