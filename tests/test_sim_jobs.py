@@ -459,3 +459,25 @@ async def test_second_robot_has_its_own_jobs(tmp_path):
     finally:
         await c.close()
         await sim.stop()
+
+
+async def test_losing_the_pendant_stops_the_job(tmp_path):
+    sim = await start_sim(tmp_path)
+    c = ControllerClient(reconnect=False)
+    await c.connect(HOST, sim.port)
+    p = Pushes(c)
+    try:
+        await make_job(c, "LOST", [{"type": 7, "time": 0.3}, {"type": 16, "port": 12, "value": 1}])
+        await to_run_mode(c, p)
+        await c.send("START_JOB_RUN", {"robot": 1, "jobname": "LOST", "line": 1, "continueRun": 0})
+        await p.wait("PROGRAMRUN_STATUS_RESPOND", lambda x: x["status"] == 2)
+        await c.close()
+        for _ in range(50):
+            if sim.robot(1).run_status == 0:
+                break
+            await asyncio.sleep(0.02)
+        await asyncio.sleep(0.4)
+        assert sim.robot(1).run_status == 0 and sim.io.dout[11] == 0
+        assert any("pendant" in m["data"] and "LOST" in m["data"] for m in sim.messages)
+    finally:
+        await sim.stop()

@@ -277,6 +277,7 @@ class JobRun:
         self.run_time = 0.0
         self._since: float | None = None
         self.trial = False
+        self.pendant = getattr(sim, "pendant", None)  # the connection that started it (None: no pendant)
         self._analyse()
 
     @property
@@ -577,6 +578,10 @@ def _check_servo(run: JobRun) -> None:
     # a job never carries on after the servo left running (deadman, mode change, fault)
     if _servo(run.sim, run.robot) != SERVO_RUNNING:
         raise RunError("the servo is no longer running", "伺服未运行")
+    # losing the pendant that started the job stops it (the core stops all motion then too)
+    p = run.pendant
+    if p is not None and (getattr(run.sim, "pendant", None) is not p or getattr(p, "link_lost", False) or getattr(p, "closed", False)):
+        raise RunError("the pendant that started the job was lost", "启动作业的示教器已断开")
 
 
 async def _sleep(run: JobRun, seconds: float) -> None:
