@@ -1,0 +1,54 @@
+"""``pendant sim`` as a process: starts on ephemeral ports, answers, ends cleanly on SIGTERM/SIGINT."""
+
+from __future__ import annotations
+
+import re
+import signal
+import socket
+import subprocess
+import sys
+
+import pytest
+
+from protocol.catalog import CATALOG
+from protocol.frames import FrameDecoder, encode_frame
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_pendant_sim_runs_and_stops_cleanly(tmp_path, sig):
+    trace = tmp_path / "trace.jsonl"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pendant_tui.cli", "sim", "--port", "0", "--file-port", "0", "--control-port", "0",
+         "--state-dir", str(tmp_path / "st"), "--trace", str(trace), "--preset", "ready", "--language", "zh"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        line = proc.stdout.readline()
+        m = re.search(r"listening on 127\.0\.0\.1:(\d+)", line)
+        assert m, line
+        with socket.create_connection(("127.0.0.1", int(m.group(1))), timeout=5) as sock:
+            sock.sendall(encode_frame(CATALOG.code("SERVO_STATUS_INQUIRE"), {"robot": 1}))
+            dec, frames = FrameDecoder(), []
+            while not frames:
+                frames = dec.feed(sock.recv(4096))
+        assert frames[0].json()["status"] == 3
+        proc.send_signal(sig)
+        out, err = proc.communicate(timeout=10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err
+    assert "stopping" in out and "Traceback" not in err
+    assert (tmp_path / "st" / "robots.json").exists()
+    assert '"SERVO_STATUS_RESPOND"' in trace.read_text()
+
+
+def test_pendant_sim_port_in_use_is_one_line(tmp_path):
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        r = subprocess.run([sys.executable, "-m", "pendant_tui.cli", "sim", "--port", str(port), "--file-port", "0",
+                            "--control-port", "0", "--state-dir", str(tmp_path)], capture_output=True, text=True, timeout=20)
+    assert r.returncode == 3
+    assert "cannot start" in r.stderr and "Traceback" not in r.stderr
