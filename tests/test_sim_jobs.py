@@ -481,3 +481,14 @@ async def test_losing_the_pendant_stops_the_job(tmp_path):
         assert any("pendant" in m["data"] and "LOST" in m["data"] for m in sim.messages)
     finally:
         await sim.stop()
+
+
+async def test_incremental_move(sim, client, pushes):
+    imov = {"type": 5, "positionId": "P0001", "ParaV": {"data": 100, "m_vUnit": 2}, "ParaACC": {"data": 100}, "ParaDEC": {"data": 100}, "ParaPL": {"data": 0}}
+    await make_job(client, "INC", [imov, imov], {"P0001": [2, 0, 0, 0, 0, 0]})
+    start = list(sim.robot(1).joints)
+    await to_run_mode(client, pushes)
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "INC", "line": 1, "continueRun": 0})
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0, timeout=5)
+    assert not pushes.of("ERROR_CODE")
+    assert round(sim.robot(1).joints[0] - start[0], 6) == 4.0

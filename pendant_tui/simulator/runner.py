@@ -603,7 +603,19 @@ async def _motion_line(run: JobRun, line: int, ins: dict, name: str) -> None:
     acc = run.para(ins.get("ParaACC"), 10.0)
     dec = run.para(ins.get("ParaDEC"), 10.0)
     speed = v * run.speed_override / 100.0 * _override(sim, robot)
-    if name in ("MOVJ", "IMOV"):
+    if name == "IMOV":
+        # incremental: the point is an offset from where the robot is (joints, or a base-frame pose)
+        ctype = int(_num(target.get("ctype", 0)))
+        off = [float(x) for x in target.get("data", [])]
+        if ctype == 0:
+            cur = list(_robot_state(sim, robot).joints)
+            dest = [c + (off[i] if i < len(off) else 0.0) for i, c in enumerate(cur)]
+            await _move(sim, robot, "joint", {"ctype": 0, "data": dest}, speed, unit, acc, dec)
+        else:
+            cur = sim.motion.position(robot, 1)
+            dest = [c + (off[i] if i < len(off) else 0.0) for i, c in enumerate(cur[:6])]
+            await _move(sim, robot, "linear", {"ctype": 1, "data": dest}, speed, unit, acc, dec)
+    elif name == "MOVJ":
         await _move(sim, robot, "joint", target, speed, unit, acc, dec)
     elif name in ("MOVC", "MOVCA"):
         # An arc runs through this point to the next line's point when that is MOVC too;
