@@ -835,3 +835,12 @@ async def test_user_frame_calibration_from_three_points(sim, link):
                          "USERCALIBRATION_RESULT")
     assert bad["result"] is False
     assert "calibration failed" in await warnings(link)
+
+
+async def test_point_conversion_between_frames(sim, link):
+    reply = await link.ask("POS_TRANS_COORD", {"robot": 1, "name": "P001", "pos": [0, 0, 0, 0, 0, 0, 0, 0], "targetCoord": 1},
+                           "POS_TRANS_COORD_RESPOND")
+    assert reply["name"] == "P001" and reply["pos"][:5] == [1.0, 0.0, 349.0, 0.0, 583.0]
+    back = await link.ask("POS_TRANS_COORD", {"robot": 1, "name": "P001", "pos": reply["pos"], "targetCoord": 0},
+                          "POS_TRANS_COORD_RESPOND")
+    assert back["pos"][2:] == pytest.approx([0.0] * 6, abs=1e-4)

@@ -1289,3 +1289,36 @@ def user_calibration_record(sim, req: Request) -> None:
     which = str(req.get("inquire", "O"))
     doc = _user_doc(sim, robot, num, which if which in ("O", "X", "Y") else "O")
     sim.reply(req, "USERCALIBRATION_RECORD_RESPOND", doc)
+
+
+@_register("POS_TRANS_COORD")
+def pos_trans_coord(sim, req: Request) -> None:
+    """Convert a point between frames. The spec's example ``pos`` has 8 values; we read it as
+    ``[source coord, configuration, six values]`` (the layout of stored points) and answer the same way."""
+    robot = _robot_for_param(sim, req.payload)
+    values = _floats(req.get("pos"))
+    target = _int(req.get("targetCoord"), 1)
+    if not values or len(values) < 8 or target not in (0, 1, 2, 3):
+        warn(sim, robot, 2801, "position conversion refused: pos must be [coord, configuration, 6 values] and targetCoord 0-3",
+             "坐标转换被拒绝：pos格式或目标坐标系无效")
+        return
+    source = int(values[0])
+    if source not in (0, 1, 2, 3):
+        warn(sim, robot, 2801, f"position conversion refused: unknown source coordinate {source}", f"坐标转换被拒绝：未知坐标系{source}")
+        return
+    r = sim.robot(robot)
+    try:
+        joints = sim.motion.to_joints(robot, values[2:8], source)
+    except MotionError as exc:
+        sim.refuse(exc, robot, 2802)
+        return
+    saved = r.joints
+    try:
+        r.joints = joints  # evaluate the frames at that point, not at the robot's position
+        out = sim.motion.position(robot, target)
+    finally:
+        r.joints = saved
+    if target == COORD_JOINT:
+        out = out[:6] + [0.0] * (6 - len(out[:6]))
+    sim.reply(req, "POS_TRANS_COORD_RESPOND", {"name": req.get("name", ""), "pos": [float(target), values[1]] + [_w(v) for v in out[:6]],
+                                                "robot": robot})
