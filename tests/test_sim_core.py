@@ -844,3 +844,37 @@ async def test_point_conversion_between_frames(sim, link):
     back = await link.ask("POS_TRANS_COORD", {"robot": 1, "name": "P001", "pos": reply["pos"], "targetCoord": 0},
                           "POS_TRANS_COORD_RESPOND")
     assert back["pos"][2:] == pytest.approx([0.0] * 6, abs=1e-4)
+
+
+async def test_go_to_position_and_job_point(sim, link):
+    await bring_up(link)
+    await link.send("GO_POSITION", {"robot": 1, "cmd": {"type": 1, "ParaV": {"data": 100, "m_vUnit": 2},
+                                                        "RobotPos": {"ctype": 0, "key": "P0001", "data": [5, 6, 7, 8, 9, 10]}}})
+    await link.expect("PROGRAMRUN_STATUS_RESPOND", where=lambda p: p["status"] == 2)
+    await link.expect("PROGRAMRUN_STATUS_RESPOND", timeout=3, where=lambda p: p["status"] == 0)
+    assert await pos(link, 0) == pytest.approx([5, 6, 7, 8, 9, 10])
+    # a point of a job (jobs.py resolves it)
+    await link.send("JOBFILE_CREATE", {"robot": 1, "jobName": "GOTO"})
+    await link.send("JOB_INSERT_POS", {"robotpos": {"key": "P0007", "ctype": 0, "data": [1, 2, 3, 4, 5, 6]}})
+    await link.send("GO_JOB_POSITION", {"robot": 1, "jobName": "GOTO", "suffixname": ".JBR", "posName": "P0007"})
+    await link.expect("PROGRAMRUN_STATUS_RESPOND", timeout=3, where=lambda p: p["status"] == 2)
+    await link.expect("PROGRAMRUN_STATUS_RESPOND", timeout=5, where=lambda p: p["status"] == 0)
+    assert await pos(link, 0) == pytest.approx([1, 2, 3, 4, 5, 6])
+    await link.send("GO_JOB_POSITION", {"robot": 1, "jobName": "GOTO", "posName": "P0099"})
+    assert "not found" in await warnings(link)
+
+
+async def test_motor_values_follow_the_motion(sim, link):
+    still = await link.ask("CURRENTVEL_INQUIRE", {"robot": 1}, "CURRENTVEL_RESPOND")
+    assert still["vel"] == [0.0] * 6 and len(still["maxVel"]) == 6 and still["maxVel"][0] > 0
+    await bring_up(link)
+    torque = await link.ask("CURRENTTORQ_INQUIR", {"robot": 1}, "CURRENTTORQ_RESPON")
+    assert abs(torque["torq"][1]) > 1 and torque["torq"][0] == 0.0  # gravity on J2, none on J1
+    await hold(link, 1, 1, 0.3)
+    moving = await link.ask("CURRENTVEL_INQUIRE", {"robot": 1}, "CURRENTVEL_RESPOND")
+    load = await link.ask("MOTOR_LOAD_", {"robot": 1}, "MOTOR_LOAD__2A0B")
+    track = await link.ask("CURRENTTRACKINGERROR_INQUIRE", {"robot": 1}, "CURRENTTRACKINGERROR_RESPOND")
+    await link.send("JOG_OPERATION_STOP", {})
+    assert moving["vel"][0] > 100 and moving["vel"][1:] == [0.0] * 5  # rpm through a 1:100 gear
+    assert len(load["motorOverload"]) == 6 and load["motorOverload"][1] > 0
+    assert track["trackingError"][0] > 0
