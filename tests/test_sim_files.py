@@ -198,3 +198,15 @@ async def test_garbage_and_non_json_requests_get_answers_not_silence(sim):
         assert f.command == C("HEARTBEAT_SEND") and f.json() == {"time": 5}
     finally:
         await raw.close()
+
+
+async def test_next_request_without_download_finish_is_served(sim):
+    await upload(HOST, sim.file_port, "job/R1/TWO.JBR", b"abc")
+    raw = await Raw.open(sim.file_port)
+    try:
+        for _ in range(2):  # this pendant never sends 0x5523: its next request is served anyway
+            raw.send("REQUEST_DOWNLOAD_FILE", {"name": "job/R1/TWO.JBR"})
+            assert (await raw.next()).json()["answer"] == "yes"
+            assert (await raw.next()).data == b"abc"
+    finally:
+        await raw.close()

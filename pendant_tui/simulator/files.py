@@ -50,6 +50,8 @@ CHUNK = 2048
 MAX_FILE = 64 * 1024 * 1024
 #: how long a started transfer may sit without traffic before it is abandoned
 IDLE_TIMEOUT = 10.0
+#: how long a sent download waits for the pendant's 0x5523 before the port is free again
+FINISH_WAIT = 2.0
 JOB_SUFFIXES = ("JBR", "JBP", "JBPG")
 
 C = CATALOG.code
@@ -160,6 +162,7 @@ class _Transfer:
         self.size = size
         self.buf = bytearray()
         self.last = time.monotonic()
+        self.sent_all = False  # download: every chunk is out, waiting for the pendant's 0x5523
 
 
 class _Conn:
@@ -216,9 +219,11 @@ class FileServer:
 
     async def _idle_watch(self) -> None:
         while True:
-            await asyncio.sleep(1.0)
+            await asyncio.sleep(0.5)
             t = self.transfer
-            if t is not None and time.monotonic() - t.last > IDLE_TIMEOUT:
+            if t is not None and t.sent_all and time.monotonic() - t.last > FINISH_WAIT:
+                self.transfer = None  # a pendant that never sends 0x5523 does not block the port
+            elif t is not None and time.monotonic() - t.last > IDLE_TIMEOUT:
                 log.warning("file transfer %s idle for %.0f s: abandoned", t.name, IDLE_TIMEOUT)
                 t.conn.send("SEND_INTERRUPT", {"reason": "transfer idle too long", "name": t.name})
                 self.transfer = None
@@ -291,7 +296,13 @@ class FileServer:
     # --- upload
     def _busy(self, conn: _Conn) -> bool:
         t = self.transfer
-        return t is not None and (t.conn is not conn or t.kind == "down" or t.buf)
+        if t is None:
+            return False
+        if t.conn is conn and (t.sent_all or (t.kind == "up" and not t.buf)):
+            # the same pendant moves on: its download is out (0x5523 skipped) or its upload never began
+            self.transfer = None
+            return False
+        return True
 
     def _upload_request(self, conn: _Conn, p: Any) -> None:
         p = p if isinstance(p, dict) else {}
@@ -351,7 +362,7 @@ class FileServer:
     async def _download_request(self, conn: _Conn, p: Any) -> None:
         p = p if isinstance(p, dict) else {}
         name = str(p.get("name", "") or "")
-        if self.transfer is not None:
+        if self._busy(conn):
             conn.send("REQUEST_DOWNLOAD_RESPOND", {"answer": "busy", "name": name, "size": 0})
             return
         try:
@@ -378,6 +389,8 @@ class FileServer:
                 conn.send("DOWNLOAD_FILE_DATA", data[i : i + CHUNK])
                 t.last = time.monotonic()
                 await conn.writer.drain()
+            t.sent_all = True
+            t.last = time.monotonic()
         except (ConnectionError, OSError):
             if self.transfer is t:
                 self.transfer = None
