@@ -28,7 +28,6 @@ from protocol.frames import MAX_RECV_LEN  # noqa: E402
 
 SERVO_Q = CATALOG.code("SERVO_STATUS_INQUIRE")
 SERVO_R = CATALOG.code("SERVO_STATUS_RESPOND")
-POS_R = CATALOG.code("SERVO_STATUS_RESPOND")
 READ_SIZE = 65536
 
 # ------------------------------------------------------------------ baseline
