@@ -878,3 +878,14 @@ async def test_motor_values_follow_the_motion(sim, link):
     assert moving["vel"][0] > 100 and moving["vel"][1:] == [0.0] * 5  # rpm through a 1:100 gear
     assert len(load["motorOverload"]) == 6 and load["motorOverload"][1] > 0
     assert track["trackingError"][0] > 0
+
+
+async def test_isdeg_switches_pos_to_radians(sim, link):
+    await bring_up(link)
+    await link.send("ISDEG_PARAM_SET", {"isDeg": 0})
+    await link.send("ROBOTMOVEJOINT", {"robot": 1, "vel": 100, "coord": 0, "pos": [math.pi / 6, 0, 0, 0, 0, 0]})
+    await link.expect("PROGRAMRUN_STATUS_RESPOND", timeout=3, where=lambda p: p["status"] == 0)
+    reply = await link.ask("CURRENTPOS_INQUIRE", {"robot": 1, "coord": 0}, "CURRENTPOS_RESPOND")
+    assert reply["posDeg"][0] == pytest.approx(30.0) and reply["pos"][0] == pytest.approx(math.pi / 6)
+    cart = await link.ask("CURRENTPOS_INQUIRE", {"robot": 1, "coord": 1}, "CURRENTPOS_RESPOND")
+    assert cart["pos"][:3] == cart["posDeg"][:3] and cart["pos"][5] == pytest.approx(math.radians(cart["posDeg"][5]))
