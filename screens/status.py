@@ -1,0 +1,439 @@
+"""Status page: everything an operator checks at a glance.
+
+The status bar items in full, controller version and robot type, positions in the joint and
+Cartesian frames, per-axis motor speed, torque and load (bars, and a load history at wide
+sizes), run status, cycle count and run time, the current alarms.
+
+Cost: five ``Static`` sections, each rebuilt only when what it shows changed (a signature of
+the displayed strings is compared first), so an idle robot paints nothing and a moving one
+repaints the axis table at the app's paint rate (<= 20 Hz) and the telemetry rate.
+Layout: one column below 120 columns (scrolls at 80x24), two columns at 120 and wider.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any, Iterable
+
+from rich.table import Table
+from rich.text import Text
+from textual.containers import Vertical, VerticalScroll
+from textual.widgets import Static
+
+from pendant_tui import i18n
+from pendant_tui.i18n import t, value_name
+from pendant_tui.store import INCH_STEP_TEXT, Conn, StoreState
+from pendant_tui.widgets.bars import History, frac, hbar, spark
+from screens.base import PendantPage
+
+WIDE = 120  # columns from which the page uses two columns
+SAMPLE_S = 0.25  # load history sample period (the telemetry poll rate)
+HIST_W = 20  # samples shown (5 s)
+
+JOINT_NAMES = ("J1", "J2", "J3", "J4", "J5", "J6", "J7")
+CART_NAMES = ("X", "Y", "Z", "A", "B", "C", "ψ")
+#: 0x2E03 "type" codes the simulator uses; real controllers may send other codes or names
+ROBOT_TYPE_CODES = {1: "R_GENERAL_6S", 2: "R_SCARA", 3: "R_FOURAXIS_PALLET"}
+
+SERVO_STYLE = {0: "bold", 1: "bold yellow", 2: "bold white on red", 3: "bold green"}
+RUN_STYLE = {0: "bold", 1: "bold yellow", 2: "bold green"}
+
+
+def robot_type_text(rt: Any, limits: dict | None = None) -> str:
+    """0x2E03 type in words: "6-axis articulated (R_GENERAL_6S)"; unknown codes stay visible."""
+    name = None
+    if isinstance(rt, str) and rt.strip():
+        name = rt.strip()
+    elif isinstance(rt, (int, float)) and not isinstance(rt, bool):
+        name = ROBOT_TYPE_CODES.get(int(rt))
+        if name is None and isinstance(limits, dict):
+            flags = limits.get("robottype") or limits.get("robottypes")
+            on = [k for k, v in flags.items() if v is True] if isinstance(flags, dict) else []
+            name = on[0] if len(on) == 1 else None
+        if name is None:
+            return t("st.type.code", code=int(rt))
+    if name is None:
+        return t("sb.unknown")
+    key = f"st.type.{name}"
+    return f"{t(key)} ({name})" if key in i18n.STRINGS else name
+
+
+def speed_words(speed: int | None) -> str:
+    if speed is None:
+        return t("sb.unknown")
+    if speed > 100:
+        return t("st.speed.inch", step=INCH_STEP_TEXT.get(speed, str(speed)))
+    return t("st.speed.pct", pct=speed)
+
+
+def duration_text(seconds: float | None) -> str:
+    if seconds is None:
+        return t("sb.unknown")
+    s = max(0, int(seconds))
+    return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
+
+
+def cycles_text(count: int | None, total: int | None) -> str:
+    if count is None:
+        return t("sb.unknown")
+    if total is None:
+        return str(count)
+    if total == 0:
+        return t("st.cycles.endless", n=count)
+    return t("st.cycles.of", n=count, total=total)
+
+
+def clock_text(epoch: float) -> str:
+    return time.strftime("%H:%M:%S", time.localtime(epoch))
+
+
+def _fmt(v: float | None, width: int = 9, digits: int = 3) -> str:
+    return ("?" if v is None else f"{v:.{digits}f}").rjust(width)
+
+
+def _bar_style(f: float) -> str:
+    return "green" if f < 0.6 else ("yellow" if f < 0.85 else "bold red")
+
+
+def state_items(s: StoreState) -> list[tuple[str, str, str]]:
+    """(label, value, style) of the status bar items, in full words, in display order."""
+    link = {
+        Conn.CONNECTED: t("st.link.live", target=s.target),
+        Conn.SYNCING: t("st.link.syncing", target=s.target),
+        Conn.CONNECTING: t("st.link.connecting", target=s.target),
+        Conn.LOST: t("st.link.lost", target=s.target),
+        Conn.CLOSED: t("st.link.closed", target=s.target),
+    }[s.conn]
+    link_style = "bold green" if s.live else "bold white on red"
+    robot = t("st.robot.of", n=s.robot, total=s.robot_count) if s.robot_count else str(s.robot)
+    alarms = len(s.alarms) + (1 if s.servo == 2 and not s.alarms else 0)
+    alarm = t("st.alarm.n", n=alarms) if alarms else t("st.alarm.none")
+    tool = t("st.tool.flange") if s.tool == 0 else ("?" if s.tool is None else str(s.tool))
+    user = t("st.user.base") if s.user == 0 else ("?" if s.user is None else str(s.user))
+    job = s.job if s.job else t("st.job.none")
+    line = "—" if s.line is None or not s.job else str(s.line)
+    return [
+        (t("st.link"), link, link_style),
+        (t("sb.robot"), robot, "bold"),
+        (t("st.alarm"), alarm, "bold white on red" if alarms else "bold green"),
+        (t("sb.mode"), value_name("mode", s.mode), "bold cyan"),
+        (t("sb.servo"), value_name("servo", s.servo), SERVO_STYLE.get(s.servo, "bold")),
+        (t("sb.deadman"), value_name("deadman", s.deadman), "bold green" if s.deadman == 1 else "bold"),
+        (t("sb.program"), value_name("run", s.run_status), RUN_STYLE.get(s.run_status, "bold")),
+        (t("st.job"), job, "bold"),
+        (t("st.line"), line, "bold"),
+        (t("sb.speed"), speed_words(s.speed), "bold magenta" if s.inching else "bold"),
+        (t("sb.frame"), value_name("coord", s.coord), "bold cyan"),
+        (t("st.tool_user"), f"{tool} / {user}", "bold"),
+        (t("st.cycles"), cycles_text(s.cycle_count, s.cycle_total), "bold"),
+        (t("st.run_time"), duration_text(s.run_time), "bold"),
+        (t("st.teachbox"), t("st.teachbox.out") if s.teach_box_plugged is False else t("st.teachbox.ok"),
+         "bold white on red" if s.teach_box_plugged is False else "bold"),
+    ]
+
+
+def _grid(items: list[tuple[str, str, str]], pairs: int, stale: bool) -> Table:
+    g = Table.grid(padding=(0, 1), expand=True)
+    for _ in range(pairs):
+        g.add_column(style="dim", no_wrap=True)
+        g.add_column(ratio=1, no_wrap=True, overflow="ellipsis")
+    row: list[Any] = []
+    for label, value, style in items:
+        v = Text(value + ("?" if stale else ""), style="dim italic" if stale else style)
+        row += [label, v]
+        if len(row) == 2 * pairs:
+            g.add_row(*row)
+            row = []
+    if row:
+        row += [""] * (2 * pairs - len(row))
+        g.add_row(*row)
+    return g
+
+
+class Section(Static):
+    """A Static that only repaints when the signature of what it shows changed."""
+
+    def __init__(self, **kw) -> None:
+        super().__init__("", **kw)
+        self.signature: Any = None
+
+    def show(self, signature: Any, build) -> bool:
+        if signature == self.signature:
+            return False
+        self.signature = signature
+        self.update(build())
+        return True
+
+
+class StatusPage(PendantPage):
+    PAGE_ID = "status"
+    TITLE_KEY = "page.status"
+    WANTS = ("positions", "motor", "counters")
+
+    DEFAULT_CSS = """
+    StatusPage #status-body { height: 1fr; }
+    StatusPage #status-cols { layout: vertical; height: auto; }
+    StatusPage.-wide #status-cols { layout: horizontal; }
+    StatusPage #status-left { height: auto; width: 1fr; }
+    StatusPage.-wide #status-left { width: 58; margin-right: 1; }
+    StatusPage #status-right { height: auto; width: 1fr; }
+    StatusPage Section { height: auto; padding: 0 1; }
+    StatusPage .title { color: $accent; text-style: bold; padding: 0 1; height: 1; }
+    StatusPage .-stale-title { color: $error; }
+    StatusPage #st-alarms { margin-top: 1; }
+    StatusPage #st-axes { margin-top: 1; }
+    StatusPage.-wide #st-axes { margin-top: 0; }
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.history = History(60)
+        self._sample_timer = None
+
+    def compose_page(self) -> Iterable:
+        with VerticalScroll(id="status-body"):
+            with Vertical(id="status-cols"):
+                with Vertical(id="status-left"):
+                    yield Section(id="st-controller")
+                    yield Section(id="st-state")
+                    yield Section(id="st-alarms")
+                with Vertical(id="status-right"):
+                    yield Section(id="st-axes")
+
+    def on_mount(self) -> None:
+        super().on_mount()
+        self._sample_timer = self.set_interval(SAMPLE_S, self._sample, name="status-history")
+        self._apply_width(self.size.width or self.app.size.width)
+
+    def on_resize(self, event) -> None:
+        self._apply_width(event.size.width)
+        self.store_changed({"*"})
+
+    def _apply_width(self, width: int) -> None:
+        self.set_class(width >= WIDE, "-wide")
+
+    @property
+    def wide(self) -> bool:
+        return self.has_class("-wide")
+
+    def relabel(self) -> None:
+        """Language switched: rebuild every section."""
+        for sec in self.query(Section):
+            sec.signature = None
+        self.store_changed({"*"})
+
+    # ------------------------------------------------------------------ telemetry history
+    def _sample(self) -> None:
+        if not self.is_current:
+            return
+        store = getattr(self.app, "store", None)
+        if store is None or not store.state.live:
+            return
+        self.history.add(load_values(store.state))
+        if self.wide:
+            self._show_axes(store.state)
+
+    # ------------------------------------------------------------------ painting
+    def on_store_change(self, changed) -> None:
+        s = self.store.state
+        self._show_controller(s)
+        self._show_state(s)
+        self._show_axes(s)
+        self._show_alarms(s)
+
+    def _show_controller(self, s: StoreState) -> None:
+        sec = self.query_one("#st-controller", Section)
+        version = s.version or t("sb.unknown")
+        rtype = robot_type_text(s.robot_type, s.controller_limits)
+        sig = (version, rtype, s.stale, i18n.language())
+
+        def build():
+            g = Table.grid(padding=(0, 1), expand=True)
+            g.add_column(style="dim", no_wrap=True)
+            g.add_column(ratio=1, no_wrap=True, overflow="ellipsis")
+            st = "dim italic" if s.stale else "bold"
+            q = "?" if s.stale else ""
+            g.add_row(t("st.controller"), Text(version + q, style=st))
+            g.add_row(t("st.robot_type"), Text(rtype + q, style=st))
+            return g
+
+        sec.show(sig, build)
+
+    def _show_state(self, s: StoreState) -> None:
+        sec = self.query_one("#st-state", Section)
+        items = state_items(s)
+        pairs = 2 if self.wide else 3
+        sig = (tuple(items), pairs, s.stale)
+        sec.show(sig, lambda: _grid(items, pairs, s.stale))
+
+    def _show_axes(self, s: StoreState) -> None:
+        sec = self.query_one("#st-axes", Section)
+        joints = s.positions.get(0) or []
+        cart = s.positions.get(1) or []
+        # axes = what the position answer has (0x2A05/0x2A07 pad a 4-axis robot to 6 values)
+        n = min(len(joints) or len(cart), 7)
+        wide = self.wide
+        # bars take what the fixed columns leave (51 cells, + the history column when wide)
+        avail = (sec.content_size.width or (self.size.width - 2)) - 51 - (HIST_W + 1 if wide else 0)
+        bar_w = max(4, min(12, avail // 3))
+        loads = load_values(s)
+        rows = []
+        for i in range(n):
+            jv = joints[i] if i < len(joints) else None
+            cv = cart[i] if i < len(cart) else None
+            sp = _at(s.motor_speed, i)
+            sp_max = _at(s.motor_speed_max, i)
+            tq = _at(s.torque, i)
+            tq_max = _at(s.torque_max, i)
+            ld = loads[i] if i < len(loads) else None
+            hist = spark(self.history.get(i), HIST_W, 100.0) if wide else ""
+            rows.append((i, jv, cv, sp, frac(sp, sp_max), tq, frac(tq, tq_max), ld, hist))
+        title = t("st.axes.title")
+        stale = s.stale
+        sig = (tuple((r[0], _fmt(r[1]), _fmt(r[2]), _fmt(r[3], 7, 1), round(r[4], 3), _fmt(r[5], 7, 1), round(r[6], 3), _fmt(r[7], 4, 0), r[8]) for r in rows),
+               wide, bar_w, stale, i18n.language())
+
+        def build():
+            vstyle = "dim italic" if stale else ""
+            tb = Table(box=None, padding=(0, 1, 0, 0), expand=False, show_edge=False, header_style="bold", pad_edge=False)
+            tb.add_column(t("st.axes.axis"), no_wrap=True)
+            tb.add_column(t("st.axes.joint"), justify="right", no_wrap=True)
+            tb.add_column("", no_wrap=True)
+            tb.add_column(t("st.axes.cart"), justify="right", no_wrap=True)
+            tb.add_column(t("st.axes.speed"), no_wrap=True)
+            tb.add_column(t("st.axes.torque"), no_wrap=True)
+            tb.add_column(t("st.axes.load"), no_wrap=True)
+            if wide:
+                tb.add_column(t("st.axes.history"), no_wrap=True)
+            for i, jv, cv, sp, spf, tq, tqf, ld, hist in rows:
+                cells: list[Any] = [
+                    Text(JOINT_NAMES[i], style="bold"),
+                    Text(_fmt(jv), style=vstyle),
+                    Text(CART_NAMES[i], style="bold"),
+                    Text(_fmt(cv), style=vstyle),
+                    _bar_cell(sp, spf, bar_w, 7, 1, stale),
+                    _bar_cell(tq, tqf, bar_w, 7, 1, stale),
+                    _bar_cell(ld, frac(ld, 100.0), bar_w, 4, 0, stale),
+                ]
+                if wide:
+                    cells.append(Text(hist, style="cyan" if not stale else "dim"))
+                tb.add_row(*cells)
+            out = Table.grid()
+            out.add_column()
+            head = Text(title, style="bold")
+            if stale:
+                head.append("  " + t("st.stale"), style="bold red")
+            elif s.positions_at is not None and time.monotonic() - s.positions_at > 3.0:
+                head.append("  " + t("st.not_updating"), style="bold yellow")
+            out.add_row(head)
+            out.add_row(tb if rows else Text(t("st.axes.none"), style="dim"))
+            return out
+
+        sec.show(sig, build)
+
+    def _show_alarms(self, s: StoreState) -> None:
+        sec = self.query_one("#st-alarms", Section)
+        limit = 12 if self.wide else 4
+        alarms = list(reversed(s.alarms))[:limit]
+        more = max(0, len(s.alarms) - limit)
+        servo_error = s.servo == 2 and not s.alarms
+        sig = (tuple((a.time, a.code, a.text) for a in alarms), more, servo_error, s.stale, i18n.language())
+
+        def build():
+            out = Text(no_wrap=False, overflow="fold")
+            out.append(t("st.alarms.title"), style="bold")
+            if s.stale:
+                out.append("  " + t("st.stale"), style="bold red")
+            if not alarms and not servo_error:
+                out.append("\n" + t("st.alarms.none"), style="dim" if s.stale else "green")
+            if servo_error:
+                out.append("\n⚠ " + t("st.alarms.servo_error"), style="bold red")
+            for a in alarms:
+                code = f" {a.code}" if a.code is not None else ""
+                out.append(f"\n{clock_text(a.time)} ", style="dim")
+                out.append(f"{t('sev.' + a.severity)}{code}", style="bold red" if a.severity == "error" else "bold yellow")
+                out.append(f"  {a.text}")
+            if more:
+                out.append("\n" + t("st.alarms.more", n=more), style="dim")
+            if alarms or servo_error:
+                out.append("\n" + t("st.alarms.hint"), style="dim")
+            return out
+
+        sec.show(sig, build)
+
+
+def _at(values: list[float] | None, i: int) -> float | None:
+    return values[i] if values is not None and i < len(values) else None
+
+
+def load_values(s: StoreState) -> list[float | None]:
+    """Motor load % per axis: the controller's 0x2A0B figures when the store has them, else
+    |torque| as a share of the rated maximum (what 0x2A0B reports for a healthy motor)."""
+    direct = getattr(s, "motor_load", None)
+    if direct:
+        return list(direct)
+    if not s.torque:
+        return []
+    return [None if m is None else frac(tq, m) * 100.0 for tq, m in zip(s.torque, (s.torque_max or [None] * len(s.torque)))]
+
+
+def _bar_cell(value: float | None, f: float, width: int, num_w: int, digits: int, stale: bool) -> Text:
+    cell = Text(_fmt(value, num_w, digits) + " ", style="dim italic" if stale else "")
+    bar = hbar(f, width)
+    filled = bar.rstrip(" ")
+    cell.append(filled, style="dim" if stale else _bar_style(f))
+    cell.append("░" * (width - len(filled)), style="dim")
+    return cell
+
+
+STRINGS: dict[str, tuple[str, str]] = {
+    "st.controller": ("Controller", "控制器"),
+    "st.robot_type": ("Robot type", "机器人类型"),
+    "st.type.code": ("type {code}", "类型 {code}"),
+    "st.type.R_GENERAL_6S": ("6-axis articulated", "六轴通用"),
+    "st.type.R_SCARA": ("SCARA", "SCARA"),
+    "st.type.R_FOURAXIS_PALLET": ("4-axis palletizing", "四轴码垛"),
+    "st.link": ("Link", "连接"),
+    "st.link.live": ("{target}, live", "{target}，实时"),
+    "st.link.syncing": ("{target}, reading state", "{target}，读取状态中"),
+    "st.link.connecting": ("connecting to {target}", "正在连接 {target}"),
+    "st.link.lost": ("LOST ({target})", "断开（{target}）"),
+    "st.link.closed": ("closed", "已关闭"),
+    "st.robot.of": ("{n} of {total}", "{n} / {total}"),
+    "st.alarm": ("Alarm", "报警"),
+    "st.alarm.n": ("{n} active", "{n} 个"),
+    "st.alarm.none": ("none", "无"),
+    "st.job": ("Job", "作业"),
+    "st.job.none": ("none", "无"),
+    "st.line": ("Line", "行"),
+    "st.tool_user": ("Tool/User", "工具/用户"),
+    "st.tool.flange": ("0 flange", "0 法兰"),
+    "st.user.base": ("0 base", "0 基座"),
+    "st.cycles": ("Cycles", "循环"),
+    "st.cycles.of": ("{n} of {total}", "{n} / {total}"),
+    "st.cycles.endless": ("{n} (endless)", "{n}（无限）"),
+    "st.run_time": ("Run time", "运行时间"),
+    "st.teachbox": ("Teach box", "示教盒"),
+    "st.teachbox.ok": ("connected", "已连接"),
+    "st.teachbox.out": ("UNPLUGGED", "已拔出"),
+    "st.speed.pct": ("{pct} %", "{pct} %"),
+    "st.speed.inch": ("inching {step} per press", "微动 每次 {step}"),
+    "st.stale": ("STALE: not live", "已过期：非实时"),
+    "st.not_updating": ("positions not updating", "位置未更新"),
+    "st.axes.title": ("Axes: position, motor speed, torque, load", "各轴：位置、电机速度、扭矩、负载"),
+    "st.axes.axis": ("Axis", "轴"),
+    "st.axes.joint": ("Joint °", "关节 °"),
+    "st.axes.cart": ("Cartesian", "直角"),
+    "st.axes.speed": ("Speed rpm", "速度 rpm"),
+    "st.axes.torque": ("Torque Nm", "扭矩 Nm"),
+    "st.axes.load": ("Load %", "负载 %"),
+    "st.axes.history": ("Load, last 5 s", "负载，最近 5 秒"),
+    "st.axes.none": ("No position received yet.", "尚未收到位置。"),
+    "st.alarms.title": ("Current alarms", "当前报警"),
+    "st.alarms.none": ("No alarms.", "无报警。"),
+    "st.alarms.servo_error": ("Servo error (no message from the controller)", "伺服错误（控制器未给出消息）"),
+    "st.alarms.more": ("... and {n} more (Messages page)", "……还有 {n} 条（消息页面）"),
+    "st.alarms.hint": ("Reset faults on the Jog page; all messages on the Messages page (f3).", "在点动页面复位故障；全部消息见消息页面（f3）。"),
+}
+for _k, _v in STRINGS.items():
+    i18n.STRINGS.setdefault(_k, _v)
