@@ -889,3 +889,12 @@ async def test_isdeg_switches_pos_to_radians(sim, link):
     assert reply["posDeg"][0] == pytest.approx(30.0) and reply["pos"][0] == pytest.approx(math.pi / 6)
     cart = await link.ask("CURRENTPOS_INQUIRE", {"robot": 1, "coord": 1}, "CURRENTPOS_RESPOND")
     assert cart["pos"][:3] == cart["posDeg"][:3] and cart["pos"][5] == pytest.approx(math.radians(cart["posDeg"][5]))
+
+
+async def test_positions_are_saved_once_motion_settles(sim, link):
+    await bring_up(link)
+    await hold(link, 1, 1, 0.15)
+    await link.send("JOG_OPERATION_STOP", {})
+    await asyncio.sleep(0.8)  # the simulator saves within half a second of settling, without a clean stop
+    saved = json.loads((sim.state_dir / "robots.json").read_text())
+    assert saved["1"]["joints"][0] == pytest.approx(sim.robot(1).joints[0]) and saved["1"]["joints"][0] > 0

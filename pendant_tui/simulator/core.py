@@ -904,6 +904,8 @@ def apply_stored(sim, name: str) -> None:
         return
     key = sim.params.key_for(CATALOG.code(name))
     for payload in list(sim.params.values.get(key, [])):
+        if isinstance(payload, dict) and "robot" in payload and _int(payload.get("robot")) not in sim.robots:
+            continue  # saved by a run with more robots
         if isinstance(payload, dict):
             try:
                 problem = fn(sim, payload) if name != "DHPARAMETER_SET" else _apply_dh_offline(sim, payload)

@@ -473,8 +473,11 @@ class MotionEngine:
             return pose_to_mat(r.user_frame())
         return None  # base
 
-    def _cart_step(self, robot: int, r: RobotState, lin: list[float], ang: list[float]) -> MotionError | None:
-        """Move the TCP by ``lin`` mm and rotate it by ``ang`` deg (about the jog frame's axes)."""
+    def _cart_step(self, robot: int, r: RobotState, lin: list[float], ang: list[float], dt: float | None = None) -> MotionError | None:
+        """Move the TCP by ``lin`` mm and rotate it by ``ang`` deg (about the jog frame's axes).
+
+        With ``dt`` (continuous jog), a joint that would have to exceed its rated speed means the TCP is
+        near a singularity: the jog stops there instead of whipping the wrist around."""
         f = self._frame_rotation(robot, r)
         if f is not None:
             lin = [sum(f[i][k] * lin[k] for k in range(3)) for i in range(3)]
@@ -501,7 +504,10 @@ class MotionEngine:
             if not lo - 1e-9 <= q[i] <= hi + 1e-9:
                 return self._limit_warning(robot, i, lo if q[i] < lo else hi)
         # a big joint jump for a tiny Cartesian step means we are at a singularity
-        if max(abs(a - b) for a, b in zip(q, r.joints)) > 10.0:
+        too_fast = dt is not None and any(
+            abs(a - b) > r.axis[i].max_vel * dt * 1.2 for i, (a, b) in enumerate(zip(q, r.joints[: r.axes]))
+        )
+        if too_fast or max(abs(a - b) for a, b in zip(q, r.joints)) > 10.0:
             return MotionError(
                 f"robot {robot}: singular position, Cartesian jog stopped; jog in joint frame",
                 f"机器人{robot}：奇异位置，笛卡尔点动停止；请使用关节坐标点动",
@@ -598,7 +604,7 @@ class MotionEngine:
                 j.vel = min(vmax, j.vel + acc * dt)
                 (lin if axis <= 3 else ang)[(axis - 1) % 3] += j.direction * j.vel * dt
         if any(lin) or any(ang):
-            e = self._cart_step(robot, r, lin, ang)
+            e = self._cart_step(robot, r, lin, ang, dt)
             if e is not None:
                 for axis in [a for a in jogs if a < 8]:
                     jogs.pop(axis, None)

@@ -99,12 +99,20 @@ class Connection:
         self.closed = False
         self.link_lost = False
 
+    #: a pendant that stops reading is dropped once this much is queued for it
+    MAX_BUFFERED = 4 * 1024 * 1024
+
     def send_raw(self, data: bytes) -> None:
         if self.closed or self.writer.is_closing():
             return
         try:
             self.writer.write(data)
         except (ConnectionError, RuntimeError):
+            self.closed = True
+            return
+        if self.writer.transport.get_write_buffer_size() > self.MAX_BUFFERED:
+            log.warning("pendant %s is not reading (over %d bytes queued): closing the connection", self.peer, self.MAX_BUFFERED)
+            self.writer.transport.abort()
             self.closed = True
 
     def close(self) -> None:
@@ -258,9 +266,12 @@ class Simulator:
 
             apply_stored(self, code_name)
 
+    def _robots_snapshot(self) -> dict:
+        return {str(i): r.to_json() for i, r in self.robots.items()}
+
     def save_state(self) -> None:
         try:
-            self.persist.save("robots", {str(i): r.to_json() for i, r in self.robots.items()})
+            self.persist.save("robots", self._robots_snapshot())
             self.persist.save("io", {"dout": self.io.dout, "aout": self.io.aout})
             self.params.save()
         except OSError as exc:
@@ -455,8 +466,17 @@ class Simulator:
                     self.set_servo(i, SERVO_READY)
 
     async def _link_watch(self) -> None:
+        saved = self._robots_snapshot()
         while True:
             await asyncio.sleep(min(0.5, self.config.link_timeout / 4))
+            snap = self._robots_snapshot()
+            if snap != saved and not (self.motion and self.motion.is_moving()):
+                # positions survive even a kill -9: save once motion has settled
+                saved = snap
+                try:
+                    self.persist.save("robots", snap)
+                except OSError as exc:
+                    log.warning("could not save robot state: %s", exc)
             conn = self.pendant
             if conn is None or conn.link_lost or self.faults.silent():
                 continue

@@ -125,7 +125,7 @@ class RobotState:
     def to_json(self) -> dict[str, Any]:
         return {
             "robot_type": self.robot_type,
-            "joints": self.joints,
+            "joints": list(self.joints),
             "speed": self.speed,
             "coord": self.coord,
             "tool": self.tool,
