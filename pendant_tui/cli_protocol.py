@@ -31,6 +31,8 @@ from protocol.trace import TraceWriter, read_trace, record_data
 
 DEFAULT_PORT = 6000
 EXIT_FAIL, EXIT_INPUT, EXIT_CONNECT = 1, 2, 3
+#: Seconds ``send`` waits after a command without a reply, to catch a controller hanging up.
+LINGER = 0.2
 
 
 class CliError(Exception):
@@ -189,6 +191,14 @@ async def _send(host: str, port: int, code: int, payload: Any, args: argparse.Na
             sys.stdout.flush()
         else:
             await client.send(code, payload, validate=validate)
+            # No reply to wait for; linger a moment so a controller that hangs up on us (busy with
+            # another pendant) is reported instead of a silent success.
+            linger = min(LINGER, max(0.0, deadline - time.monotonic()))
+            end = time.monotonic() + linger
+            while client.connected and time.monotonic() < end:
+                await asyncio.sleep(0.01)
+            if not client.connected:
+                raise NotConnected(f"link to {client.address} lost after sending: {client.detail}")
     finally:
         await client.close()
     return 0

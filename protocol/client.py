@@ -39,6 +39,8 @@ _HEARTBEAT = "HEARTBEAT_RECV"  # pendant -> controller, {"time": epoch ms}
 _HEARTBEAT_ECHO = "HEARTBEAT_SEND"  # controller -> pendant, same value
 _JOG_MOVE = "JOG_OPERATION_MOVE"
 _JOG_STOP = "JOG_OPERATION_STOP"
+# Error/message pushes: a controller that refuses a pendant says why in one of these, then closes.
+_MESSAGE_WORDS = ("ERROR_CODE", "MESSAGE_PROMPT")
 # Commands that never get a reply even though their word looks like an inquiry (xx02).
 _NO_REPLY = ("JOG_OPERATION_STOP",)
 # Known reply words the catalog may not carry yet (request name -> reply name, more...).
@@ -204,6 +206,12 @@ class ControllerClient:
         self._hb_echo_code = CATALOG.code(_HEARTBEAT_ECHO)
         self._jog_move = CATALOG.code(_JOG_MOVE)
         self._jog_stop = CATALOG.code(_JOG_STOP)
+        self._message_codes = frozenset(c.code for c in map(CATALOG.by_name, _MESSAGE_WORDS) if c is not None)
+        self._last_message: tuple[float, str] | None = None
+        # Backoff carried over when a link dies right after connecting (a controller that accepts
+        # and hangs up, e.g. busy with another pendant), so reconnects do not hammer it.
+        self._connected_at = 0.0
+        self._carry_delay: float | None = None
 
     # ------------------------------------------------------------------ state
 
@@ -251,6 +259,7 @@ class ControllerClient:
             raise ClientError(f"already {self.state.value} to {self.address}; close() first")
         self.host, self.port, self.connect_timeout = host, port, timeout
         self._closing = False
+        self._carry_delay = None
         self._set_state(ConnectionState.CONNECTING, f"connecting to {self.address}")
         try:
             await self._open()
@@ -280,6 +289,8 @@ class ControllerClient:
         now = time.monotonic()
         self._last_rx = self._last_tx = now
         self._hb_outstanding.clear()
+        self._last_message = None
+        self._connected_at = now
         gen = self._generation
         self._tasks = [
             asyncio.create_task(self._read_loop(reader, gen), name="controller-reader"),
@@ -379,6 +390,10 @@ class ControllerClient:
 
     async def _reconnect_loop(self, reason: str) -> None:
         delay, cap = self.backoff
+        lived = time.monotonic() - self._connected_at
+        if self._carry_delay is not None and lived < max(5.0, cap):
+            delay = min(max(self._carry_delay * 2, delay), cap)
+        self._carry_delay = delay
         attempt = 0
         last = reason
         while not self._closing:
@@ -395,6 +410,7 @@ class ControllerClient:
             except ConnectError as exc:
                 last = str(exc)
                 delay = min(max(delay * 2, 0.05), cap)
+                self._carry_delay = delay
                 continue
             self._set_state(ConnectionState.CONNECTED, f"reconnected to {self.address} (attempt {attempt})")
             try:
@@ -412,7 +428,7 @@ class ControllerClient:
             while True:
                 data = await reader.read(65536)
                 if not data:
-                    self._lost(gen, "connection closed by controller")
+                    self._lost(gen, "connection closed by controller" + self._recent_message())
                     return
                 for frame in feed(data):
                     if gen != self._generation:
@@ -424,7 +440,7 @@ class ControllerClient:
         except asyncio.CancelledError:
             raise
         except OSError as exc:
-            self._lost(gen, _describe_os_error(exc))
+            self._lost(gen, _describe_os_error(exc) + self._recent_message())
         except Exception as exc:  # pragma: no cover - defensive
             log.exception("reader failed")
             self._lost(gen, f"reader failed: {exc}")
@@ -438,6 +454,10 @@ class ControllerClient:
         payload = _payload_of(frame)
         if code == self._hb_echo_code:
             self._heartbeat_echo(payload)
+        elif code in self._message_codes and isinstance(payload, dict):
+            text = payload.get("data") or payload.get("text")
+            if isinstance(text, str) and text:
+                self._last_message = (time.monotonic(), text)
         collector = self._collecting.get(code)
         if collector is not None:
             self._collect(collector, code, payload)
@@ -474,6 +494,13 @@ class ControllerClient:
                 del self._collecting[w]
         if not p.future.done():
             p.future.set_result({"summary": p.summary, "parts": p.parts, "end": payload})
+
+    def _recent_message(self) -> str:
+        """The controller's last message if it came just before the close (why it hung up)."""
+        last = self._last_message
+        if last is None or time.monotonic() - last[0] > 2.0:
+            return ""
+        return f" (controller said: {last[1]})"
 
     def _heartbeat_echo(self, payload: Any) -> None:
         value = _as_int(payload.get("time")) if isinstance(payload, dict) else None

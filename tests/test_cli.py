@@ -304,3 +304,29 @@ def test_decode_raw_capture_and_bad_crc(tmp_path):
     only_bad = pendant("decode", stdin=bytes(bad).hex(" "))
     assert only_bad.returncode == 1 and only_bad.stdout == ""
     assert "0 frame(s)" in only_bad.stderr and "Traceback" not in only_bad.stderr
+
+
+def test_send_to_a_controller_that_hangs_up_is_an_error():
+    sock = socket.create_server(("127.0.0.1", 0))
+    port = sock.getsockname()[1]
+
+    def busy():
+        while True:
+            try:
+                conn, _ = sock.accept()
+            except OSError:
+                return
+            msg = {"code": 1001, "data": "controller busy: another pendant is connected", "kind": 2, "robot": 1}
+            conn.sendall(encode_frame(C("ERROR_CODE"), msg))
+            conn.close()
+
+    threading.Thread(target=busy, daemon=True).start()
+    try:
+        proc = pendant("send", f"127.0.0.1:{port}", "SERVO_STATUS_SET", '{"robot": 1, "status": 1}')
+        assert proc.returncode == 1
+        assert_one_line_error(proc, "lost after sending", "controller busy: another pendant is connected")
+        proc = pendant("send", f"127.0.0.1:{port}", "SERVO_STATUS_INQUIRE", '{"robot": 1}')
+        assert proc.returncode == 1
+        assert_one_line_error(proc, "controller busy")
+    finally:
+        sock.close()

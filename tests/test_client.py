@@ -531,3 +531,32 @@ async def test_cancelled_connect_leaves_the_client_reusable(ctl):
     await c.connect("127.0.0.1", ctl.port)
     assert c.connected
     await c.close()
+
+
+async def test_controller_that_hangs_up_is_reported_and_not_hammered():
+    """A busy controller accepts, says why in an ERROR_CODE push, and closes (one pendant at a time)."""
+    accepted = []
+
+    async def busy(reader, writer):
+        accepted.append(time.monotonic())
+        writer.write(encode_frame(C("ERROR_CODE"), {"code": 1001, "data": "controller busy", "kind": 2, "robot": 1}))
+        await writer.drain()
+        writer.close()
+
+    server = await asyncio.start_server(busy, "127.0.0.1", 0)
+    port = server.sockets[0].getsockname()[1]
+    events = []
+    c = ControllerClient(heartbeat_interval=None, link_timeout=None, reconnect=True, backoff=(0.1, 0.8))
+    c.on_state_change(lambda state, detail: events.append((state, detail)))
+    try:
+        await c.connect("127.0.0.1", port)
+        await wait_for(lambda: len(accepted) >= 4, 3.0)
+        lost = [d for s, d in events if s is ConnectionState.LOST]
+        assert lost[0] == "connection closed by controller (controller said: controller busy)"
+        # Each short-lived link doubles the wait instead of starting again at the minimum.
+        gaps = [b - a for a, b in zip(accepted, accepted[1:])]
+        assert gaps[1] > gaps[0] * 1.5 and gaps[2] > gaps[1] * 1.5
+    finally:
+        await c.close()
+        server.close()
+        await server.wait_closed()
