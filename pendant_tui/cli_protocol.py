@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import signal
 import sys
 import time
 from datetime import datetime
@@ -255,10 +256,19 @@ async def _watch(host: str, port: int, only: set[int] | None, args: argparse.Nam
 
     client.on_state_change(on_state)
     client.subscribe(sorted(only) if only else None, on_frame)
+    # SIGTERM and SIGHUP (the SSH session went away) end the watch cleanly, like Ctrl-C.
+    stopped = asyncio.Event()
+    got: list[int] = []
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        try:
+            loop.add_signal_handler(sig, lambda sig=sig: (got.append(sig), stopped.set()))
+        except (NotImplementedError, RuntimeError, ValueError):  # not on this platform / thread
+            pass
     try:
         await client.connect(host, port, timeout=args.timeout)
-        while True:
-            await asyncio.sleep(3600)
+        await stopped.wait()
+        return 128 + got[0]
     finally:
         await client.close()
 

@@ -197,7 +197,8 @@ def test_send_bad_address():
 # ----------------------------------------------------------------- watch
 
 
-def test_watch_prints_frames_live_until_interrupted(ctl):
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 128 + signal.SIGTERM)])
+def test_watch_prints_frames_live_until_interrupted(ctl, sig, code):
     proc = subprocess.Popen(
         [sys.executable, "-m", "pendant_tui.cli", "watch", f"127.0.0.1:{ctl.port}", "--hide-heartbeat"],
         stdout=subprocess.PIPE,
@@ -216,9 +217,9 @@ def test_watch_prints_frames_live_until_interrupted(ctl):
         assert "SERVO_STATUS_RESPOND" in line
         assert '{"robot":1,"status":3}' in line
     finally:
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(sig)
         _, err = proc.communicate(timeout=10)
-    assert proc.returncode == 130
+    assert proc.returncode == code
     assert "Traceback" not in err
 
 
