@@ -357,13 +357,17 @@ async def test_user_frame_jog_and_position(sim, link):
 
 
 async def test_jog_refusals_say_why(sim, link):
-    # servo stopped
-    await link.send("JOG_OPERATION_MOVE", {"axis": 1, "direction": 1})
+    # servo stopped; a held key (refreshes) gives one warning, not one per refresh
+    await hold(link, 1, 1, 0.3)
     assert "servo is stopped" in await warnings(link)
+    await asyncio.sleep(0.05)
+    assert len(link.seen("WARING_CODE")) == 1
+    await link.send("JOG_OPERATION_STOP", {"axis": 1})  # released: the next press is judged again
     # servo ready, deadman not held
     await link.send("SERVO_STATUS_SET", {"robot": 1, "status": 1})
     await link.send("JOG_OPERATION_MOVE", {"axis": 1, "direction": 1})
     assert "deadman" in await warnings(link)
+    await link.send("JOG_OPERATION_STOP", {})
     await link.send("DEADMAN_STATUS_SET", {"deadman": 1})
     await link.expect("SERVO_STATUS_RESPOND", where=lambda p: p["status"] == 3)
     for axis, text in [(7, "no J7"), (8, "external axis 8 is not configured"), (0, "no axis 0")]:
@@ -416,6 +420,11 @@ async def test_soft_limit_stops_jog_with_warning(sim, link):
     text = await warnings(link)
     assert "soft limit" in text
     assert (await pos(link, 0))[0] == pytest.approx(3.0)
+    assert len(link.seen("WARING_CODE")) == 1  # the key stayed held: one warning
+    await link.send("JOG_OPERATION_STOP", {})
+    await hold(link, 1, -1, 0.1)  # away from the limit is allowed
+    await link.send("JOG_OPERATION_STOP", {})
+    assert (await pos(link, 0))[0] < 3.0
     # an invalid joint parameter changes nothing
     await link.send("JOINTPARAMETER_SET", {"Joint": {"AxisNum": 1, "PosSWLimit": -200.0}})
     assert "NegSWLimit" in (await link.expect("ERROR_CODE"))["data"]

@@ -103,6 +103,10 @@ class MotionEngine:
         self.sim = sim
         self._kin: dict[int, Kinematics] = {}
         self._jogs: dict[int, dict[int, _JogAxis]] = {}
+        #: presses that were refused or stopped (limit, singularity): robot -> axis -> (direction, deadline).
+        #: Refreshes of such a press stay silent and motionless until it is released (0x2902 or a gap
+        #: longer than the watchdog), so a held key gives one warning, not twenty a second.
+        self._latched: dict[int, dict[int, tuple[int, float]]] = {}
         self._traj: dict[int, _Trajectory] = {}
         self._wake = asyncio.Event()
         self._task: asyncio.Task | None = None
@@ -407,16 +411,28 @@ class MotionEngine:
                 return MotionError("jog refused: a SCARA cannot rotate about X or Y", "点动被拒绝：SCARA不能绕X或Y旋转")
         return None
 
+    def _latch(self, robot: int, axis: int, direction: int) -> None:
+        now = asyncio.get_running_loop().time()
+        self._latched.setdefault(robot, {})[axis] = (direction, now + self.sim.config.jog_timeout)
+
     def jog(self, robot: int, axis: int, direction: int) -> MotionError | None:
         """Start or refresh a jog (one 0x2901). Returns the refusal, or None."""
-        err = self.jog_check(robot, axis)
-        if err is not None:
-            return err
         loop = asyncio.get_running_loop()
         now = loop.time()
+        deadline = now + self.sim.config.jog_timeout
+        latched = self._latched.get(robot, {})
+        hold = latched.get(axis)
+        if hold is not None:
+            if hold[0] == direction and now <= hold[1]:
+                latched[axis] = (direction, deadline)  # still the refused/stopped press
+                return None
+            latched.pop(axis, None)
+        err = self.jog_check(robot, axis)
+        if err is not None:
+            self._latch(robot, axis, direction)
+            return err
         r = self.sim.robot(robot)
         jogs = self._jogs.setdefault(robot, {})
-        deadline = now + self.sim.config.jog_timeout
         held = jogs.get(axis)
         if held is not None and held.direction == direction:
             held.deadline = deadline  # a refresh while held: no new inching step
@@ -427,11 +443,18 @@ class MotionEngine:
             err = self._inch(robot, r, axis, direction, inch)
             if err is not None:
                 jogs.pop(axis, None)
+                self._latch(robot, axis, direction)
                 return err
         self._wake.set()
         return None
 
     def jog_stop(self, robot: int, axis: int | None = None) -> None:
+        latched = self._latched.get(robot)
+        if latched:
+            if axis is None:
+                latched.clear()
+            else:
+                latched.pop(axis, None)
         jogs = self._jogs.get(robot)
         if not jogs:
             return
@@ -595,6 +618,7 @@ class MotionEngine:
                 if q > hi or q < lo:
                     r.joints[i] = hi if q > hi else lo
                     jogs.pop(axis, None)
+                    self._latch(robot, axis, j.direction)
                     err = self._limit_warning(robot, i, r.joints[i])
                 else:
                     r.joints[i] = q
@@ -607,7 +631,7 @@ class MotionEngine:
             e = self._cart_step(robot, r, lin, ang, dt)
             if e is not None:
                 for axis in [a for a in jogs if a < 8]:
-                    jogs.pop(axis, None)
+                    self._latch(robot, axis, jogs.pop(axis).direction)
                 err = e
         if err is not None:
             log.info("%s", err.text_en)
