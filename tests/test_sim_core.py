@@ -907,3 +907,20 @@ async def test_positions_are_saved_once_motion_settles(sim, link):
     await asyncio.sleep(0.8)  # the simulator saves within half a second of settling, without a clean stop
     saved = json.loads((sim.state_dir / "robots.json").read_text())
     assert saved["1"]["joints"][0] == pytest.approx(sim.robot(1).joints[0]) and saved["1"]["joints"][0] > 0
+
+
+async def test_every_inquiry_in_the_catalog_is_answered(sim, link):
+    inquiries = [c for c in CATALOG if c.kind == "inquire" and c.direction != "to_pendant" and c.reply is not None]
+    assert len(inquiries) > 150
+    start = len(link.frames)
+    for c in inquiries:
+        await link.send(c.name, {"robot": 1})
+    await asyncio.sleep(0.3)
+    unanswered = []
+    for c in inquiries:
+        try:
+            await link.expect(CATALOG.name(c.reply), timeout=1.0, start=start)
+        except AssertionError:
+            unanswered.append(c.name)
+    assert unanswered == []
+    assert link.seen("ERROR_CODE", start) == []  # and none of them made the simulator fail

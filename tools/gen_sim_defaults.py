@@ -20,7 +20,21 @@ ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "pendant_tui" / "simulator" / "defaults.json"
 SPEC_CANDIDATES = [ROOT.parent / "shared" / "protocol-spec.txt", Path("/work/shared/protocol-spec.txt")]
 
-HEADER = re.compile(r"^\s*\*?\s*0[xX]([0-9A-Fa-f]{4})\b")
+# a command word at the start of a line, or after a label ("查询：0x50A2 OPERATE_PARAM_INQUIRE"), followed
+# by its name or nothing; "同 0x3B01" (same as ...) is an alias, not a header
+_HEADER_START = re.compile(r"^\s*\*?\s*0[xX]([0-9A-Fa-f]{4})\b")
+_HEADER_MID = re.compile(r"[\s:：*]0[xX]([0-9A-Fa-f]{4})\b(?=\s*[A-Za-z_]|\s*$)")
+
+
+class _Header:
+    @staticmethod
+    def match(line: str):
+        if "同" in line or line.lstrip().startswith('"'):
+            return None
+        return _HEADER_START.match(line) or _HEADER_MID.search(line)
+
+
+HEADER = _Header()
 ALIAS = re.compile(r"(?:同|data\s*[:：]\s*同)\s*(?:设置|0[xX]([0-9A-Fa-f]{4}))")
 
 #: Hand fixes for examples that matter and cannot be repaired mechanically.

@@ -101,11 +101,14 @@ def _overlay(doc: Any, sel: dict[str, str], query: dict) -> Any:
     for k, v in query.items():
         if k not in SELECTORS:
             continue
-        if k in doc or k == "robot":
+        if k in doc:
+            if not isinstance(doc[k], (dict, list)):  # 0x2E19 "robot" is a list of robots, not a selector
+                doc[k] = v
+        elif k == "robot":
             doc[k] = v
         else:
             for sub in doc.values():
-                if isinstance(sub, dict) and k in sub:
+                if isinstance(sub, dict) and k in sub and not isinstance(sub[k], (dict, list)):
                     sub[k] = v
     return doc
 
