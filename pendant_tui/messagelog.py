@@ -314,6 +314,8 @@ class MessageLog:
     def _link_changed(self, store, changed: set[str]) -> None:
         if "conn" not in changed and "conn_detail" not in changed:
             return
+        if getattr(store, "_closing", False):
+            return  # our own shutdown is not a lost link
         s = store.state
         conn = getattr(s.conn, "value", str(s.conn))
         if conn == "connected":
