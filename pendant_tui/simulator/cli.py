@@ -134,7 +134,7 @@ async def _run(config) -> int:
           f"{config.robots} x {config.robot_type}, preset {config.preset}; state in {sim.state_dir}", flush=True)
     loop = asyncio.get_running_loop()
     done = asyncio.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):  # SIGHUP: the terminal went away
         try:
             loop.add_signal_handler(sig, done.set)
         except (NotImplementedError, RuntimeError):  # pragma: no cover - non-Unix
