@@ -203,9 +203,9 @@ class PendantApp(App):
         self.host, self.port = await asyncio.to_thread(self.simulator.start)
 
     async def on_unmount(self) -> None:
-        await self._shutdown()
+        await self._pendant_shutdown()
 
-    async def _shutdown(self) -> None:
+    async def _pendant_shutdown(self) -> None:
         if self.store is not None:
             self.jog.trigger("quit", time.monotonic())
             store, self.store = self.store, None

@@ -78,7 +78,10 @@ class PendantPage(Screen):
             return
         bar.show_state(store.state)
         banner.show_state(store.state)
-        self.on_store_change(changed)
+        try:
+            self.on_store_change(changed)
+        except NoMatches:  # the body is still being composed; the next paint catches up
+            pass
 
     def on_store_change(self, changed: frozenset[str] | set[str]) -> None:
         """Override: update the body in place. ``"*" in changed`` means everything."""

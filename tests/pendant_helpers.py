@@ -19,3 +19,70 @@ async def wait_for(pilot, cond, timeout: float = 5.0, step: float = 0.02, what: 
             return True
         await pilot.pause(step)
     raise AssertionError(f"timed out waiting for {what}")
+
+
+def read_trace(path) -> list[dict]:
+    """The simulator's JSONL frame trace (``dir`` rx = received by the simulator)."""
+    import json
+
+    out = []
+    try:
+        with open(path, encoding="utf-8") as fh:
+            for line in fh:
+                line = line.strip()
+                if line:
+                    try:
+                        out.append(json.loads(line))
+                    except ValueError:
+                        pass  # a line being written right now
+    except FileNotFoundError:
+        pass
+    return out
+
+
+def received(path, name: str, since: float = 0.0) -> list[dict]:
+    return [r for r in read_trace(path) if r.get("dir") == "rx" and r.get("name") == name and r.get("t", 0) >= since]
+
+
+def make_app(tmp_path, *, start_page: str = "jog", preset: str = "idle", **timing):
+    """A PendantApp on its own embedded simulator (ephemeral port) that traces every frame."""
+    from pendant_tui.app import PendantApp
+    from pendant_tui.config import Config
+    from pendant_tui.jog import JogTiming
+    from pendant_tui.simulator.server import SimConfig
+
+    cfg = Config(path=tmp_path / "config.toml")
+    cfg.jog = JogTiming(**{"initial_window": 0.6, "repeat_timeout": 0.25, "resend_interval": 0.1, "quiet": 0.3, **timing})
+    cfg.connection.reconnect_min = 0.2
+    cfg.connection.reconnect_max = 0.5
+    trace = tmp_path / "sim-trace.jsonl"
+    sim = SimConfig(port=0, file_port=0, control_port=None, trace=str(trace), preset=preset, jog_timeout=0.4)
+    app = PendantApp(cfg, start_page=start_page, sim_config=sim, watch_terminal=False)
+    app.trace_path = trace
+    return app
+
+
+async def until_live(pilot, app, timeout: float = 8.0):
+    await wait_for(pilot, lambda: app.store is not None and app.store.state.live, timeout, what="store live")
+
+
+async def bring_up(pilot, app):
+    """Servo ready then deadman on, through the jog page's keys, until the servo runs."""
+    await until_live(pilot, app)
+    s = app.store.state
+    if s.servo != 3:
+        if s.servo != 1:
+            await pilot.press("v")
+            await wait_for(pilot, lambda: app.store.state.servo == 1, what="servo ready")
+        await pilot.press("b")
+        await wait_for(pilot, lambda: app.store.state.servo == 3, what="servo running")
+    await pilot.pause(0.35)  # let the jog engine's latch from those keys clear (quiet)
+
+
+async def hold(pilot, key: str, presses: int):
+    """A held key as a terminal delivers it: one press, then auto-repeats (pilot.press ~50 ms apart)."""
+    last = time.time()
+    for _ in range(presses):
+        await pilot.press(key)
+        last = time.time()
+    return last

@@ -1,0 +1,77 @@
+"""Bring-up through the UI against the real embedded simulator (loopback TCP)."""
+
+from __future__ import annotations
+
+from pendant_helpers import make_app, screen_text, until_live, wait_for
+
+
+async def test_idle_to_servo_running_through_the_ui(tmp_path):
+    app = make_app(tmp_path, start_page="status")
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until_live(pilot, app)
+        assert app.store.state.target == "simulator"
+        await pilot.press("f2")  # direct page key
+        await wait_for(pilot, lambda: app.current_mode == "jog", what="jog page")
+        await pilot.pause(0.1)
+        text = screen_text(app)
+        assert "Servo STOP" in text and "Deadman OFF" in text and "Mode TEACH" in text
+        assert "Cannot jog: servo is stopped. Press v for servo ready." in text
+        # Mode switch (teach -> run -> teach) through the page key.
+        await pilot.press("m")
+        await wait_for(pilot, lambda: app.store.state.mode == 2, what="run mode")
+        await pilot.pause(0.1)
+        assert "Mode RUN" in screen_text(app)
+        assert "not in teach mode" in screen_text(app)
+        await pilot.press("m")
+        await wait_for(pilot, lambda: app.store.state.mode == 0, what="teach mode")
+        await pilot.press("v")
+        await wait_for(pilot, lambda: app.store.state.servo == 1, what="servo ready")
+        await pilot.pause(0.1)
+        assert "deadman is off. Press b" in screen_text(app)
+        await pilot.press("b")
+        await wait_for(pilot, lambda: app.store.state.servo == 3, what="servo running")
+        await pilot.pause(0.1)
+        text = screen_text(app)
+        assert "Servo RUNNING" in text and "Deadman ON" in text
+        assert "Ready to jog" in text
+        # The simulator agrees.
+        sim = app.simulator
+        assert sim.call(lambda: sim.sim.robot(1).servo) == 3
+        assert sim.call(lambda: sim.sim.deadman) == 1
+
+
+async def test_status_bar_at_80_columns_has_every_item(tmp_path):
+    app = make_app(tmp_path, start_page="jog")
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until_live(pilot, app)
+        await pilot.pause(0.1)
+        top = "\n".join(screen_text(app).splitlines()[:2])
+        for word in ("Connected", "simulator", "Robot 1/1", "Mode TEACH", "Servo STOP", "Deadman OFF", "Program Stopped", "Speed 10%", "Frame JOINT", "Tool 0", "User 0", "No alarms"):
+            assert word in top, word
+
+
+async def test_unreachable_controller_shows_banner_and_retries(tmp_path):
+    import socket
+
+    from pendant_tui.app import PendantApp
+    from pendant_tui.config import Config
+
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()  # nothing listens here now
+    cfg = Config(path=tmp_path / "c.toml")
+    cfg.connection.reconnect_min = 0.2
+    cfg.connection.reconnect_max = 0.3
+    app = PendantApp(cfg, "127.0.0.1", port, start_page="jog", watch_terminal=False)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await wait_for(pilot, lambda: app.store is not None and app.store.state.conn.value == "lost", what="lost")
+        await pilot.pause(0.1)
+        text = screen_text(app)
+        assert "Not connected" in text and "connection refused" in text
+        assert "press ctrl+r to retry now" in text.replace("\n", " ")
+        assert "(stale)" in text
+        assert "Cannot jog: not connected" in text
+        await pilot.press("q")
+        await pilot.press("q")
+        assert app.jog.starts_sent == 0
