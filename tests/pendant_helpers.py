@@ -44,7 +44,7 @@ def received(path, name: str, since: float = 0.0) -> list[dict]:
     return [r for r in read_trace(path) if r.get("dir") == "rx" and r.get("name") == name and r.get("t", 0) >= since]
 
 
-def make_app(tmp_path, *, start_page: str = "jog", preset: str = "idle", **timing):
+def make_app(tmp_path, *, start_page: str = "jog", preset: str = "ready", **timing):
     """A PendantApp on its own embedded simulator (ephemeral port) that traces every frame."""
     from pendant_tui.app import PendantApp
     from pendant_tui.config import Config

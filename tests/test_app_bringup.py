@@ -6,7 +6,7 @@ from pendant_helpers import make_app, screen_text, until_live, wait_for
 
 
 async def test_idle_to_servo_running_through_the_ui(tmp_path):
-    app = make_app(tmp_path, start_page="status")
+    app = make_app(tmp_path, start_page="status", preset="idle")
     async with app.run_test(size=(80, 24)) as pilot:
         await until_live(pilot, app)
         assert app.store.state.target == "simulator"
@@ -41,7 +41,7 @@ async def test_idle_to_servo_running_through_the_ui(tmp_path):
 
 
 async def test_status_bar_at_80_columns_has_every_item(tmp_path):
-    app = make_app(tmp_path, start_page="jog")
+    app = make_app(tmp_path, start_page="jog", preset="idle")
     async with app.run_test(size=(80, 24)) as pilot:
         await until_live(pilot, app)
         await pilot.pause(0.1)
@@ -61,8 +61,8 @@ async def test_unreachable_controller_shows_banner_and_retries(tmp_path):
     port = s.getsockname()[1]
     s.close()  # nothing listens here now
     cfg = Config(path=tmp_path / "c.toml")
-    cfg.connection.reconnect_min = 0.2
-    cfg.connection.reconnect_max = 0.3
+    cfg.connection.reconnect_min = 3.0  # long enough to read the banner
+    cfg.connection.reconnect_max = 3.0
     app = PendantApp(cfg, "127.0.0.1", port, start_page="jog", watch_terminal=False)
     async with app.run_test(size=(80, 24)) as pilot:
         await wait_for(pilot, lambda: app.store is not None and app.store.state.conn.value == "lost", what="lost")
@@ -75,3 +75,7 @@ async def test_unreachable_controller_shows_banner_and_retries(tmp_path):
         await pilot.press("q")
         await pilot.press("q")
         assert app.jog.starts_sent == 0
+        # Manual retry: a new attempt at once, not after the countdown.
+        first_retry = app.store.state.retry_at
+        await pilot.press("ctrl+r")
+        await wait_for(pilot, lambda: app.store.state.retry_at not in (None, first_retry), 2.0, what="a new attempt")
