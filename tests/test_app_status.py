@@ -1,0 +1,107 @@
+"""Status page, against the real embedded simulator over loopback."""
+
+from __future__ import annotations
+
+import asyncio
+import re
+import time
+
+import pytest
+
+from pendant_helpers import make_app, screen_text, until_live, wait_for
+
+
+def status_app(tmp_path, **kw):
+    kw.setdefault("preset", "idle")  # servo stopped, deadman off: the state a cell starts in
+    app = make_app(tmp_path, start_page="status", **kw)
+    app.config.messages.log = str(tmp_path / "messages.jsonl")
+    return app
+
+
+def axis_row(text: str, name: str) -> list[str]:
+    """The cells of one axis row of the table ("J1  0.000  X  349.000 ...")."""
+    for line in text.splitlines():
+        cells = line.split()
+        if name in cells:  # at wide sizes the left column shares the line
+            i = cells.index(name)
+            return cells[i:]
+    raise AssertionError(f"no row {name} on screen:\n{text}")
+
+
+async def test_shows_the_simulators_identity_and_state_in_words(tmp_path):
+    app = status_app(tmp_path)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until_live(pilot, app)
+        await wait_for(pilot, lambda: "pendant-sim 0.1" in screen_text(app) and "flange" in screen_text(app)
+                       and "STALE" not in screen_text(app), what="live values painted")
+        text = screen_text(app)
+        assert "6-axis articulated (R_GENERAL_6S)" in text
+        assert re.search(r"Mode\s+Teach", text) and re.search(r"Servo\s+Stop", text) and re.search(r"Deadman\s+Off", text)
+        assert re.search(r"Program\s+Stopped", text) and re.search(r"Frame\s+Joint", text)
+        assert re.search(r"Speed\s+10 %", text) and "0 flange / 0 base" in text
+        assert re.search(r"Cycles\s+0 of 1", text) and re.search(r"Run time\s+0:00:00", text)
+        assert "No alarms." in text and "STALE" not in text
+        assert axis_row(text, "J1")[1:4] == ["0.000", "X", "349.000"]
+
+
+async def test_positions_torque_and_speed_follow_a_jog(tmp_path):
+    app = status_app(tmp_path)
+    async with app.run_test(size=(160, 48)) as pilot:
+        await until_live(pilot, app)
+        store = app.store
+        store.set_servo_ready()
+        await wait_for(pilot, lambda: store.state.servo == 1, what="servo ready")
+        store.set_deadman(True)
+        await wait_for(pilot, lambda: store.state.servo == 3, what="servo running")
+        # holding the arm against gravity shows as torque and load on J2
+        await wait_for(pilot, lambda: float(axis_row(screen_text(app), "J2")[6]) > 10.0, what="J2 holding torque")
+        before = axis_row(screen_text(app), "J1")
+        saw_speed = False
+        deadline = time.monotonic() + 1.2
+        while time.monotonic() < deadline:  # what the jog engine does while a key is held
+            store.jog(1, 1)
+            await pilot.pause(0.1)
+            saw_speed = saw_speed or float(axis_row(screen_text(app), "J1")[4]) > 0.0
+        store.jog_stop(1)
+        await wait_for(pilot, lambda: float(axis_row(screen_text(app), "J1")[1]) > float(before[1]) + 0.5, what="J1 moved")
+        after = axis_row(screen_text(app), "J1")
+        assert after[3] != before[3]  # the Cartesian X of a J1 rotation changes too
+        assert saw_speed, "motor speed never showed while jogging"
+        # the load history column drew something for J2 (a non-blank sparkline)
+        assert re.search(r"[▁▂▃▄▅▆▇█]", " ".join(axis_row(screen_text(app), "J2")[10:]))
+
+
+async def test_alarm_appears_and_values_go_stale_when_the_link_drops(tmp_path):
+    app = status_app(tmp_path)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until_live(pilot, app)
+        sim = app.simulator
+        sim.call(sim.sim.fault, "alarm", "Collision on axis 3 (test)")
+        await wait_for(pilot, lambda: "Collision on axis 3 (test)" in screen_text(app), what="alarm shown")
+        text = screen_text(app)
+        assert re.search(r"Alarm\s+1 active", text) and "Error 3001" in text
+        await asyncio.to_thread(sim.stop)  # the controller goes away: connection refused from now on
+        await wait_for(pilot, lambda: "STALE" in screen_text(app), timeout=8, what="stale marker")
+        await wait_for(pilot, lambda: "LOST" in screen_text(app), timeout=8, what="link lost")
+        text = screen_text(app)
+        assert re.search(r"Servo\s+Stop\?", text) and re.search(r"Mode\s+Teach\?", text)  # last known, marked
+        assert axis_row(text, "J1")[1] == "0.000"  # still shown (dimmed), under the STALE title
+
+
+def _snap_app(tmp_path):
+    return status_app(tmp_path)
+
+
+async def _settle(pilot):
+    app = pilot.app
+    await until_live(pilot, app)
+    await wait_for(pilot, lambda: len(app.store.state.soft_limits) >= 6 and app.store.state.motor_speed is not None,
+                   what="limits and telemetry read")
+    await pilot.pause(0.4)
+    app.clear_notifications()
+    await pilot.pause(0.1)
+
+
+@pytest.mark.parametrize("size", [(80, 24), (160, 48)], ids=["80x24", "160x48"])
+def test_snapshot(snap_compare, tmp_path, size):
+    assert snap_compare(_snap_app(tmp_path), terminal_size=size, run_before=_settle)
