@@ -203,6 +203,9 @@ class PendantApp(App):
         self.host, self.port = await asyncio.to_thread(self.simulator.start)
 
     async def on_unmount(self) -> None:
+        if self._paint_handle is not None:
+            self._paint_handle.cancel()
+            self._paint_handle = None
         await self._pendant_shutdown()
 
     async def _pendant_shutdown(self) -> None:
@@ -303,6 +306,8 @@ class PendantApp(App):
         self._paint_handle = None
         self._last_paint = time.monotonic()
         changed, self._pending = self._pending, set()
+        if not self.is_running or not self.screen_stack:
+            return
         screen = self.screen
         if hasattr(screen, "store_changed"):
             screen.store_changed(changed)

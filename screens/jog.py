@@ -305,7 +305,7 @@ class JogPage(PendantPage):
             (f"{k('jog.speed_up')}/{k('jog.speed_down')}", t("sb.speed")),
             (f"{k('jog.tool_next')}/{k('jog.tool_prev')}", t("sb.tool")),
             (f"{k('jog.user_next')}/{k('jog.user_prev')}", t("sb.user")),
-            (k("jog.mode"), t("act.teach")),
+            (k("jog.mode"), t("act.teach.short")),
             (k("jog.servo"), t("act.servo.short")),
             (k("jog.deadman"), t("act.deadman.short")),
             (k("jog.reset"), t("act.reset.short")),

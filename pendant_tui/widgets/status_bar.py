@@ -73,12 +73,24 @@ class StatusBar(Static):
 
     @staticmethod
     def render_state(s: StoreState, width: int = 80) -> Text:
-        compact = width < 110
+        # Fit the width: full labels first, then shorter ones, then a shortened target.
+        room = max(20, width - 2)
+        for level in range(3):
+            l1, l2 = StatusBar._lines(s, level, width)
+            if max(l1.cell_len, l2.cell_len) <= room:
+                break
+        out = Text(no_wrap=True, overflow="ellipsis")
+        out.append_text(l1)
+        out.append("\n")
+        out.append_text(l2)
+        return out
+
+    @staticmethod
+    def _lines(s: StoreState, level: int, width: int) -> tuple[Text, Text]:
         stale = s.stale
         q = "?" if stale else ""
         vstyle = (lambda st: "dim italic") if stale else (lambda st: st)
-        sep = "  " if compact else "  │  "
-
+        sep = "  " if width < 110 else "  │  "
         unknown = t("sb.unknown")
 
         def item(line: Text, label: str, value: str, style: str = "bold") -> None:
@@ -91,13 +103,18 @@ class StatusBar(Static):
         l1 = Text(no_wrap=True, overflow="ellipsis")
         conn_style = CONN_STYLE[s.conn]
         l1.append(f"{CONN_MARK[s.conn]} {conn_text(s)} ", conn_style)
-        l1.append(s.target, "bold" if not stale else "dim")
+        target = s.target if level < 2 or len(s.target) <= 12 else s.target[:11] + "…"
+        l1.append(target, "bold" if not stale else "dim")
         if stale:
             l1.append(f" ({t('conn.stale')})", "bold red")
         n = s.robot_count
         robot = f"{s.robot}/{n}" if n else f"{s.robot}"
-        item(l1, t("sb.robot"), robot)
-        item(l1, t("sb.mode"), value_name("mode", s.mode).upper(), MODE_STYLE.get(s.mode, "bold"))
+        if level == 0:
+            item(l1, t("sb.robot"), robot)
+            item(l1, t("sb.mode"), value_name("mode", s.mode).upper(), MODE_STYLE.get(s.mode, "bold"))
+        else:
+            item(l1, "", "R" + robot)
+            item(l1, "", value_name("mode", s.mode).upper(), MODE_STYLE.get(s.mode, "bold"))
         item(l1, t("sb.servo"), value_name("servo", s.servo).upper(), SERVO_STYLE.get(s.servo, "bold"))
         item(l1, t("sb.deadman"), value_name("deadman", s.deadman).upper(), "bold green" if s.deadman == 1 else "bold")
 
@@ -109,20 +126,16 @@ class StatusBar(Static):
                 prog += f":{s.line}"
         item(l2, t("sb.program"), prog, "bold green" if s.run_status == 2 else ("bold yellow" if s.run_status == 1 else "bold"))
         item(l2, t("sb.speed"), speed_text(s.speed), "bold magenta" if s.inching else "bold")
-        item(l2, t("sb.frame"), value_name("coord", s.coord).upper(), "bold cyan")
-        item(l2, t("sb.tool"), "?" if s.tool is None else str(s.tool))
-        item(l2, t("sb.user"), "?" if s.user is None else str(s.user))
+        item(l2, t("sb.frame") if level == 0 else "", value_name("coord", s.coord).upper(), "bold cyan")
+        item(l2, t("sb.tool"), unknown if s.tool is None else str(s.tool))
+        item(l2, t("sb.user"), unknown if s.user is None else str(s.user))
         alarms = len(s.alarms) + (1 if s.servo == 2 and not s.alarms else 0)
         l2.append(sep, "dim")
         if alarms:
             l2.append(f"⚠ {t('sb.alarms', n=alarms)}", "bold white on red")
         else:
             l2.append(t("sb.no_alarms"), "dim")
-        out = Text(no_wrap=True, overflow="ellipsis")
-        out.append_text(l1)
-        out.append("\n")
-        out.append_text(l2)
-        return out
+        return l1, l2
 
 
 class ConnectionBanner(Static):
