@@ -66,7 +66,7 @@ class PendantCommands(Provider):
         for page_id, (_m, _c, title, key) in PAGES.items():
             out.append((t("page.open", page=t(title)), key, lambda p=page_id: app.action_page(p)))
         seen = set()
-        for node in (app.screen, app):
+        for node in (self.screen, app):  # the page the palette was opened on (app.screen is the palette)
             for key, bindings in node._bindings.key_to_bindings.items():
                 for b in bindings:
                     if b.id in seen or b.action.startswith("page("):
