@@ -37,6 +37,8 @@ ROBOT_TYPE_CODES = {1: "R_GENERAL_6S", 2: "R_SCARA", 3: "R_FOURAXIS_PALLET"}
 
 SERVO_STYLE = {0: "bold", 1: "bold yellow", 2: "bold white on red", 3: "bold green"}
 RUN_STYLE = {0: "bold", 1: "bold yellow", 2: "bold green"}
+RECENT_STYLE = {"error": "bold red", "warning": "bold yellow", "info": "bold cyan", "link": "bold magenta"}
+RECENT = 12  # log lines shown at wide sizes
 
 
 def robot_type_text(rt: Any, limits: dict | None = None) -> str:
@@ -182,6 +184,8 @@ class StatusPage(PendantPage):
     StatusPage .-stale-title { color: $error; }
     StatusPage #st-alarms { margin-top: 1; }
     StatusPage #st-axes { margin-top: 1; }
+    StatusPage #st-recent { display: none; }
+    StatusPage.-wide #st-recent { display: block; margin-top: 1; text-wrap: nowrap; text-overflow: ellipsis; }
     StatusPage.-wide #st-axes { margin-top: 0; }
     """
 
@@ -197,6 +201,7 @@ class StatusPage(PendantPage):
                     yield Section(id="st-controller")
                     yield Section(id="st-state")
                     yield Section(id="st-alarms")
+                    yield Section(id="st-recent")
                 with Vertical(id="status-right"):
                     yield Section(id="st-axes")
 
@@ -240,6 +245,8 @@ class StatusPage(PendantPage):
         self._show_state(s)
         self._show_axes(s)
         self._show_alarms(s)
+        if self.wide:
+            self._show_recent(s)
 
     def _show_controller(self, s: StoreState) -> None:
         sec = self.query_one("#st-controller", Section)
@@ -362,6 +369,30 @@ class StatusPage(PendantPage):
         sec.show(sig, build)
 
 
+    def _show_recent(self, s: StoreState) -> None:
+        """Wide layout only: the last messages of the log (any kind), newest first."""
+        sec = self.query_one("#st-recent", Section)
+        log = getattr(self.app, "message_log", None)
+        recent = list(reversed(log.entries[-RECENT:])) if log is not None else []
+        sig = (tuple(e.seq for e in recent), i18n.language())
+
+        def build():
+            out = Text(no_wrap=True, overflow="ellipsis")
+            out.append(t("st.recent.title"), style="bold")
+            if not recent:
+                out.append("\n" + t("st.recent.none"), style="dim")
+            for e in recent:
+                out.append(f"\n{clock_text(e.time)} ", style="dim")
+                out.append(t("msgs.kind." + e.kind) if "msgs.kind." + e.kind in i18n.STRINGS else e.kind,
+                           style=RECENT_STYLE.get(e.kind, "bold"))
+                if e.code is not None:
+                    out.append(f" {e.code}", style=RECENT_STYLE.get(e.kind, "bold"))
+                out.append(f"  {e.text}", style="dim" if e.acked else "")
+            return out
+
+        sec.show(sig, build)
+
+
 def _at(values: list[float] | None, i: int) -> float | None:
     return values[i] if values is not None and i < len(values) else None
 
@@ -429,6 +460,12 @@ STRINGS: dict[str, tuple[str, str]] = {
     "st.axes.load": ("Load %", "负载 %"),
     "st.axes.history": ("Load, last 5 s", "负载，最近 5 秒"),
     "st.axes.none": ("No position received yet.", "尚未收到位置。"),
+    "st.recent.title": ("Recent messages (all on the Messages page, f3)", "最近消息（全部见消息页面，f3）"),
+    "st.recent.none": ("No messages yet.", "暂无消息。"),
+    "msgs.kind.error": ("Error", "错误"),
+    "msgs.kind.warning": ("Warning", "警告"),
+    "msgs.kind.info": ("Info", "信息"),
+    "msgs.kind.link": ("Link", "连接"),
     "st.alarms.title": ("Current alarms", "当前报警"),
     "st.alarms.none": ("No alarms.", "无报警。"),
     "st.alarms.servo_error": ("Servo error (no message from the controller)", "伺服错误（控制器未给出消息）"),

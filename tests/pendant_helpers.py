@@ -55,6 +55,7 @@ def make_app(tmp_path, *, start_page: str = "jog", preset: str = "ready", **timi
     cfg.jog = JogTiming(**{"initial_window": 0.6, "repeat_timeout": 0.25, "resend_interval": 0.1, "quiet": 0.3, **timing})
     cfg.connection.reconnect_min = 0.2
     cfg.connection.reconnect_max = 0.5
+    cfg.messages.log = str(tmp_path / "messages.jsonl")  # never the user's real message log
     trace = tmp_path / "sim-trace.jsonl"
     sim = SimConfig(port=0, file_port=0, control_port=None, trace=str(trace), preset=preset, jog_timeout=0.4)
     app = PendantApp(cfg, start_page=start_page, sim_config=sim, watch_terminal=False)

@@ -88,20 +88,35 @@ async def test_alarm_appears_and_values_go_stale_when_the_link_drops(tmp_path):
         assert axis_row(text, "J1")[1] == "0.000"  # still shown (dimmed), under the STALE title
 
 
-def _snap_app(tmp_path):
-    return status_app(tmp_path)
+T0 = 1_767_225_600.0  # 2026-01-01 00:00:00 UTC
+
+
+@pytest.fixture
+def utc(monkeypatch):
+    monkeypatch.setenv("TZ", "UTC")
+    time.tzset()
+    yield
+    monkeypatch.undo()
+    time.tzset()
 
 
 async def _settle(pilot):
+    from pendant_tui.messagelog import LogEntry
+
     app = pilot.app
     await until_live(pilot, app)
     await wait_for(pilot, lambda: len(app.store.state.soft_limits) >= 6 and app.store.state.motor_speed is not None,
                    what="limits and telemetry read")
     await pilot.pause(0.4)
+    log = app.message_log  # start-up chatter (times vary) replaced by fixed-time messages
+    log.entries = [e for e in log.entries if e.session != log.session]
+    log.add(LogEntry(T0, "warning", "jog refused: robot 1 servo is stopped", code=2102, source="WARING_CODE", robot=1))
+    log.add(LogEntry(T0 + 61, "link", "Link to simulator restored", source="pendant"))
+    app.screen.store_changed({"messages"})
     app.clear_notifications()
-    await pilot.pause(0.1)
+    await pilot.pause(0.2)
 
 
 @pytest.mark.parametrize("size", [(80, 24), (160, 48)], ids=["80x24", "160x48"])
-def test_snapshot(snap_compare, tmp_path, size):
-    assert snap_compare(_snap_app(tmp_path), terminal_size=size, run_before=_settle)
+def test_snapshot(snap_compare, tmp_path, utc, size):
+    assert snap_compare(status_app(tmp_path), terminal_size=size, run_before=_settle)
