@@ -156,7 +156,11 @@ class PendantApp(App):
 
     # ---------------------------------------------------------------- bindings, i18n
     def localize_bindings(self, node) -> None:
-        """Binding descriptions are i18n ids: replace them by the text in the current language."""
+        """Binding descriptions are i18n ids: replace them by the text in the current language.
+
+        The per-node binding lists are replaced, never edited in place: Textual shares them
+        between instances of the same class.
+        """
         orig = getattr(node, "_binding_keys", None)
         if orig is None:
             orig = {}
@@ -164,11 +168,13 @@ class PendantApp(App):
                 for i, b in enumerate(bindings):
                     orig[(key, i)] = b.description
             node._binding_keys = orig
-        for key, bindings in node._bindings.key_to_bindings.items():
-            for i, b in enumerate(bindings):
+        k2b = node._bindings.key_to_bindings
+        for key in list(k2b):
+            new = []
+            for i, b in enumerate(k2b[key]):
                 desc_id = orig.get((key, i), b.description)
-                if desc_id in i18n.STRINGS:
-                    bindings[i] = dataclasses.replace(b, description=t(desc_id))
+                new.append(dataclasses.replace(b, description=t(desc_id)) if desc_id in i18n.STRINGS else b)
+            k2b[key] = new
 
     # ---------------------------------------------------------------- lifecycle
     async def on_mount(self) -> None:

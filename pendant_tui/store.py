@@ -374,6 +374,8 @@ class Store:
             ("USERCOORDINATE_INQUIRE", r),
             ("PROGRAMRUN_STATUS_INQUIRE", r),
             ("INSTRUCTION_SHOW_INQUIRE", {}),
+            ("CYCLE_COUNT_INQUIRE", r),
+            ("RUNNING_TIME_INQUIRE", r),
         ]
         await asyncio.gather(*(self._ask(n, p) for n, p in per_robot))
         await self._poll_positions()

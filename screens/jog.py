@@ -11,6 +11,7 @@ from __future__ import annotations
 import statistics
 import time
 
+from rich.cells import cell_len
 from rich.text import Text
 from textual import events
 from textual.app import ComposeResult
@@ -31,6 +32,12 @@ AXIS_NAMES = {
     3: ("UX", "UY", "UZ", "UA", "UB", "UC", "PSI"),
 }
 BAR_WIDTH = 21
+
+
+def pad(text: str, width: int, right: bool = False) -> str:
+    """Pad to a width in terminal cells (Chinese characters take two)."""
+    fill = " " * max(0, width - cell_len(text))
+    return fill + text if right else text + fill
 
 
 def axis_unit(coord: int, axis: int) -> str:
@@ -133,7 +140,11 @@ class JogPage(PendantPage):
         self.store_changed({"*"})
 
     def _table_head(self) -> Text:
-        return Text(f"{t('jog.keys'):<7}{t('jog.axis'):<5}{t('jog.value'):>12}   {t('jog.limits')}", no_wrap=True)
+        return Text(pad(t("jog.keys"), 7) + pad(t("jog.axis"), 5) + pad(t("jog.value"), 12, right=True) + "   " + t("jog.limits"), no_wrap=True)
+
+    def _bar_width(self) -> int:
+        width = self.size.width or 80
+        return min(max(width - 60, BAR_WIDTH), 61)
 
     # ------------------------------------------------------------------ key path
     def handle_jog_key(self, event: events.Key) -> bool:
@@ -169,6 +180,9 @@ class JogPage(PendantPage):
         self.set_timer(secs + 0.05, self._update_why)
 
     # ------------------------------------------------------------------ painting
+    def on_resize(self) -> None:
+        self.call_after_refresh(self._update_rows)
+
     def on_store_change(self, changed) -> None:
         self._update_head()
         self._update_why()
@@ -258,6 +272,7 @@ class JogPage(PendantPage):
         values = s.positions.get(coord) or (s.positions.get(0) if coord == 0 else None)
         n = self._axis_count()
         stale = s.stale
+        bw = self._bar_width()
         for axis in range(1, 8):
             row = self.query_one(f"#axis-{axis}", AxisRow)
             row.display = axis <= n
@@ -282,14 +297,14 @@ class JogPage(PendantPage):
             lim = s.soft_limits.get(axis) if coord == 0 else None
             if lim is not None and v is not None:
                 lo, hi = lim
-                bar, style = limit_bar(v, lo, hi)
+                bar, style = limit_bar(v, lo, hi, bw)
                 line.append(f"{lo:>6.0f} ", "dim")
                 line.append(bar, "dim" if stale else style)
                 line.append(f" {hi:<6.0f}", "dim")
             elif coord != 0:
-                line.append(f"{'':>6} {'(' + t('jog.limits') + ': ' + value_name('coord', 0) + ')':<{BAR_WIDTH}} {'':<6}", "dim")
+                line.append(" " * 7 + pad("(" + t("jog.limits") + ": " + value_name("coord", 0) + ")", bw) + " " * 7, "dim")
             else:
-                line.append(" " * (BAR_WIDTH + 14))
+                line.append(" " * (bw + 14))
             if moving:
                 d = "+" if engine.key.direction > 0 else "-"
                 arrow = "▶" if engine.key.direction > 0 else "◀"
