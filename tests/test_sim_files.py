@@ -210,3 +210,33 @@ async def test_next_request_without_download_finish_is_served(sim):
             assert (await raw.next()).data == b"abc"
     finally:
         await raw.close()
+
+
+async def test_uploaded_job_runs_and_a_broken_one_is_reported(sim):
+    good = b"NOP\nDOUT OT#(6) ON\nEND\n"  # a bare listing is a job file too
+    bad = b"JOB B\n/INST\nNOP\nFROB 1\nEND\n"
+    await upload(HOST, sim.file_port, "job/R1/GOOD.JBR", good)
+    await upload(HOST, sim.file_port, "job/R1/BROKEN.JBR", bad)
+    assert set(await job_md5s(sim)) == {"GOOD.JBR", "BROKEN.JBR"}
+    c = ControllerClient(reconnect=False)
+    await c.connect(HOST, sim.port)
+    errors, status = [], []
+    c.subscribe("ERROR_CODE", lambda f, p: errors.append(p["data"]))
+    c.subscribe("PROGRAMRUN_STATUS_RESPOND", lambda f, p: status.append(p["status"]))
+    try:
+        await c.send("OPERATION_MODE_SET", {"mode": 2})
+        await asyncio.sleep(0.05)
+        await c.send("START_JOB_RUN", {"robot": 1, "jobname": "GOOD", "line": 1, "continueRun": 0})
+        for _ in range(100):
+            if status[-1:] == [0]:
+                break
+            await asyncio.sleep(0.02)
+        assert sim.io.dout[5] == 1
+        await c.send("START_JOB_RUN", {"robot": 1, "jobname": "BROKEN", "line": 1, "continueRun": 0})
+        for _ in range(100):
+            if errors:
+                break
+            await asyncio.sleep(0.02)
+        assert errors and "BROKEN" in errors[0] and "line 4" in errors[0]
+    finally:
+        await c.close()

@@ -212,7 +212,8 @@ class Job:
                     elif key == "CREATED":
                         job.created = value.strip()
                     else:
-                        raise JobFormatError(f"unknown header line {line!r}")
+                        # not a header: a bare listing, one instruction per line
+                        return cls._from_bare(text, job)
                 elif section == "inst":
                     if upper in ("NOP", "END"):
                         continue
