@@ -924,3 +924,24 @@ async def test_every_inquiry_in_the_catalog_is_answered(sim, link):
             unanswered.append(c.name)
     assert unanswered == []
     assert link.seen("ERROR_CODE", start) == []  # and none of them made the simulator fail
+
+
+async def test_failed_start_leaves_nothing_bound(tmp_path):
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        s = Simulator(make_config(tmp_path, file_port=busy.getsockname()[1]))
+        with pytest.raises(OSError):
+            await s.start()
+    assert s.port is not None
+    with pytest.raises(OSError):  # the command port it had bound is closed again
+        await asyncio.open_connection("127.0.0.1", s.port)
+
+
+async def test_ready_preset_with_two_robots(tmp_path):
+    s = Simulator(make_config(tmp_path, robots=2, preset="ready"))
+    await s.start()
+    try:
+        assert s.deadman == 1 and s.robot(1).servo == 3 and s.robot(2).servo == 1
+    finally:
+        await s.stop()

@@ -170,6 +170,13 @@ class Simulator:
 
     # lifecycle ------------------------------------------------------------------------------------------
     async def start(self) -> None:
+        try:
+            await self._start()
+        except BaseException:
+            await self.stop()  # nothing half-bound stays behind
+            raise
+
+    async def _start(self) -> None:
         cfg = self.config
         self.motion = MotionEngine(self)
         self.motion.start()
@@ -184,7 +191,7 @@ class Simulator:
             self._file_server = file_server_cls(self)
             await self._file_server.start(cfg.host, cfg.file_port)
             self.file_port = getattr(self._file_server, "port", None)
-        else:
+        elif file_server_cls is None:
             log.warning("file port not started: pendant_tui.simulator.files has no FileServer yet")
         if cfg.control_port is not None:
             from .control import ControlServer
@@ -193,8 +200,9 @@ class Simulator:
             self.control_port = await self._control.start("127.0.0.1", cfg.control_port)
         self._spawn(self._link_watch(), "sim-link-watch")
         if cfg.preset == "ready":
-            for r in self.robots.values():
-                r.servo = SERVO_RUNNING
+            # demo/test start: teach mode, enabling switch held, the current robot running, others ready
+            for i, r in self.robots.items():
+                r.servo = SERVO_RUNNING if i == self.current_robot else SERVO_READY
             self.deadman = 1
         log.info(
             "simulator listening on %s:%s (files %s, control %s), %d x %s, state in %s",
