@@ -831,21 +831,6 @@ def test_embedded_simulator_in_a_thread(tmp_path):
     assert emb._thread is None
 
 
-async def test_user_frame_calibration_from_three_points(sim, link):
-    # O at (400, 100, 50); X along base +Y; Y point along base -X: a frame rotated +90 deg about Z
-    reply = await link.ask("USERCALIBRATION_CALC", {"userNum": 2, "cacl": [[400, 100, 50, 0, 0, 0], [400, 200, 50, 0, 0, 0],
-                                                                        [300, 100, 50, 0, 0, 0]]}, "USERCALIBRATION_RESULT")
-    assert reply == {"result": True, "status": {"O": True, "X": True, "Y": True}}
-    data = await link.ask("USERPOSDATA_INQUIRE", {"userNum": 2, "inquire": "Calibration"}, "USERPOSDATA_RESPOND")
-    assert data["pos"] == pytest.approx([400, 100, 50, 0, 0, 90], abs=1e-6)
-    rec = await link.ask("USERCALIBRATION_RECORD", {"userNum": 2, "inquire": "X"}, "USERCALIBRATION_RECORD_RESPOND")
-    assert rec["status"] is True and rec["pos"][:3] == [400.0, 200.0, 50.0]
-    bad = await link.ask("USERCALIBRATION_CALC", {"userNum": 2, "cacl": [[0, 0, 0, 0, 0, 0], [1, 0, 0, 0, 0, 0], [2, 0, 0, 0, 0, 0]]},
-                         "USERCALIBRATION_RESULT")
-    assert bad["result"] is False
-    assert "calibration failed" in await warnings(link)
-
-
 async def test_point_conversion_between_frames(sim, link):
     reply = await link.ask("POS_TRANS_COORD", {"robot": 1, "name": "P001", "pos": [0, 0, 0, 0, 0, 0, 0, 0], "targetCoord": 1},
                            "POS_TRANS_COORD_RESPOND")

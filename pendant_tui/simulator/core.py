@@ -1235,64 +1235,6 @@ async def go_user_point(sim, req: Request) -> None:
     await _run_move(sim, robot, "go to calibration point", lambda cb: sim.motion.move_joint(robot, joints, _default_speed(sim, robot), on_start=cb))
 
 
-# --- user frame calibration (three points: origin, a point on +X, a point in the XY plane) -----------------------
-
-
-def user_frame_from_points(o: list[float], x: list[float], y: list[float]) -> list[float] | None:
-    """The user frame pose [x, y, z, A, B, C] from O, X and Y points (None if they are on one line)."""
-    from .kinematics import mat_to_pose
-
-    ex = [b - a for a, b in zip(o[:3], x[:3])]
-    vy = [b - a for a, b in zip(o[:3], y[:3])]
-    nx = math.sqrt(sum(v * v for v in ex))
-    if nx < 1e-6:
-        return None
-    ex = [v / nx for v in ex]
-    ez = [ex[1] * vy[2] - ex[2] * vy[1], ex[2] * vy[0] - ex[0] * vy[2], ex[0] * vy[1] - ex[1] * vy[0]]
-    nz = math.sqrt(sum(v * v for v in ez))
-    if nz < 1e-6:
-        return None
-    ez = [v / nz for v in ez]
-    ey = [ez[1] * ex[2] - ez[2] * ex[1], ez[2] * ex[0] - ez[0] * ex[2], ez[0] * ex[1] - ez[1] * ex[0]]
-    m = [[ex[0], ey[0], ez[0], o[0]], [ex[1], ey[1], ez[1], o[1]], [ex[2], ey[2], ez[2], o[2]], [0.0, 0.0, 0.0, 1.0]]
-    return mat_to_pose(m)
-
-
-@_register("USERCALIBRATION_CALC")
-def user_calibration(sim, req: Request) -> None:
-    robot = _robot_for_param(sim, req.payload)
-    num = _int(req.get("userNum"))
-    points = req.get("cacl")
-    status = {"O": False, "X": False, "Y": False}
-    pts = [_floats(p) for p in points] if isinstance(points, list) else []
-    for key, p in zip("OXY", pts):
-        status[key] = bool(p) and len(p) >= 3 and any(p)
-    frame = None
-    if num is not None and 1 <= num < MAX_USERS and len(pts) >= 3 and all(status.values()):
-        frame = user_frame_from_points(pts[0], pts[1], pts[2])
-    if frame is None:
-        warn(sim, robot, 3801, "user frame calibration failed: need user number 1-9 and three distinct points O, X, Y not on one line",
-             "用户坐标标定失败：需要用户号1-9和不共线的O、X、Y三点")
-        sim.reply(req, "USERCALIBRATION_RESULT", {"result": False, "status": status})
-        return
-    sim.params.put(req.command, {"cacl": [list(p) for p in pts[:3]], "robot": robot, "userNum": num})
-    sim.params.put(CATALOG.code("USERPARAMETER_SET"), {"pos": [_w(v) for v in frame], "robot": robot, "userNum": num})
-    sim.params.save()
-    sim.robot(robot).users[num] = frame
-    sim.motion.jog_stop(robot)
-    sim.reply(req, "USERCALIBRATION_RESULT", {"result": True, "status": status})
-    sim.push("USERPOSDATA_RESPOND", _user_doc(sim, robot, num, "Calibration"))
-
-
-@_register("USERCALIBRATION_RECORD")
-def user_calibration_record(sim, req: Request) -> None:
-    robot = _robot_for_param(sim, req.payload)
-    num = _int(req.get("userNum"), 1)
-    which = str(req.get("inquire", "O"))
-    doc = _user_doc(sim, robot, num, which if which in ("O", "X", "Y") else "O")
-    sim.reply(req, "USERCALIBRATION_RECORD_RESPOND", doc)
-
-
 @_register("POS_TRANS_COORD")
 def pos_trans_coord(sim, req: Request) -> None:
     """Convert a point between frames. The spec's example ``pos`` has 8 values; we read it as

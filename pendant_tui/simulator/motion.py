@@ -290,15 +290,29 @@ class MotionEngine:
         seed = list(r.joints[: r.axes])
         samples = max(8, min(200, int(length / 5) + int(rot_deg / 3)))
         end_joints = seed
+        worst = 0.0  # the largest (joint speed needed / rated speed) along the path
         for i in range(1, samples + 1):
             try:
-                seed = k.ik_mat(pose_at(i / samples), seed, tool, max_iter=30)
+                q = k.ik_mat(pose_at(i / samples), seed, tool, max_iter=30)
             except IKError as exc:
                 raise MotionError(
                     f"{kind} move unreachable at {100 * i // samples}% of the path: {exc}",
                     f"{'直线' if kind == 'linear' else '圆弧'}运动在路径{100 * i // samples}%处不可达：{exc}",
                 ) from None
-            end_joints = seed
+            if duration > 0:
+                # smoothstep peaks at 1.5x the mean speed
+                for j in range(r.axes):
+                    need = abs(q[j] - seed[j]) * samples * 1.5 / duration
+                    worst = max(worst, need / max(r.axis[j].max_vel, 1e-6))
+            seed = q
+            end_joints = q
+        if worst > 25.0:
+            raise MotionError(
+                f"{kind} move passes through a singularity (a joint would need {worst:.0f}x its rated speed): use MOVJ",
+                f"{'直线' if kind == 'linear' else '圆弧'}运动经过奇异点：请使用关节运动",
+            )
+        if worst > 1.0:
+            duration *= worst  # like a controller: slow the whole move so no joint exceeds its rated speed
         state = {"q": list(r.joints[: r.axes])}
 
         def at(s: float) -> list[float]:
