@@ -182,3 +182,51 @@ async def test_tables_and_pallet_survive_restart(tmp_path):
     finally:
         await c.close()
         await sim.stop()
+
+
+async def test_tool_calibration_from_seven_points(sim, client):
+    from pendant_tui.simulator.kinematics import inverse, mat_mul, pose_to_mat
+
+    tool = [10.0, 20.0, 150.0, 0.0, 0.0, 30.0]  # what the calibration should find
+    t_mat = pose_to_mat(tool)
+    kin = sim.motion.kin(1)
+    seed = [0.0, 10.0, 10.0, 0.0, 60.0, 0.0]
+
+    def joints_for_tcp(pose):
+        flange = mat_mul(pose_to_mat(pose), inverse(t_mat))
+        return kin.ik_mat(flange, seed, [0.0] * 6)
+
+    spot = [420.0, 30.0, 300.0]
+    poses = [spot + [180.0, 0.0, 0.0], spot + [160.0, 0.0, 0.0], spot + [180.0, 20.0, 0.0], spot + [170.0, -15.0, 40.0]]
+    joints = [joints_for_tcp(p) for p in poses]
+    ref = pose_to_mat(poses[0])  # point 4: the reference, then straight along the tool's X and Z
+    x_dir = [ref[i][0] for i in range(3)]
+    z_dir = [ref[i][2] for i in range(3)]
+    joints.append(joints_for_tcp(poses[0]))
+    for d in (x_dir, z_dir):
+        joints.append(joints_for_tcp([spot[i] + 50 * d[i] for i in range(3)] + poses[0][3:]))
+    for n, q in enumerate(joints):
+        sim.robot(1).joints[: len(q)] = q
+        rec = await ask(client, "TOOLCALIBRATION_INQUIRE", {"robot": 1, "toolNum": 2, "pointNum": n})
+        assert rec["pointNum"] == n and [round(a, 6) for a in rec["pos"][:6]] == [round(a, 6) for a in q[:6]]
+    marks = await ask(client, "TOOL_CALIBRATION_MARK_INQUIRE", {"robot": 1, "toolNum": 2})
+    assert marks["state"] == [1] * 7
+    results = []
+    client.subscribe("TOOLCALIBRATION_RESULT", lambda f, p: results.append(p))
+
+    async def calibrate():
+        n = len(results)
+        await client.send("TOOLCALIBRATION_SET", {"robot": 1, "toolNum": 2}, validate=False)
+        for _ in range(100):
+            if len(results) > n:
+                return results[-1]
+            await asyncio.sleep(0.01)
+        raise AssertionError("no TOOLCALIBRATION_RESULT")
+
+    result = await calibrate()
+    assert result["result"] is True and result["error"] < 0.01
+    got = (await ask(client, "TOOLPARAMETER_INQUIRE", {"robot": 1, "toolNum": 2}))["tool"]
+    assert [round(got[k], 2) for k in ("x", "y", "z", "A", "B", "C")] == tool
+    # without all seven points it says which are missing
+    await client.send("TOOL_CALIBRATION_MARK_CLEAR", {"robot": 1, "toolNum": 2, "pointNum": 3}, validate=False)
+    assert (await calibrate())["result"] is False

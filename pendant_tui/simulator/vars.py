@@ -15,6 +15,8 @@ import math
 import re
 from typing import Any
 
+from protocol.catalog import CATALOG
+
 from .jobfile import coerce_var, var_type
 from .registry import handles
 from .state import Persistence
@@ -372,3 +374,155 @@ def _zone_set(sim, req):
 def _zone_get(sim, req):
     num = _int(req.get("num", 1), 1)
     sim.reply(req, "ROBOT_INTERFERRANGE_RESPOND", _table(sim, "interference", f"{req.robot}:{num}") or _zone_default(req.robot, num))
+
+
+# --------------------------------------------------------------------------- tool and user calibration
+#
+# Tool (7 points): 0x3802 {toolNum, pointNum 0..6} records the robot's current joints as that point
+# and answers 0x3803 {pointNum, pos} (the joints); 0x3812 -> 0x3813 reads a recorded point back;
+# 0x3814 -> 0x3815 {state: [0/1 x 7]}; 0x3816 clears one point (pointNum 7 or more: all).
+# 0x3801 {toolNum} computes the tool from the points: 0..3 the tool tip on one fixed spot in four
+# orientations (-> TCP position, least squares), 4 the reference, 5 moved straight along the wanted
+# tool +X, 6 moved straight along the wanted tool +Z (-> orientation); the result is set as that tool
+# (0x3807 pushed) and 0x3804 {result, error} answers (error: the position fit's RMS in mm).
+# (User frame calibration, 0x3C01/0x3C03, is the core's.)
+
+TOOL_POINTS = 7
+
+
+def _sub3(a, b):
+    return [a[i] - b[i] for i in range(3)]
+
+
+def _cross3(a, b):
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def _norm3(a):
+    n = math.sqrt(sum(x * x for x in a))
+    return [x / n for x in a] if n > 1e-9 else None
+
+
+def _solve(a: list[list[float]], b: list[float]) -> list[float] | None:
+    """Gaussian elimination with partial pivoting; None when (nearly) singular."""
+    n = len(b)
+    m = [row[:] + [b[i]] for i, row in enumerate(a)]
+    for col in range(n):
+        piv = max(range(col, n), key=lambda r: abs(m[r][col]))
+        if abs(m[piv][col]) < 1e-9:
+            return None
+        m[col], m[piv] = m[piv], m[col]
+        for r in range(n):
+            if r != col:
+                f = m[r][col] / m[col][col]
+                for k in range(col, n + 1):
+                    m[r][k] -= f * m[col][k]
+    return [m[i][n] / m[i][i] for i in range(n)]
+
+
+def tcp_from_points(flanges: list[list[list[float]]]) -> tuple[list[float], float] | None:
+    """Tool tip offset t (flange frame) with R_i t + p_i = c for every flange pose; (t, rms) or None."""
+    # least squares on [R_i  -I] [t; c] = -p_i, through the normal equations (6 x 6)
+    rows, rhs = [], []
+    for f in flanges:
+        for i in range(3):
+            rows.append([f[i][0], f[i][1], f[i][2]] + [-1.0 if j == i else 0.0 for j in range(3)])
+            rhs.append(-f[i][3])
+    ata = [[sum(r[i] * r[j] for r in rows) for j in range(6)] for i in range(6)]
+    atb = [sum(r[i] * v for r, v in zip(rows, rhs)) for i in range(6)]
+    sol = _solve(ata, atb)
+    if sol is None:
+        return None
+    res = [sum(r[k] * sol[k] for k in range(6)) - v for r, v in zip(rows, rhs)]
+    rms = math.sqrt(sum(x * x for x in res) / len(flanges))
+    return sol[:3], rms
+
+
+def _cal(sim) -> dict:
+    return vars_store(sim).tables.setdefault("tool_calibration", {})
+
+
+def _tool_key(req) -> tuple[str, int]:
+    return f"{req.robot}:{_int(req.get('toolNum', 1), 1)}", _int(req.get("pointNum", 0))
+
+
+@handles("TOOLCALIBRATION_INQUIRE")
+def _tool_record(sim, req):
+    key, n = _tool_key(req)
+    if not 0 <= n < TOOL_POINTS:
+        return _err(sim, req.robot, f"tool calibration point {n} does not exist (0..6)", f"工具标定点{n}不存在")
+    joints = [float(x) for x in sim.robot(req.robot).joints]
+    _cal(sim).setdefault(key, {})[str(n)] = joints
+    vars_store(sim).save_tables()
+    sim.reply(req, "TOOLCALIBRATION_RESPOND", {"pointNum": n, "pos": joints})
+
+
+@handles("TOOL_CALIBRATION_POINTS_POS_INQUIRE")
+def _tool_point(sim, req):
+    key, n = _tool_key(req)
+    pos = _cal(sim).get(key, {}).get(str(n), [0.0] * 6)
+    sim.reply(req, "TOOL_CALIBRATION_POINTS_POS_RESPOND", {"pointNum": n, "pos": pos})
+
+
+@handles("TOOL_CALIBRATION_MARK_INQUIRE")
+def _tool_marks(sim, req):
+    key, _ = _tool_key(req)
+    pts = _cal(sim).get(key, {})
+    sim.reply(req, "TOOL_CALIBRATION_MARK_RESPOND", {"state": [1 if str(i) in pts else 0 for i in range(TOOL_POINTS)]})
+
+
+@handles("TOOL_CALIBRATION_MARK_CLEAR")
+def _tool_clear(sim, req):
+    key, n = _tool_key(req)
+    pts = _cal(sim).get(key, {})
+    if 0 <= n < TOOL_POINTS:
+        pts.pop(str(n), None)
+    else:
+        pts.clear()
+    vars_store(sim).save_tables()
+    sim.push("TOOL_CALIBRATION_MARK_RESPOND", {"state": [1 if str(i) in pts else 0 for i in range(TOOL_POINTS)]})
+
+
+@handles("TOOLCALIBRATION_SET")
+def _tool_calc(sim, req):
+    from . import core
+    from .kinematics import mat_to_pose
+
+    robot = req.robot
+    num = _int(req.get("toolNum", 1), 1)
+    pts = _cal(sim).get(f"{robot}:{num}", {})
+    missing = [i for i in range(TOOL_POINTS) if str(i) not in pts]
+
+    def fail(en: str, zh: str):
+        _err(sim, robot, f"tool {num} calibration failed: {en}", f"工具{num}标定失败：{zh}")
+        sim.push("TOOLCALIBRATION_RESULT", {"result": False, "toolNum": num, "error": -1.0})
+
+    if missing:
+        return fail(f"points {', '.join(map(str, missing))} are not recorded", f"标定点{missing}未记录")
+    r = sim.robot(robot)
+    kin = sim.motion.kin(robot)
+    flanges = [kin.fk_mat([float(x) for x in pts[str(i)]][: r.axes], [0.0] * 6) for i in range(TOOL_POINTS)]
+    fit = tcp_from_points(flanges[:4])
+    if fit is None:
+        return fail("points 0-3 need four clearly different orientations", "点0-3姿态差别太小")
+    t, rms = fit
+    p4, p5, p6 = ([f[i][3] for i in range(3)] for f in flanges[4:7])
+    x = _norm3(_sub3(p5, p4))
+    z = _norm3(_sub3(p6, p4))
+    if x is None or z is None or abs(sum(a * b for a, b in zip(x, z))) > 0.99:
+        return fail("points 5 and 6 must move away from point 4 in two different directions", "点5、6方向无效")
+    y = _norm3(_cross3(z, x))
+    x = _cross3(y, z)
+    r4 = [row[:3] for row in flanges[4][:3]]
+    # tool rotation in the flange frame: R4^T [x y z]
+    cols = [x, y, z]
+    rt = [[sum(r4[k][i] * cols[j][k] for k in range(3)) for j in range(3)] for i in range(3)]
+    pose = mat_to_pose([rt[0] + [t[0]], rt[1] + [t[1]], rt[2] + [t[2]], [0.0, 0.0, 0.0, 1.0]])
+    payload = {"robot": robot, "toolNum": num, "tool": {k: round(v, 6) for k, v in zip(("x", "y", "z", "A", "B", "C"), pose)}}
+    problem = core.apply_tool(sim, payload)
+    if problem:
+        return fail(problem, problem)
+    sim.params.put(CATALOG.code("TOOLPARAMETER_SET"), payload)
+    sim.params.save()
+    sim.push("TOOLPARAMETER_RESPOND", {"robot": robot, "toolNum": num, "tool": {**payload["tool"], "note": ""}})
+    sim.push("TOOLCALIBRATION_RESULT", {"result": True, "toolNum": num, "error": round(rms, 3)})
