@@ -492,3 +492,21 @@ async def test_incremental_move(sim, client, pushes):
     await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0, timeout=5)
     assert not pushes.of("ERROR_CODE")
     assert round(sim.robot(1).joints[0] - start[0], 6) == 4.0
+
+
+async def test_reverse_trial_goes_back_to_the_previous_point(sim, client, pushes):
+    await make_job(client, "BACK", [movj("P0001"), movj("P0002")], {"P0001": [3, 0, 0, 0, -10, 0], "P0002": [6, 0, 0, 0, -10, 0]})
+    await client.send("SPEED_SET", {"robot": 1, "speed": 100})
+    # teach mode with the deadman held (preset ready): one line forward, then reverse from line 3
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "BACK", "line": 3, "continueRun": 0})
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0)
+    assert round(sim.robot(1).joints[0], 6) == 6
+    await client.send("REVERSEORDER_RUN", {"robot": 1, "switch": True}, validate=False)
+    n = len(pushes.of("PROGRAMRUN_STATUS_RESPOND"))
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "BACK", "line": 3, "continueRun": 0})
+    for _ in range(200):
+        if len(pushes.of("PROGRAMRUN_STATUS_RESPOND")) >= n + 2:
+            break
+        await asyncio.sleep(0.01)
+    assert round(sim.robot(1).joints[0], 6) == 3
+    assert pushes.of("INSTRUCTION_COMPLETION")[-1]["num"] == 2
