@@ -930,3 +930,26 @@ async def test_ready_preset_with_two_robots(tmp_path):
         assert s.deadman == 1 and s.robot(1).servo == 3 and s.robot(2).servo == 1
     finally:
         await s.stop()
+
+
+async def test_linear_move_near_the_wrist_singularity_slows_down(sim):
+    sim.set_servo(1, 3)
+    await sim.motion.move_joint(1, [0, 20, -20, 30, -95, 0], 100)
+    target = sim.kin(1).fk([0, 20, -20, -30, -85, 0])  # a few mm away, but the wrist has to swing round
+    peak = [0.0] * 6
+
+    async def watch():
+        while True:
+            peak[:] = [max(p, abs(v)) for p, v in zip(peak, sim.robot(1).velocity[:6])]
+            await asyncio.sleep(0.01)
+
+    w = asyncio.ensure_future(watch())
+    loop = asyncio.get_running_loop()
+    t0 = loop.time()
+    await sim.motion.move_linear(1, target, 200)
+    took = loop.time() - t0
+    w.cancel()
+    assert sim.kin(1).fk(sim.robot(1).joints[:6])[:3] == pytest.approx(target[:3], abs=1e-3)
+    assert took > 0.5  # 200 mm/s alone would take a few hundredths of a second
+    for p, a in zip(peak, sim.robot(1).axis):
+        assert p <= a.max_vel * 1.25
