@@ -17,7 +17,7 @@ from typing import Any, Iterable
 
 from rich.table import Table
 from rich.text import Text
-from textual.containers import Vertical, VerticalScroll
+from textual.containers import Horizontal, Vertical, VerticalScroll
 from textual.widgets import Static
 
 from pendant_tui import i18n
@@ -158,13 +158,35 @@ class Section(Static):
     def __init__(self, **kw) -> None:
         super().__init__("", **kw)
         self.signature: Any = None
+        self._last = 0.0
+        self._pending: tuple[Any, Any] | None = None
+        self._timer = None
 
-    def show(self, signature: Any, build) -> bool:
+    def show(self, signature: Any, build, min_interval: float = 0.0) -> bool:
+        """Repaint with ``build()`` if ``signature`` changed; at most every ``min_interval`` s
+        (a change inside the interval is painted when it ends, the latest one wins)."""
         if signature == self.signature:
+            self._pending = None
             return False
-        self.signature = signature
-        self.update(build())
+        wait = self._last + min_interval - time.monotonic()
+        if wait > 0:
+            self._pending = (signature, build)
+            if self._timer is None:
+                self._timer = self.set_timer(wait, self._flush_pending)
+            return False
+        self._apply(signature, build)
         return True
+
+    def _apply(self, signature: Any, build) -> None:
+        self.signature = signature
+        self._last = time.monotonic()
+        self.update(build())
+
+    def _flush_pending(self) -> None:
+        self._timer = None
+        pending, self._pending = self._pending, None
+        if pending is not None and pending[0] != self.signature:
+            self._apply(*pending)
 
 
 class StatusPage(PendantPage):
@@ -183,10 +205,15 @@ class StatusPage(PendantPage):
     StatusPage .title { color: $accent; text-style: bold; padding: 0 1; height: 1; }
     StatusPage .-stale-title { color: $error; }
     StatusPage #st-alarms { margin-top: 1; }
-    StatusPage #st-axes { margin-top: 1; }
+    StatusPage #st-axes-title { margin-top: 1; }
+    StatusPage.-wide #st-axes-title { margin-top: 0; }
+    StatusPage #st-axes { height: auto; width: 1fr; }
+    StatusPage #st-pos { width: 29; padding: 0 0 0 1; }
+    StatusPage #st-motor { width: auto; padding: 0 0 0 1; }
+    StatusPage #st-hist { display: none; width: auto; padding: 0 0 0 2; }
+    StatusPage.-wide #st-hist { display: block; }
     StatusPage #st-recent { display: none; }
     StatusPage.-wide #st-recent { display: block; margin-top: 1; text-wrap: nowrap; text-overflow: ellipsis; }
-    StatusPage.-wide #st-axes { margin-top: 0; }
     """
 
     def __init__(self) -> None:
@@ -203,7 +230,11 @@ class StatusPage(PendantPage):
                     yield Section(id="st-alarms")
                     yield Section(id="st-recent")
                 with Vertical(id="status-right"):
-                    yield Section(id="st-axes")
+                    yield Section(id="st-axes-title")
+                    with Horizontal(id="st-axes"):
+                        yield Section(id="st-pos")
+                        yield Section(id="st-motor")
+                        yield Section(id="st-hist")
 
     def on_mount(self) -> None:
         super().on_mount()
@@ -274,69 +305,86 @@ class StatusPage(PendantPage):
         sec.show(sig, lambda: _grid(items, pairs, s.stale))
 
     def _show_axes(self, s: StoreState) -> None:
-        sec = self.query_one("#st-axes", Section)
+        """Three narrow sections side by side, so a moving robot repaints only what changed:
+        positions (<= 10 Hz), motor bars (telemetry rate), load history (sample rate)."""
         joints = s.positions.get(0) or []
         cart = s.positions.get(1) or []
         # axes = what the position answer has (0x2A05/0x2A07 pad a 4-axis robot to 6 values)
         n = min(len(joints) or len(cart), 7)
         wide = self.wide
-        # bars take what the fixed columns leave (51 cells, + the history column when wide)
-        avail = (sec.content_size.width or (self.size.width - 2)) - 51 - (HIST_W + 1 if wide else 0)
-        bar_w = max(4, min(12, avail // 3))
-        loads = load_values(s)
-        rows = []
-        for i in range(n):
-            jv = joints[i] if i < len(joints) else None
-            cv = cart[i] if i < len(cart) else None
-            sp = _at(s.motor_speed, i)
-            sp_max = _at(s.motor_speed_max, i)
-            tq = _at(s.torque, i)
-            tq_max = _at(s.torque_max, i)
-            ld = loads[i] if i < len(loads) else None
-            hist = spark(self.history.get(i), HIST_W, 100.0) if wide else ""
-            rows.append((i, jv, cv, sp, frac(sp, sp_max), tq, frac(tq, tq_max), ld, hist))
-        title = t("st.axes.title")
         stale = s.stale
-        sig = (tuple((r[0], _fmt(r[1]), _fmt(r[2]), _fmt(r[3], 7, 1), round(r[4], 3), _fmt(r[5], 7, 1), round(r[6], 3), _fmt(r[7], 4, 0), r[8]) for r in rows),
-               wide, bar_w, stale, i18n.language())
+        lang = i18n.language()
+        vstyle = "dim italic" if stale else ""
 
-        def build():
-            vstyle = "dim italic" if stale else ""
-            tb = Table(box=None, padding=(0, 1, 0, 0), expand=False, show_edge=False, header_style="bold", pad_edge=False)
-            tb.add_column(t("st.axes.axis"), no_wrap=True)
-            tb.add_column(t("st.axes.joint"), justify="right", no_wrap=True)
-            tb.add_column("", no_wrap=True)
-            tb.add_column(t("st.axes.cart"), justify="right", no_wrap=True)
-            tb.add_column(t("st.axes.speed"), no_wrap=True)
-            tb.add_column(t("st.axes.torque"), no_wrap=True)
-            tb.add_column(t("st.axes.load"), no_wrap=True)
-            if wide:
-                tb.add_column(t("st.axes.history"), no_wrap=True)
-            for i, jv, cv, sp, spf, tq, tqf, ld, hist in rows:
-                cells: list[Any] = [
-                    Text(JOINT_NAMES[i], style="bold"),
-                    Text(_fmt(jv), style=vstyle),
-                    Text(CART_NAMES[i], style="bold"),
-                    Text(_fmt(cv), style=vstyle),
-                    _bar_cell(sp, spf, bar_w, 7, 1, stale),
-                    _bar_cell(tq, tqf, bar_w, 7, 1, stale),
-                    _bar_cell(ld, frac(ld, 100.0), bar_w, 4, 0, stale),
-                ]
-                if wide:
-                    cells.append(Text(hist, style="cyan" if not stale else "dim"))
-                tb.add_row(*cells)
-            out = Table.grid()
-            out.add_column()
-            head = Text(title, style="bold")
-            if stale:
+        title = self.query_one("#st-axes-title", Section)
+        flag = "stale" if stale else ("old" if s.positions_at is not None and time.monotonic() - s.positions_at > 3.0 else "")
+
+        def build_title():
+            head = Text(t("st.axes.title"), style="bold")
+            if flag == "stale":
                 head.append("  " + t("st.stale"), style="bold red")
-            elif s.positions_at is not None and time.monotonic() - s.positions_at > 3.0:
+            elif flag == "old":
                 head.append("  " + t("st.not_updating"), style="bold yellow")
-            out.add_row(head)
-            out.add_row(tb if rows else Text(t("st.axes.none"), style="dim"))
+            if not n:
+                head.append("\n" + t("st.axes.none"), style="dim")
+            return head
+
+        title.show((flag, n == 0, lang), build_title)
+
+        pos_rows = tuple((JOINT_NAMES[i], _fmt(_at(joints, i)), CART_NAMES[i], _fmt(_at(cart, i))) for i in range(n))
+
+        def build_pos():
+            out = Text(no_wrap=True)
+            out.append(f"{t('st.axes.axis'):<5}{t('st.axes.joint'):>9} {t('st.axes.cart'):>11}", style="bold")
+            for name, jv, cname, cv in pos_rows:
+                out.append("\n")
+                out.append(f"{name:<4}", style="bold")
+                out.append(f" {jv}", style=vstyle)
+                out.append(f" {cname}", style="bold")
+                out.append(f" {cv}", style=vstyle)
             return out
 
-        sec.show(sig, build)
+        self.query_one("#st-pos", Section).show((pos_rows, stale, lang), build_pos, min_interval=0.1)
+
+        motor = self.query_one("#st-motor", Section)
+        # bars take what the fixed columns leave: 28 for positions, 3 numbers (19), the history when wide
+        width = self.size.width or self.app.size.width or 80
+        avail = width - (58 + 1 if wide else 0) - 2 - 28 - 19 - 6 - (HIST_W + 2 if wide else 0)
+        bar_w = max(4, min(12, avail // 3))
+        loads = load_values(s)
+        m_rows = []
+        for i in range(n):
+            sp, tq = _at(s.motor_speed, i), _at(s.torque, i)
+            ld = loads[i] if i < len(loads) else None
+            m_rows.append((_fmt(sp, 7, 1), round(frac(sp, _at(s.motor_speed_max, i)) * bar_w * 8),
+                           _fmt(tq, 7, 1), round(frac(tq, _at(s.torque_max, i)) * bar_w * 8),
+                           _fmt(ld, 4, 0), round(frac(ld, 100.0) * bar_w * 8)))
+        m_rows_t = tuple(m_rows)
+
+        def build_motor():
+            out = Text(no_wrap=True)
+            out.append(f"{t('st.axes.speed'):<{bar_w + 9}}{t('st.axes.torque'):<{bar_w + 9}}{t('st.axes.load')}", style="bold")
+            for sp, spe, tq, tqe, ld, lde in m_rows_t:
+                out.append("\n")
+                for num, eighths, gap in ((sp, spe, "  "), (tq, tqe, "  "), (ld, lde, "")):
+                    out.append(num + " ", style=vstyle)
+                    _append_bar(out, eighths / (bar_w * 8), bar_w, stale)
+                    out.append(gap)
+            return out
+
+        motor.show((m_rows_t, bar_w, stale, lang), build_motor)
+
+        if wide:
+            hist_rows = tuple(spark(self.history.get(i), HIST_W, 100.0) for i in range(n))
+
+            def build_hist():
+                out = Text(no_wrap=True)
+                out.append(t("st.axes.history"), style="bold")
+                for h in hist_rows:
+                    out.append("\n" + h, style="dim" if stale else "cyan")
+                return out
+
+            self.query_one("#st-hist", Section).show((hist_rows, stale, lang), build_hist)
 
     def _show_alarms(self, s: StoreState) -> None:
         sec = self.query_one("#st-alarms", Section)
@@ -408,13 +456,10 @@ def load_values(s: StoreState) -> list[float | None]:
     return [None if m is None else frac(tq, m) * 100.0 for tq, m in zip(s.torque, (s.torque_max or [None] * len(s.torque)))]
 
 
-def _bar_cell(value: float | None, f: float, width: int, num_w: int, digits: int, stale: bool) -> Text:
-    cell = Text(_fmt(value, num_w, digits) + " ", style="dim italic" if stale else "")
-    bar = hbar(f, width)
-    filled = bar.rstrip(" ")
-    cell.append(filled, style="dim" if stale else _bar_style(f))
-    cell.append("░" * (width - len(filled)), style="dim")
-    return cell
+def _append_bar(out: Text, f: float, width: int, stale: bool) -> None:
+    filled = hbar(f, width).rstrip(" ")
+    out.append(filled, style="dim" if stale else _bar_style(f))
+    out.append("░" * (width - len(filled)), style="dim")
 
 
 STRINGS: dict[str, tuple[str, str]] = {

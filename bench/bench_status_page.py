@@ -1,0 +1,152 @@
+#!/usr/bin/env python3
+"""Terminal output and CPU of the pendant showing the Status page (and the Messages page),
+idle and while the robot moves (a controller-side joint move, as when a program runs).
+
+The pendant runs as a real process in a pseudo-terminal of the given size, against a simulator
+in this process (so the bench can move the robot); bytes are what the pendant writes to the
+terminal, CPU is the pendant's own (from /proc/PID/stat).
+
+    .venv/bin/python bench/bench_status_page.py [--seconds 5] [--size 80x24]
+"""
+
+from __future__ import annotations
+
+import argparse
+import fcntl
+import os
+import pty
+import select
+import struct
+import sys
+import tempfile
+import termios
+import threading
+import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+
+from pendant_tui.simulator.server import EmbeddedSimulator, SimConfig  # noqa: E402
+
+TICK = os.sysconf("SC_CLK_TCK")
+PENDANT = os.path.join(os.path.dirname(sys.executable), "pendant")
+
+
+def cpu_seconds(pid: int) -> float:
+    with open(f"/proc/{pid}/stat") as fh:
+        fields = fh.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / TICK
+
+
+class Terminal:
+    """A pty running the pendant; counts the bytes it writes."""
+
+    def __init__(self, argv: list[str], cols: int, rows: int, env: dict[str, str]):
+        self.pid, self.fd = pty.fork()
+        if self.pid == 0:
+            os.execve(argv[0], argv, env)
+        fcntl.ioctl(self.fd, termios.TIOCSWINSZ, struct.pack("HHHH", rows, cols, 0, 0))
+        self.bytes = 0
+        self._stop = False
+        self._t = threading.Thread(target=self._pump, daemon=True)
+        self._t.start()
+
+    def _pump(self) -> None:
+        while not self._stop:
+            r, _, _ = select.select([self.fd], [], [], 0.1)
+            if r:
+                try:
+                    data = os.read(self.fd, 65536)
+                except OSError:
+                    return
+                if not data:
+                    return
+                self.bytes += len(data)
+
+    def send(self, keys: bytes) -> None:
+        os.write(self.fd, keys)
+
+    def close(self) -> None:
+        try:
+            self.send(b"\x11")  # ctrl+q: stops motion, quits
+            for _ in range(30):
+                pid, _status = os.waitpid(self.pid, os.WNOHANG)
+                if pid:
+                    break
+                time.sleep(0.1)
+            else:
+                os.kill(self.pid, 9)
+                os.waitpid(self.pid, 0)
+        finally:
+            self._stop = True
+
+
+def measure(term: Terminal, seconds: float) -> tuple[float, float]:
+    b0, c0, t0 = term.bytes, cpu_seconds(term.pid), time.monotonic()
+    time.sleep(seconds)
+    dt = time.monotonic() - t0
+    return (term.bytes - b0) / dt, (cpu_seconds(term.pid) - c0) / dt * 100.0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seconds", type=float, default=5.0)
+    ap.add_argument("--size", default="80x24")
+    a = ap.parse_args()
+    cols, rows = (int(x) for x in a.size.lower().split("x"))
+    emb = EmbeddedSimulator(SimConfig(port=0, file_port=0, control_port=None, preset="ready"))
+    host, port = emb.start()
+    sim = emb.sim
+    tmp = tempfile.mkdtemp(prefix="bench-status-")
+    env = {**os.environ, "XDG_DATA_HOME": tmp, "XDG_CONFIG_HOME": tmp, "TERM": "xterm-256color", "COLORTERM": "truecolor"}
+    term = Terminal([PENDANT, "--host", host, "--port", str(port)], cols, rows, env)
+    moving = threading.Event()
+
+    def mover() -> None:
+        # back and forth on J1 and J2 while `moving` is set (what a running program looks like)
+        sign = 1
+        while moving.is_set():
+            target = [45.0 * sign, 20.0 * sign, 0.0, 0.0, 0.0, 0.0]
+            try:
+                emb.call(sim.motion.move_joint, 1, target, 30.0, timeout=20)
+            except Exception as exc:  # pragma: no cover - reported, not fatal
+                print(f"move failed: {exc}", file=sys.stderr)
+                return
+            sign = -sign
+
+    try:
+        time.sleep(3.0)  # start-up, first complete screen
+        startup_bytes = term.bytes
+        idle = measure(term, a.seconds)
+        moving.set()
+        th = threading.Thread(target=mover, daemon=True)
+        th.start()
+        time.sleep(0.5)
+        move = measure(term, a.seconds)
+        moving.clear()
+        th.join(20)
+        term.send(b"\x1bOR")  # F3: the Messages page
+        time.sleep(1.0)
+        msgs_idle = measure(term, a.seconds)
+
+        def burst() -> None:
+            for i in range(20):
+                sim.fault("alarm", f"bench alarm {i}")
+
+        b0 = term.bytes
+        emb.call(burst)
+        time.sleep(1.0)
+        burst_bytes = term.bytes - b0
+        print(f"terminal {cols}x{rows}, pendant pid {term.pid}")
+        print(f"start-up output (3 s):               {startup_bytes / 1024:8.1f} KiB")
+        print(f"status page, robot idle:             {idle[0] / 1024:8.2f} KiB/s   CPU {idle[1]:5.1f} %")
+        print(f"status page, robot moving (J1+J2):   {move[0] / 1024:8.2f} KiB/s   CPU {move[1]:5.1f} %")
+        print(f"messages page, idle:                 {msgs_idle[0] / 1024:8.2f} KiB/s   CPU {msgs_idle[1]:5.1f} %")
+        print(f"messages page, burst of 20 alarms:   {burst_bytes / 1024:8.1f} KiB in 1 s (rows + toasts)")
+    finally:
+        moving.clear()
+        term.close()
+        emb.stop()
+
+
+if __name__ == "__main__":
+    main()
