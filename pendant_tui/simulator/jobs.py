@@ -79,7 +79,7 @@ class JobStore:
         self.root = Path(state_dir) / "job"
         self.root.mkdir(parents=True, exist_ok=True)
         self.open_job: dict[int, tuple[str, str]] = {}  # robot -> (name, suffix)
-        self._cache: dict[Path, tuple[float, Job]] = {}
+        self._cache: dict[Path, tuple[tuple[int, int], Job]] = {}  # path -> ((mtime_ns, size), job)
         self.main_job: dict[int, str] = {}
         meta = self.root / "mainjob.json"
         if meta.exists():
@@ -113,7 +113,8 @@ class JobStore:
     def load(self, robot: int, name: str, suffix: str = "JBR") -> Job:
         p = self.path(robot, name, suffix)
         try:
-            mtime = p.stat().st_mtime_ns
+            st = p.stat()
+            mtime = (st.st_mtime_ns, st.st_size)  # an upload replaces the file: both change
         except OSError:
             raise JobError(f"job {name} does not exist (robot {robot})", f"作业文件 {name} 不存在") from None
         hit = self._cache.get(p)
@@ -130,7 +131,8 @@ class JobStore:
     def save(self, job: Job) -> None:
         p = self.path(job.robot, job.name, job.suffix)
         _atomic_write(p, job.to_bytes())
-        self._cache[p] = (p.stat().st_mtime_ns, job)
+        st = p.stat()
+        self._cache[p] = ((st.st_mtime_ns, st.st_size), job)
 
     def _save_meta(self) -> None:
         _atomic_write(self.root / "mainjob.json", json.dumps(self.main_job, sort_keys=True).encode())
