@@ -277,6 +277,7 @@ class JobRun:
         self.run_time = 0.0
         self._since: float | None = None
         self.trial = False
+        self.mode = MODE_RUN
         self.pendant = getattr(sim, "pendant", None)  # the connection that started it (None: no pendant)
         self._analyse()
 
@@ -664,6 +665,9 @@ async def _run_loop(run: JobRun, start: int, single: bool) -> None:
                 continue
             nxt = await _execute_line(run, line)
             sim.push("INSTRUCTION_COMPLETION", {"robot": robot, "jobname": run.job.name, "num": line})
+            if nxt is None and run.trial:  # a trial of the END line: nothing to count
+                ctl.cursor_line = 1
+                break
             if nxt is None:  # END: one cycle done
                 run.cycle_count += 1
                 ctl.last_count = run.cycle_count
@@ -756,7 +760,15 @@ def start(sim, robot: int, name: str, line: int | None = None, continue_run: boo
             raise RunError(f"the servo is {state}: switch it on (ready) before running a job", "伺服未就绪，无法运行作业")
     else:
         raise RunError(f"unknown operation mode {mode}", "未知模式")
-    resume = current is not None and current.status == RUN_PAUSE and (continue_run or not name or name == current.job.name)
+    # a paused job resumes in the mode it was started in; after a mode change it starts afresh
+    resume = (
+        current is not None
+        and current.status == RUN_PAUSE
+        and current.mode == mode
+        and (continue_run or not name or name == current.job.name)
+    )
+    if current is not None and current.status == RUN_PAUSE and not resume:
+        stop(sim, robot)
     if resume:
         run = current
         start_line = run.line
@@ -784,6 +796,7 @@ def start(sim, robot: int, name: str, line: int | None = None, continue_run: boo
             raise RunError(f"job {jname} has no line {start_line} (1..{len(run.lines)})", f"作业 {jname} 没有第{start_line}行")
         ctl.cursor_job = jname
     run.trial = mode == MODE_TEACH
+    run.mode = mode
     ctl.run = run
     run.status = RUN_RUNNING
     if mode != MODE_TEACH and servo == SERVO_READY:
