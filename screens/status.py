@@ -126,7 +126,7 @@ def state_items(s: StoreState) -> list[tuple[str, str, str]]:
         (t("st.line"), line, "bold"),
         (t("sb.speed"), speed_words(s.speed), "bold magenta" if s.inching else "bold"),
         (t("sb.frame"), value_name("coord", s.coord), "bold cyan"),
-        (t("st.tool_user"), f"{tool} / {user}", "bold"),
+        (t("st.tool_user"), f"{tool}/{user}", "bold"),
         (t("st.cycles"), cycles_text(s.cycle_count, s.cycle_total), "bold"),
         (t("st.run_time"), duration_text(s.run_time), "bold"),
         (t("st.teachbox"), t("st.teachbox.out") if s.teach_box_plugged is False else t("st.teachbox.ok"),
@@ -349,7 +349,7 @@ class StatusPage(PendantPage):
         motor = self.query_one("#st-motor", Section)
         # bars take what the fixed columns leave: 28 for positions, 3 numbers (19), the history when wide
         width = self.size.width or self.app.size.width or 80
-        avail = width - (58 + 1 if wide else 0) - 2 - 28 - 19 - 6 - (HIST_W + 2 if wide else 0)
+        avail = width - (58 + 1 if wide else 0) - 4 - 28 - 19 - 6 - (HIST_W + 2 if wide else 0)  # 4: padding, scrollbar
         bar_w = max(4, min(12, avail // 3))
         loads = load_values(s)
         m_rows = []

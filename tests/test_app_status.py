@@ -38,7 +38,7 @@ async def test_shows_the_simulators_identity_and_state_in_words(tmp_path):
         assert "6-axis articulated (R_GENERAL_6S)" in text
         assert re.search(r"Mode\s+Teach", text) and re.search(r"Servo\s+Stop", text) and re.search(r"Deadman\s+Off", text)
         assert re.search(r"Program\s+Stopped", text) and re.search(r"Frame\s+Joint", text)
-        assert re.search(r"Speed\s+10 %", text) and "0 flange / 0 base" in text
+        assert re.search(r"Speed\s+10 %", text) and "0 flange/0 base" in text
         assert re.search(r"Cycles\s+0 of 1", text) and re.search(r"Run time\s+0:00:00", text)
         assert "No alarms." in text and "STALE" not in text
         assert axis_row(text, "J1")[1:4] == ["0.000", "X", "349.000"]
