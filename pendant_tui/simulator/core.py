@@ -177,12 +177,7 @@ def speed_set(sim, req: Request) -> None:
         warn(sim, robot, 1401, f"speed must be 1-100 % or 101/102/103 (inching), not {req.get('speed')!r}",
              f"速度必须为1-100%或101/102/103（微动）")
         return
-    if speed == r.speed:
-        return
-    if (speed in INCH_STEPS) != (r.speed in INCH_STEPS):
-        sim.motion.jog_stop(robot)  # switching between continuous and inching ends any jog
-    r.speed = speed
-    sim.push("SPEED_RESPOND", {"robot": robot, "speed": speed})
+    sim.set_speed(robot, speed)
 
 
 @_register("SPEED_INQUIRE")
@@ -203,12 +198,7 @@ def coord_set(sim, req: Request) -> None:
 
 
 def set_coord(sim, robot: int, coord: int) -> None:
-    r = sim.robot(robot)
-    if coord == r.coord:
-        return
-    sim.motion.jog_stop(robot)
-    r.coord = coord
-    sim.push("COORD_MODE_RESPOND", {"coord": coord, "robot": robot})
+    sim.set_coord(robot, coord)
 
 
 @_register("COORD_MODE_INQUIRE")
@@ -224,11 +214,7 @@ def tool_switch(sim, req: Request) -> None:
     if num is None or not 0 <= num < MAX_TOOLS:
         warn(sim, robot, 1601, f"tool number must be 0-{MAX_TOOLS - 1}, not {req.get('curToolNum')!r}", f"工具号必须为0-{MAX_TOOLS - 1}")
         return
-    r = sim.robot(robot)
-    if num != r.tool:
-        sim.motion.jog_stop(robot)
-        r.tool = num
-        sim.push("TOOLNUMBER_RESPOND", {"curToolNum": num, "robot": robot})
+    sim.set_tool(robot, num)
 
 
 @_register("TOOLNUMBER_INQUIRE")
@@ -244,11 +230,7 @@ def user_switch(sim, req: Request) -> None:
     if num is None or not 0 <= num < MAX_USERS:
         warn(sim, robot, 1602, f"user frame number must be 0-{MAX_USERS - 1}, not {req.get('userNum')!r}", f"用户坐标号必须为0-{MAX_USERS - 1}")
         return
-    r = sim.robot(robot)
-    if num != r.user:
-        sim.motion.jog_stop(robot)
-        r.user = num
-        sim.push("USERCOORDINATE_RESPOND", {"curUserNum": num, "robot": robot})
+    sim.set_user(robot, num)
 
 
 @_register("USERCOORDINATE_INQUIRE")

@@ -346,6 +346,58 @@ class Simulator:
             if r.servo == SERVO_RUNNING:
                 self.set_servo(i, SERVO_READY)
 
+    def set_speed(self, robot: int, speed: int) -> None:
+        """Speed 1-100 % or 101/102/103 inching; pushes 0x2603. Raises ValueError for other values."""
+        from .state import INCH_STEPS
+
+        speed = int(speed)
+        if not (1 <= speed <= 100 or speed in INCH_STEPS):
+            raise ValueError(f"speed must be 1-100 or 101/102/103, not {speed}")
+        r = self.robot(robot)
+        if speed == r.speed:
+            return
+        if self.motion is not None and (speed in INCH_STEPS) != (r.speed in INCH_STEPS):
+            self.motion.jog_stop(robot)  # switching between continuous and inching ends any jog
+        r.speed = speed
+        self.push("SPEED_RESPOND", {"robot": robot, "speed": speed})
+
+    def set_coord(self, robot: int, coord: int) -> None:
+        """Jog/position frame 0 joint, 1 Cartesian, 2 tool, 3 user; pushes 0x2203."""
+        if coord not in (0, 1, 2, 3):
+            raise ValueError(f"coordinate must be 0-3, not {coord}")
+        r = self.robot(robot)
+        if coord != r.coord:
+            if self.motion is not None:
+                self.motion.jog_stop(robot)
+            r.coord = coord
+            self.push("COORD_MODE_RESPOND", {"coord": coord, "robot": robot})
+
+    def set_tool(self, robot: int, num: int) -> None:
+        """Current tool 0-9; pushes 0x380C."""
+        from .state import MAX_TOOLS
+
+        if not 0 <= int(num) < MAX_TOOLS:
+            raise ValueError(f"tool number must be 0-{MAX_TOOLS - 1}, not {num}")
+        r = self.robot(robot)
+        if int(num) != r.tool:
+            if self.motion is not None:
+                self.motion.jog_stop(robot)
+            r.tool = int(num)
+            self.push("TOOLNUMBER_RESPOND", {"curToolNum": r.tool, "robot": robot})
+
+    def set_user(self, robot: int, num: int) -> None:
+        """Current user frame 0-9; pushes 0x3C0C."""
+        from .state import MAX_USERS
+
+        if not 0 <= int(num) < MAX_USERS:
+            raise ValueError(f"user frame number must be 0-{MAX_USERS - 1}, not {num}")
+        r = self.robot(robot)
+        if int(num) != r.user:
+            if self.motion is not None:
+                self.motion.jog_stop(robot)
+            r.user = int(num)
+            self.push("USERCOORDINATE_RESPOND", {"curUserNum": r.user, "robot": robot})
+
     def set_run_status(self, robot: int, status: int) -> None:
         """Program/motion run status 0 stop, 1 pause, 2 run; pushes 0x3D03 when it changes."""
         r = self.robot(robot)
