@@ -510,3 +510,22 @@ async def test_reverse_trial_goes_back_to_the_previous_point(sim, client, pushes
         await asyncio.sleep(0.01)
     assert round(sim.robot(1).joints[0], 6) == 3
     assert pushes.of("INSTRUCTION_COMPLETION")[-1]["num"] == 2
+
+
+async def test_paused_job_is_a_new_run_after_a_mode_change(sim, client, pushes):
+    await make_job(client, "PM", [{"type": 16, "port": 13, "value": 1}, {"type": 7, "time": 0.3}, {"type": 16, "port": 14, "value": 1}])
+    await to_run_mode(client, pushes)
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "PM", "line": 1, "continueRun": 0})
+    await pushes.wait("INSTRUCTION_COMPLETION", lambda p: p["num"] == 2)
+    await client.send("JOBEXE_MODE_SET", {"robot": 1, "type": 1})
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 1)
+    await client.send("OPERATION_MODE_SET", {"mode": 1})  # remote
+    await pushes.wait("OPERATION_MODE_RESPOND", lambda p: p["mode"] == 1)
+    sim.set_dout(13, 0)
+    await client.send("SERVO_STATUS_SET", {"robot": 1, "status": 1})
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "PM", "line": 1, "continueRun": 1})
+    await pushes.wait("INSTRUCTION_COMPLETION", lambda p: p["num"] == 4, timeout=3)
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0)
+    # a new run (the paused one was dropped) that continues from the cursor: line 3 again, not line 2
+    assert sim.io.dout[12] == 0 and sim.io.dout[13] == 1
+    assert [p["num"] for p in pushes.of("INSTRUCTION_COMPLETION")][-3:] == [3, 4, 5]

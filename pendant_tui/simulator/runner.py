@@ -769,6 +769,7 @@ def start(sim, robot: int, name: str, line: int | None = None, continue_run: boo
     )
     if current is not None and current.status == RUN_PAUSE and not resume:
         stop(sim, robot)
+        servo = _servo(sim, robot)
     if resume:
         run = current
         start_line = run.line
