@@ -24,6 +24,7 @@ from textual import events
 from textual.app import App
 from textual.binding import Binding
 from textual.command import DiscoveryHit, Hit, Hits, Provider
+from textual.content import Content
 from textual.screen import Screen
 
 from . import i18n
@@ -66,29 +67,38 @@ class PendantCommands(Provider):
         for page_id, (_m, _c, title, key) in PAGES.items():
             out.append((t("page.open", page=t(title)), key, lambda p=page_id: app.action_page(p)))
         seen = set()
-        for node in (self.screen, app):  # the page the palette was opened on (app.screen is the palette)
+        screen = app.screen
+        # The page under a modal (the palette itself is a modal screen) owns the page actions.
+        for node in [s for s in reversed(app.screen_stack) if hasattr(s, "PAGE_ID")][:1] + [app]:
+            originals = getattr(node, "_binding_keys", {})
             for key, bindings in node._bindings.key_to_bindings.items():
-                for b in bindings:
-                    if b.id in seen or b.action.startswith("page("):
+                for i, b in enumerate(bindings):
+                    if not b.id or b.id in seen or b.action.startswith("page("):
                         continue
                     seen.add(b.id)
-                    desc = t(ACTION_DESCRIPTIONS.get(b.id or "", "")) if b.id in ACTION_DESCRIPTIONS else b.description
-                    if not desc:
-                        continue
-                    out.append((desc, app.get_key_display(b), lambda n=node, a=b.action: app.run_action(a, n)))
+                    desc_id = originals.get((key, i), b.description)
+                    long_id = desc_id[: -len(".short")] if desc_id.endswith(".short") else desc_id
+                    desc = t(long_id) if long_id in i18n.STRINGS else b.description
+                    if desc:
+                        out.append((desc, app.get_key_display(b), lambda n=node, a=b.action: app.run_action(a, n)))
+        del screen
         return out
+
+    @staticmethod
+    def _label(text: str, key: str) -> Content:
+        return Content.assemble(text, ("  " + key, "dim"))
 
     async def discover(self) -> Hits:
         for text, key, cb in self._commands():
-            yield DiscoveryHit(f"{text}  [{key}]", cb, help=None)
+            yield DiscoveryHit(self._label(text, key), cb, text=f"{text} {key}")
 
     async def search(self, query: str) -> Hits:
         matcher = self.matcher(query)
         for text, key, cb in self._commands():
-            label = f"{text}  [{key}]"
+            label = f"{text}  {key}"
             score = matcher.match(label)
             if score > 0:
-                yield Hit(score, matcher.highlight(label), cb)
+                yield Hit(score, matcher.highlight(label), cb, text=label)
 
 
 #: binding id -> i18n id of the long (palette) description; footer shows ``<id>.short``

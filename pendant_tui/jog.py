@@ -202,10 +202,10 @@ class JogEngine:
         """Stop now and latch (focus loss, resize, screen change, disconnect, hang-up...)."""
         self._now = now
         was_moving = self.moving
-        recent = now - self.last_key_time < self.timing.quiet
         if was_moving:
             self._send_stop()
-        if was_moving or self.state in (JogState.ARMED, JogState.LATCHED) or recent:
+        # Idle: nothing to stop and no hold in progress (the trigger may be the page key itself).
+        if was_moving or self.state in (JogState.ARMED, JogState.LATCHED):
             self.key = None
             self.latch_reason = reason
             self.latch_until = max(now, self.last_key_time) + self.timing.quiet

@@ -433,7 +433,9 @@ class Store:
             await self._ask("CURRENTPOS_INQUIRE", {"robot": robot, "coord": coord}, timeout=1.0)
 
     async def _read_limits(self) -> None:
-        for axis in range(1, 8):
+        # Only the robot's own axes (as many as the joint position has): asking for more is an error.
+        n = len(self.state.positions.get(0) or ()) or 6
+        for axis in range(1, min(n, 7) + 1):
             ans = await self._ask("JOINTPARAMETER_INQUIRE", {"AxisNum": axis, "robot": self.state.robot}, timeout=0.7)
             if ans is None:
                 break  # controller does not answer this: limits stay unknown

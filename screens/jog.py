@@ -252,7 +252,7 @@ class JogPage(PendantPage):
         else:
             reason = store.jog_block_reason() if store else "why.disconnected"
             if reason is None:
-                text, cls = t("jog.ready"), "-ok"
+                text, cls = t("jog.jogging" if engine.moving else "jog.ready"), "-ok"
             else:
                 text, cls = self._why_text(reason), "-blocked"
         if (text, cls) != self._last_why:
@@ -294,15 +294,17 @@ class JogPage(PendantPage):
                 v = None
                 line.append(f"{'?':>10}  " + " ", "dim")
             line.append(" ")
-            lim = s.soft_limits.get(axis) if coord == 0 else None
-            if lim is not None and v is not None:
+            # Soft limits are joint limits: in other frames the bar shows the joint, named.
+            lim = s.soft_limits.get(axis)
+            jv = v if coord == 0 else (s.positions.get(0) or [None] * 7)[axis - 1] if axis <= len(s.positions.get(0) or ()) else None
+            if lim is not None and jv is not None:
                 lo, hi = lim
-                bar, style = limit_bar(v, lo, hi, bw)
+                bar, style = limit_bar(jv, lo, hi, bw - (0 if coord == 0 else 3))
+                if coord != 0:
+                    line.append(f"J{axis} ", "dim")
                 line.append(f"{lo:>6.0f} ", "dim")
                 line.append(bar, "dim" if stale else style)
                 line.append(f" {hi:<6.0f}", "dim")
-            elif coord != 0:
-                line.append(" " * 7 + pad("(" + t("jog.limits") + ": " + value_name("coord", 0) + ")", bw) + " " * 7, "dim")
             else:
                 line.append(" " * (bw + 14))
             if moving:

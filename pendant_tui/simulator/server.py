@@ -472,13 +472,22 @@ class Simulator:
     # connections ----------------------------------------------------------------------------------------
     async def _on_client(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
         conn = Connection(self, reader, writer)
+        old = self.pendant
+        if old is not None and not old.closed and old.link_lost:
+            # the old link went silent past link_timeout (a pulled cable leaves a half-open socket):
+            # a pendant reconnecting must not be locked out by its own dead connection
+            log.warning("pendant %s replaces %s, which has been silent for over %.1fs", conn.peer, old.peer, self.config.link_timeout)
+            self.pendant = None
+            old.writer.transport.abort()
+            old.close()
         if self.pendant is not None and not self.pendant.closed:
             self.refused += 1
             log.warning(
                 "refusing connection from %s: port %s accepts one pendant at a time and %s is connected",
                 conn.peer, self.port, self.pendant.peer,
             )
-            payload = {"code": 1001, "data": "controller busy: another pendant is connected", "kind": 2, "robot": 1}
+            text = "控制器忙：已有示教器连接" if self.config.language == "zh" else "controller busy: another pendant is connected"
+            payload = {"code": 1001, "data": text, "kind": 2, "robot": 1}
             conn.send_raw(encode_frame(CATALOG.code("ERROR_CODE"), wire_bytes(payload)))
             try:
                 await asyncio.wait_for(writer.drain(), 1.0)
