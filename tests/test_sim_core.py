@@ -953,3 +953,19 @@ async def test_linear_move_near_the_wrist_singularity_slows_down(sim):
     assert took > 0.5  # 200 mm/s alone would take a few hundredths of a second
     for p, a in zip(peak, sim.robot(1).axis):
         assert p <= a.max_vel * 1.25
+
+
+async def test_a_silent_dead_link_does_not_lock_out_a_reconnect(tmp_path):
+    s = Simulator(make_config(tmp_path, link_timeout=0.3))
+    await s.start()
+    old = await Link.open(s.port)
+    try:
+        assert await old.ask("HEARTBEAT_RECV", {"time": 1}, "HEARTBEAT_SEND") == {"time": 1}
+        await asyncio.sleep(0.8)  # silent past the link timeout, socket still open (half-open link)
+        new = await Link.open(s.port)
+        assert await new.ask("HEARTBEAT_RECV", {"time": 2}, "HEARTBEAT_SEND") == {"time": 2}
+        await asyncio.wait_for(old.closed.wait(), 2)
+        await new.close()
+    finally:
+        await old.close()
+        await s.stop()
