@@ -529,3 +529,22 @@ async def test_paused_job_is_a_new_run_after_a_mode_change(sim, client, pushes):
     # a new run (the paused one was dropped) that continues from the cursor: line 3 again, not line 2
     assert sim.io.dout[12] == 0 and sim.io.dout[13] == 1
     assert [p["num"] for p in pushes.of("INSTRUCTION_COMPLETION")][-3:] == [3, 4, 5]
+
+
+async def test_instruction_without_a_job_file_and_the_socket_queue(sim, client, pushes):
+    here = list(sim.robot(1).joints)
+    target = [here[0] + 4, *here[1:6]]
+    # 0x3001: one instruction, no job file (teach mode, deadman held)
+    await client.send("FILE_INSTRUCTION", {"robot": 1, "type": 16, "port": 15, "value": 1}, validate=False)
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0)
+    assert sim.io.dout[14] == 1
+    # 0x50B4 is refused until 0x50B1 opens the socket motion mode
+    move = {"type": 1, "RobotPos": {"ctype": 0, "data": target}, "ParaV": {"data": 100, "m_vUnit": 2}, "ParaACC": {"data": 100}, "ParaDEC": {"data": 100}, "ParaPL": {"data": 0}}
+    await client.send("SOCKET_MOTION_QUEUE_SEND", {"robot": 1, "data": [move]}, validate=False)
+    assert "socket motion mode is off" in (await pushes.wait("ERROR_CODE"))["data"]
+    assert (await client.request("SOCKET_MOTION_MODE_SET", {"robot": 1, "open": True}, validate=False))["open"] is True
+    n = len(pushes.of("PROGRAMRUN_STATUS_RESPOND"))
+    await client.send("SOCKET_MOTION_QUEUE_SEND", {"robot": 1, "data": [move, {"type": 16, "port": 16, "value": 1}]}, validate=False)
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0 and len(pushes.of("PROGRAMRUN_STATUS_RESPOND")) > n + 1, timeout=5)
+    assert round(sim.robot(1).joints[0] - target[0], 6) == 0 and sim.io.dout[15] == 1
+    assert not pushes.of("ERROR_CODE")[1:]

@@ -278,6 +278,7 @@ class JobRun:
         self._since: float | None = None
         self.trial = False
         self.mode = MODE_RUN
+        self.queue = False  # a 0x50B4 instruction queue (more lines may be appended)
         self.pendant = getattr(sim, "pendant", None)  # the connection that started it (None: no pendant)
         self._analyse()
 
@@ -416,6 +417,7 @@ class RobotJobs:
         self.run: JobRun | None = None
         self.cycle_total = 1
         self.step = False
+        self.socket_open = False  # 0x50B1 socket (API) motion mode
         self.reverse = False
         self.cursor_job = ""
         self.cursor_line = 1
@@ -746,20 +748,10 @@ def start(sim, robot: int, name: str, line: int | None = None, continue_run: boo
     from . import jobs
 
     ctl = _ctrl(sim, robot)
-    mode = _mode(sim, robot)
-    servo = _servo(sim, robot)
     current = ctl.run
     if current is not None and current.status == RUN_RUNNING:
         raise RunError(f"job {current.job.name} is already running on robot {robot}", f"机器人{robot}正在运行作业 {current.job.name}")
-    if mode == MODE_TEACH:
-        if servo != SERVO_RUNNING:
-            raise RunError("teach mode: hold the deadman (servo running) to try a line", "示教模式下请按住使能开关")
-    elif mode in (MODE_RUN, MODE_REMOTE):
-        if servo not in (SERVO_READY, SERVO_RUNNING):
-            state = {0: "off", 2: "in error"}.get(servo, str(servo))
-            raise RunError(f"the servo is {state}: switch it on (ready) before running a job", "伺服未就绪，无法运行作业")
-    else:
-        raise RunError(f"unknown operation mode {mode}", "未知模式")
+    mode, servo = _check_can_run(sim, robot)
     # a paused job resumes in the mode it was started in; after a mode change it starts afresh
     resume = (
         current is not None
@@ -769,7 +761,6 @@ def start(sim, robot: int, name: str, line: int | None = None, continue_run: boo
     )
     if current is not None and current.status == RUN_PAUSE and not resume:
         stop(sim, robot)
-        servo = _servo(sim, robot)
     if resume:
         run = current
         start_line = run.line
@@ -797,18 +788,65 @@ def start(sim, robot: int, name: str, line: int | None = None, continue_run: boo
             raise RunError(f"job {jname} has no line {start_line} (1..{len(run.lines)})", f"作业 {jname} 没有第{start_line}行")
         ctl.cursor_job = jname
     run.trial = mode == MODE_TEACH
+    _launch(sim, robot, run, start_line, mode, "resumed" if resume else "started")
+
+
+def _check_can_run(sim, robot: int) -> tuple[int, int]:
+    """(mode, servo) when a run may start now; RunError saying why not."""
+    mode = _mode(sim, robot)
+    servo = _servo(sim, robot)
+    if mode == MODE_TEACH:
+        if servo != SERVO_RUNNING:
+            raise RunError("teach mode: hold the deadman (servo running) to try a line", "示教模式下请按住使能开关")
+    elif mode in (MODE_RUN, MODE_REMOTE):
+        if servo not in (SERVO_READY, SERVO_RUNNING):
+            state = {0: "off", 2: "in error"}.get(servo, str(servo))
+            raise RunError(f"the servo is {state}: switch it on (ready) before running a job", "伺服未就绪，无法运行作业")
+    else:
+        raise RunError(f"unknown operation mode {mode}", "未知模式")
+    return mode, servo
+
+
+def _launch(sim, robot: int, run: JobRun, start_line: int, mode: int, how: str) -> None:
+    ctl = _ctrl(sim, robot)
     run.mode = mode
     ctl.run = run
     run.status = RUN_RUNNING
-    if mode != MODE_TEACH and servo == SERVO_READY:
+    if mode != MODE_TEACH and _servo(sim, robot) == SERVO_READY:
         _set_servo(sim, robot, SERVO_RUNNING)
     run._clock_start()
     _set_run_status(sim, robot, RUN_RUNNING)
-    _log(sim, f"robot {robot}: job {run.job.name} {'resumed' if resume else 'started'} at line {start_line}")
+    _log(sim, f"robot {robot}: job {run.job.name or '(no file)'} {how} at line {start_line}")
     # the core's spawn: its tasks are cancelled when the simulator stops
     spawn = getattr(sim, "_spawn", None)
     coro = _run_loop(run, start_line, single=run.trial)
     run.task = spawn(coro, f"job-{robot}-{run.job.name}") if spawn else asyncio.get_running_loop().create_task(coro)
+
+
+def run_instructions(sim, robot: int, instructions: list[dict], append: bool = False) -> None:
+    """Run instructions without a job file (0x3001, and the 0x50B4 queue: ``append`` adds to a
+    queue that is still running). Points must be inline (RobotPos) or global."""
+    from .jobfile import normalize, JobFormatError
+
+    try:
+        cmds = [normalize(c) for c in instructions]
+    except JobFormatError as exc:
+        raise RunError(f"instruction refused: {exc}", f"指令无法识别：{exc}") from None
+    ctl = _ctrl(sim, robot)
+    current = ctl.run
+    if append and current is not None and current.status == RUN_RUNNING and current.queue:
+        current.lines[-1:-1] = cmds  # before the END of the queue, which it has not reached yet
+        current._analyse()
+        return
+    if current is not None and current.status == RUN_RUNNING:
+        raise RunError(f"job {current.job.name} is running on robot {robot}", f"机器人{robot}正在运行作业")
+    if current is not None and current.status == RUN_PAUSE:
+        stop(sim, robot)
+    mode, _ = _check_can_run(sim, robot)
+    run = JobRun(sim, robot, Job(name="", robot=robot, instructions=cmds))
+    run.queue = append
+    run.trial = False  # every line runs, in teach mode too (deadman held)
+    _launch(sim, robot, run, 1, mode, "queue started" if append else "instruction started")
 
 
 def stop(sim, robot: int) -> bool:
@@ -1011,3 +1049,42 @@ def _row_set(sim, req):
 def _row_q(sim, req):
     robot = _robot_of(sim, req)
     sim.reply(req, "CURRENTROWRUN_RESPOND", _row_payload(sim, robot))
+
+
+@handles("FILE_INSTRUCTION")
+@_guard
+def _file_instruction(sim, req):
+    """0x3001: run one instruction without a job file (the payload is the instruction, plus robot)."""
+    robot = _robot_of(sim, req)
+    p = req.payload if isinstance(req.payload, dict) else {}
+    cmd = p.get("cmd") if isinstance(p.get("cmd"), dict) else {k: v for k, v in p.items() if k not in ("robot", "time")}
+    run_instructions(sim, robot, [cmd])
+
+
+def _socket_payload(sim, robot: int) -> dict:
+    return {"robot": robot, "open": bool(_ctrl(sim, robot).socket_open)}
+
+
+@handles("SOCKET_MOTION_MODE_SET")
+@_guard
+def _socket_mode(sim, req):
+    robot = _robot_of(sim, req)
+    v = req.get("open", False)
+    on = v if isinstance(v, bool) else str(v).strip().lower() in ("1", "true", "1.0")
+    ctl = _ctrl(sim, robot)
+    ctl.socket_open = on
+    if not on and ctl.run is not None and ctl.run.queue:
+        stop(sim, robot)  # closing the mode ends the queue: nothing keeps moving
+    sim.reply(req, "SOCKET_MOTION_MODE_RESPOND", _socket_payload(sim, robot))
+
+
+@handles("SOCKET_MOTION_QUEUE_SEND")
+@_guard
+def _socket_queue(sim, req):
+    robot = _robot_of(sim, req)
+    if not _ctrl(sim, robot).socket_open:
+        raise RunError("socket motion mode is off: open it (0x50B1) first", "socket运动模式未开启")
+    data = req.get("data")
+    if not isinstance(data, list) or not data:
+        raise RunError("the queue needs 'data': a list of instructions", "队列须为指令列表")
+    run_instructions(sim, robot, data, append=True)
