@@ -5,7 +5,6 @@ direct moves and go-home/go-to.
 
 from __future__ import annotations
 
-import asyncio
 import logging
 import math
 from typing import Any
@@ -13,11 +12,10 @@ from typing import Any
 from protocol.catalog import CATALOG
 
 from .motion import MotionError, MotionStopped
-from .registry import HANDLERS, Request, handles
+from .registry import Request, handles
 from .state import (
     COORD_CART,
     COORD_JOINT,
-    COORD_TOOL,
     COORD_USER,
     INCH_STEPS,
     MAX_TOOLS,

@@ -1,7 +1,8 @@
 """The simulated controller: TCP command server, dispatch, state machine entry points, faults.
 
 One pendant at a time on the command port: a second connection gets one 0x2B03 error frame saying
-the port is busy and is closed (and the simulator logs a line naming both peers). A loopback
+the port is busy and is closed (and the simulator logs a line naming both peers), unless the connected
+pendant has been silent past the link timeout, in which case the newcomer replaces it. A loopback
 *control* socket (JSON lines, see ``control.py``) lets tests, demos and ``pendant sim-io`` /
 ``pendant sim-fault`` change inputs and inject faults from outside.
 """
@@ -33,7 +34,6 @@ from .state import (
     SERVO_ERROR,
     SERVO_READY,
     SERVO_RUNNING,
-    SERVO_STOP,
     IOState,
     Persistence,
     RobotState,
