@@ -969,3 +969,29 @@ async def test_a_silent_dead_link_does_not_lock_out_a_reconnect(tmp_path):
     finally:
         await old.close()
         await s.stop()
+
+
+async def test_control_socket_status_and_bad_requests(sim, link):
+    st = await control.request("127.0.0.1", sim.control_port, {"op": "status"})
+    assert st["ok"] and st["result"]["port"] == sim.port and st["result"]["pendant"] is not None
+    assert st["result"]["robots"]["1"]["servo"] == 0
+    for bad, text in [({"op": "nope"}, "unknown op"), ({"op": "din", "value": 1}, "'port'"),
+                      ({"op": "fault", "kind": "explode"}, "unknown fault")]:
+        answer = await control.request("127.0.0.1", sim.control_port, bad)
+        assert not answer["ok"] and text in answer["error"]
+    reader, writer = await asyncio.open_connection("127.0.0.1", sim.control_port)
+    writer.write(b"this is not json\n")
+    await writer.drain()
+    answer = json.loads(await asyncio.wait_for(reader.readline(), 2))
+    assert answer["ok"] is False
+    writer.close()
+
+
+def test_embedded_start_failure_is_raised_in_the_caller(tmp_path):
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        emb = EmbeddedSimulator(make_config(tmp_path, port=busy.getsockname()[1]))
+        with pytest.raises(OSError):
+            emb.start()
+        emb.stop()
