@@ -27,6 +27,7 @@ FILTERS: tuple[str, ...] = ("all", *KINDS)  # "all", "error", "warning", "info",
 KIND_STYLE = {"error": "bold red", "warning": "bold yellow", "info": "bold cyan", "link": "bold magenta"}
 KIND_MARK = {"error": "✖", "warning": "▲", "info": "●", "link": "⇄"}
 WIDE = 120
+MAX_ROWS = 500  # newest rows in the table: a rebuild (a filter key) stays ~0.1 s; 5000 rows took 1.4 s
 
 
 def time_text(epoch: float, wide: bool) -> str:
@@ -67,6 +68,7 @@ class MessagesPage(PendantPage):
         self._text_w = 40
         self._built_wide: bool | None = None
         self._bar_sig = None
+        self._hidden = 0
 
     @property
     def msglog(self):
@@ -131,7 +133,7 @@ class MessagesPage(PendantPage):
         self._built_wide = wide
         self._text_w = self._text_width(width)
         table.clear(columns=True)
-        table.add_column(t("msgs.col.time"), key="time")
+        table.add_column(t("msgs.col.time"), key="time", width=19 if wide else 14)
         table.add_column(t("msgs.col.kind"), key="kind", width=10)
         table.add_column(t("msgs.col.code"), key="code", width=5)
         if wide:
@@ -139,7 +141,9 @@ class MessagesPage(PendantPage):
             table.add_column(t("msgs.col.source"), key="source", width=20)
         table.add_column(t("msgs.col.text"), key="text", width=self._text_w)
         self._row_entries.clear()
-        for e in self.entries():
+        rows = self.entries()
+        self._hidden = max(0, len(rows) - MAX_ROWS)  # older rows: in the export and the file, not the table
+        for e in rows[self._hidden:]:
             self._add_row(table, e)
         if table.row_count:
             table.move_cursor(row=table.row_count - 1)
@@ -198,7 +202,7 @@ class MessagesPage(PendantPage):
         n_cur = len(log.current()) if log else 0
         n_all = len(log.entries) if log else 0
         shown = len(self._row_entries)
-        sig = (self.view, self.kind, n_cur, n_all, shown, log.error if log else None, i18n.language())
+        sig = (self.view, self.kind, n_cur, n_all, shown, self._hidden, log.error if log else None, i18n.language())
         if sig == self._bar_sig:
             return
         self._bar_sig = sig
@@ -209,6 +213,8 @@ class MessagesPage(PendantPage):
         out.append(t("msgs.filter", kind=t("msgs.filter." + self.kind)), style="bold")
         out.append("  ")
         out.append(t("msgs.counts", shown=shown, current=n_cur, total=n_all), style="dim")
+        if self._hidden:
+            out.append("  " + t("msgs.older", n=self._hidden), style="yellow")
         if log is not None:
             out.append("\n")
             out.append(t("msgs.logfile", path=short_path(log.path)), style="dim")
@@ -325,6 +331,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "msgs.filter.info": ("info", "信息"),
     "msgs.filter.link": ("link events", "连接事件"),
     "msgs.counts": ("{shown} shown, {current} current, {total} in the log", "显示 {shown}，当前 {current}，日志共 {total}"),
+    "msgs.older": ("({n} older not listed; x exports all)", "（另有 {n} 条更早的未列出；x 导出全部）"),
     "msgs.logfile": ("Log: {path}", "日志：{path}"),
     "msgs.nolog": ("No message log (the app has not started it).", "没有消息日志（应用未启动它）。"),
     "msgs.empty.current": ("No current messages. h shows the history, f changes the kind filter.", "没有当前消息。h 显示历史，f 更改类别筛选。"),

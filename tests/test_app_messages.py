@@ -119,6 +119,22 @@ async def test_export_writes_what_is_shown_and_says_where(tmp_path):
         assert any(r["text"] == "Collision on axis 3 (test)" and r["code"] == "3001" and r["current"] == "yes" for r in rows)
 
 
+async def test_long_history_lists_the_newest_and_exports_all(tmp_path):
+    log_path = tmp_path / "messages.jsonl"
+    log_path.write_text("".join(LogEntry(T0 + i, "info", f"old message {i}", session="s0").to_json() + "\n" for i in range(600)), "utf-8")
+    app = messages_app(tmp_path, log_path)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until_live(pilot, app)
+        await pilot.press("h")
+        await wait_for(pilot, lambda: re.search(r"100 older\s+not\s+listed", screen_text(app)), what="cap note")
+        n_rows = len(app.screen.query_one("#msg-table").rows)
+        assert n_rows == 500 and "old message 599" in screen_text(app)  # newest at the bottom, cursor on it
+        await pilot.press("x")
+        await wait_for(pilot, lambda: list((tmp_path / "exports").glob("*.csv")), what="export")
+        rows = list(csv.DictReader(next((tmp_path / "exports").glob("*.csv")).open(encoding="utf-8", newline="")))
+        assert len(rows) >= 600 and rows[0]["text"] == "old message 0"
+
+
 async def test_page_actions_are_in_the_command_palette(tmp_path):
     app = messages_app(tmp_path)
     async with app.run_test(size=(100, 30)) as pilot:
