@@ -995,3 +995,26 @@ def test_embedded_start_failure_is_raised_in_the_caller(tmp_path):
         with pytest.raises(OSError):
             emb.start()
         emb.stop()
+
+
+async def test_reboot_drops_the_link_and_servo(sim, link):
+    await bring_up(link)
+    await link.send("REBOOT_CONTROLLER", None)
+    assert "restarting" in (await link.expect("INFO_CODE"))["data"]
+    await asyncio.wait_for(link.closed.wait(), 2)
+    assert sim.robot(1).servo == 0 and sim.deadman == 0
+    again = await Link.open(sim.port)
+    assert (await again.ask("SERVO_STATUS_INQUIRE", {"robot": 1}, "SERVO_STATUS_RESPOND"))["status"] == 0
+    await again.close()
+
+
+async def test_factory_reset_restores_parameters(sim, link):
+    await link.send("JOINTPARAMETER_SET", {"Joint": {"AxisNum": 1, "PosSWLimit": 10.0, "NegSWLimit": -10.0}})
+    await link.send("TOOLPARAMETER_SET", {"toolNum": 1, "tool": {"x": 0, "y": 0, "z": 50, "A": 0, "B": 0, "C": 0}})
+    await link.send("TOOLNUMBER_SWITCH", {"robot": 1, "curToolNum": 1})
+    await link.send("INTERPOLATION_MODE_SET", {"interpolationMethod": 0, "absolutePosResolution": 0.02, "runDelayTime": 1, "stopTime": 1})
+    await link.expect("INTERPOLATION_MODE_RESPOND")
+    await link.send("RETURN_FACTORY_SET", None)
+    assert "factory" in (await link.expect("INFO_CODE"))["data"]
+    assert sim.robot(1).axis[0].pos_limit == 170.0 and sim.robot(1).tool == 0 and sim.robot(1).tools == {}
+    assert (await link.ask("INTERPOLATION_MODE_INQUIRE", None, "INTERPOLATION_MODE_RESPOND"))["stopTime"] == 240

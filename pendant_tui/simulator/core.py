@@ -5,6 +5,7 @@ direct moves and go-home/go-to.
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import math
 from typing import Any
@@ -1246,3 +1247,49 @@ def pos_trans_coord(sim, req: Request) -> None:
         out = out[:6] + [0.0] * (6 - len(out[:6]))
     sim.reply(req, "POS_TRANS_COORD_RESPOND", {"name": req.get("name", ""), "pos": [float(target), values[1]] + [_w(v) for v in out[:6]],
                                                 "robot": robot})
+
+
+# --- reboot and factory reset -------------------------------------------------------------------------------
+
+
+@_register("REBOOT_CONTROLLER")
+async def reboot(sim, req: Request) -> None:
+    """A restart as the pendant sees it: motion stops, servos off, the connection drops; state is kept."""
+
+    sim.message("info", 5061, "controller restarting", "控制器正在重启")
+    sim.motion.stop(None, "controller restart")
+    await asyncio.sleep(0.2)  # let the message reach the pendant
+    for i in sim.robots:
+        if sim.robot(i).servo != SERVO_STOP:
+            sim.set_servo(i, SERVO_STOP, force=False)
+    sim.deadman = 0
+    sim.mode = MODE_TEACH
+    sim.save_state()
+    conn = req.connection
+    if conn is not None and not conn.closed:
+        conn.writer.transport.abort()
+        conn.close()
+
+
+@_register("RETURN_FACTORY_SET")
+def factory_reset(sim, req: Request) -> None:
+    """Parameters back to their defaults (DH, joints, jog speeds, tools, user frames, stored params).
+    Job files and variables are not parameters and stay."""
+    from .state import default_axes
+
+    if any(r.servo == SERVO_RUNNING for r in sim.robots.values()) or sim.motion.is_moving():
+        warn(sim, sim.current_robot, 5064, "factory reset refused: stop the servo first", "恢复出厂设置被拒绝：请先停止伺服")
+        return
+    sim.params.values.clear()
+    sim.params.save()
+    for i, r in sim.robots.items():
+        r.axis = default_axes(r.robot_type, r.external_axes)
+        r.tools.clear()
+        r.users.clear()
+        r.dh = {}
+        r.upside_down = False
+        r.cart_max_vel, r.cart_max_acc, r.jog_rect_speed, r.jog_rect_acc = 1000.0, 3000.0, 100.0, 400.0
+        sim.set_tool(i, 0)
+        sim.set_user(i, 0)
+    sim.motion.invalidate()
+    sim.message("info", 5064, "parameters restored to factory defaults", "参数已恢复出厂设置")
