@@ -1255,7 +1255,6 @@ def pos_trans_coord(sim, req: Request) -> None:
 @_register("REBOOT_CONTROLLER")
 async def reboot(sim, req: Request) -> None:
     """A restart as the pendant sees it: motion stops, servos off, the connection drops; state is kept."""
-
     sim.message("info", 5061, "controller restarting", "控制器正在重启")
     sim.motion.stop(None, "controller restart")
     await asyncio.sleep(0.2)  # let the message reach the pendant
