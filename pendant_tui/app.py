@@ -161,8 +161,6 @@ class PendantApp(App):
             except Exception:
                 self.config.warnings.append(f"unknown theme {self.config.theme!r}; using the default")
         self.localize_bindings(self)
-        if self.config.keys:
-            self.set_keymap(self.config.keys)
 
     # ---------------------------------------------------------------- bindings, i18n
     def localize_bindings(self, node) -> None:
@@ -188,6 +186,8 @@ class PendantApp(App):
 
     # ---------------------------------------------------------------- lifecycle
     async def on_mount(self) -> None:
+        if self.config.keys:
+            self.set_keymap(self.config.keys)
         if self.host is None:
             try:
                 await self._start_simulator()

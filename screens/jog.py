@@ -234,6 +234,10 @@ class JogPage(PendantPage):
         return t(reason, key=keys.get(reason, ""))
 
     def _key_for(self, binding_id: str) -> str:
+        cfg = getattr(self.app, "config", None)
+        remapped = cfg.keys.get(binding_id) if cfg else None
+        if remapped:
+            return remapped.split(",")[0].strip()
         for node in (self, self.app):
             for _key, bindings in node._bindings.key_to_bindings.items():
                 for b in bindings:
