@@ -1,0 +1,47 @@
+"""Controller messages become notifications by severity and are kept in the store; alarms reset."""
+
+from __future__ import annotations
+
+from pendant_helpers import make_app, screen_text, until_live, wait_for
+
+
+def notes(app):
+    return list(app._notifications)
+
+
+async def test_servo_error_alarm_notified_and_reset_through_the_ui(tmp_path):
+    app = make_app(tmp_path)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until_live(pilot, app)
+        sim = app.simulator
+        sim.call(sim.sim.fault, "servo-error")
+        await wait_for(pilot, lambda: app.store.state.servo == 2 and app.store.state.alarms, 3.0, what="alarm")
+        await pilot.pause(0.1)
+        msg = app.store.messages[-1]
+        assert msg.severity == "error" and msg.code == 2001 and "servo error" in msg.text
+        assert msg.source == "ERROR_CODE"
+        errs = [n for n in notes(app) if n.severity == "error"]
+        assert errs and "servo error" in errs[-1].message and "2001" in errs[-1].title
+        text = screen_text(app)
+        assert "Servo ERROR" in text and "1 alarm(s)" in text
+        assert "Cannot jog: servo error. Press x to reset faults." in text
+        await pilot.press("x")
+        await wait_for(pilot, lambda: app.store.state.servo == 0, 3.0, what="fault reset")
+        await pilot.pause(0.1)
+        text = screen_text(app)
+        assert "No alarms" in text and "Servo STOP" in text
+
+
+async def test_warning_and_info_messages(tmp_path):
+    app = make_app(tmp_path)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until_live(pilot, app)
+        sim = app.simulator
+        sim.call(sim.sim.message, "warning", 3001, "oil low (simulated)", "油位低（模拟）")
+        sim.call(sim.sim.message, "info", 4001, "cycle done", "循环完成")
+        await wait_for(pilot, lambda: len(app.store.messages) >= 2, 3.0, what="messages")
+        sev = {m.code: m.severity for m in app.store.messages}
+        assert sev[3001] == "warning" and sev[4001] == "info"
+        by_sev = {n.severity for n in notes(app)}
+        assert {"warning", "information"} <= by_sev
+        assert not app.store.state.alarms  # warnings are not alarms
