@@ -97,8 +97,7 @@ def _bar_style(f: float) -> str:
     return "green" if f < 0.6 else ("yellow" if f < 0.85 else "bold red")
 
 
-def state_items(s: StoreState) -> list[tuple[str, str, str]]:
-    """(label, value, style) of the status bar items, in full words, in display order."""
+def link_item(s: StoreState) -> tuple[str, str, str]:
     link = {
         Conn.CONNECTED: t("st.link.live", target=s.target),
         Conn.SYNCING: t("st.link.syncing", target=s.target),
@@ -106,7 +105,11 @@ def state_items(s: StoreState) -> list[tuple[str, str, str]]:
         Conn.LOST: t("st.link.lost", target=s.target),
         Conn.CLOSED: t("st.link.closed", target=s.target),
     }[s.conn]
-    link_style = "bold green" if s.live else "bold white on red"
+    return t("st.link"), link, "bold green" if s.live else "bold white on red"
+
+
+def state_items(s: StoreState) -> list[tuple[str, str, str]]:
+    """(label, value, style) of the status bar items, in full words, in display order."""
     robot = t("st.robot.of", n=s.robot, total=s.robot_count) if s.robot_count else str(s.robot)
     alarms = len(s.alarms) + (1 if s.servo == 2 and not s.alarms else 0)
     alarm = t("st.alarm.n", n=alarms) if alarms else t("st.alarm.none")
@@ -115,9 +118,6 @@ def state_items(s: StoreState) -> list[tuple[str, str, str]]:
     job = s.job if s.job else t("st.job.none")
     line = "—" if s.line is None or not s.job else str(s.line)
     return [
-        (t("st.link"), link, link_style),
-        (t("sb.robot"), robot, "bold"),
-        (t("st.alarm"), alarm, "bold white on red" if alarms else "bold green"),
         (t("sb.mode"), value_name("mode", s.mode), "bold cyan"),
         (t("sb.servo"), value_name("servo", s.servo), SERVO_STYLE.get(s.servo, "bold")),
         (t("sb.deadman"), value_name("deadman", s.deadman), "bold green" if s.deadman == 1 else "bold"),
@@ -127,10 +127,12 @@ def state_items(s: StoreState) -> list[tuple[str, str, str]]:
         (t("sb.speed"), speed_words(s.speed), "bold magenta" if s.inching else "bold"),
         (t("sb.frame"), value_name("coord", s.coord), "bold cyan"),
         (t("st.tool_user"), f"{tool}/{user}", "bold"),
-        (t("st.cycles"), cycles_text(s.cycle_count, s.cycle_total), "bold"),
-        (t("st.run_time"), duration_text(s.run_time), "bold"),
+        (t("sb.robot"), robot, "bold"),
+        (t("st.alarm"), alarm, "bold white on red" if alarms else "bold green"),
         (t("st.teachbox"), t("st.teachbox.out") if s.teach_box_plugged is False else t("st.teachbox.ok"),
          "bold white on red" if s.teach_box_plugged is False else "bold"),
+        (t("st.cycles"), cycles_text(s.cycle_count, s.cycle_total), "bold"),
+        (t("st.run_time"), duration_text(s.run_time), "bold"),
     ]
 
 
@@ -212,8 +214,11 @@ class StatusPage(PendantPage):
     StatusPage #st-motor { width: auto; padding: 0 0 0 1; }
     StatusPage #st-hist { display: none; width: auto; padding: 0 0 0 2; }
     StatusPage.-wide #st-hist { display: block; }
-    StatusPage #st-recent { display: none; }
-    StatusPage.-wide #st-recent { display: block; margin-top: 1; text-wrap: nowrap; text-overflow: ellipsis; }
+    StatusPage.-wide #st-alarms { display: none; }
+    StatusPage #status-below { display: none; height: auto; }
+    StatusPage.-wide #status-below { display: block; }
+    StatusPage #st-alarms-wide { margin-top: 1; }
+    StatusPage #st-recent { margin-top: 1; text-wrap: nowrap; text-overflow: ellipsis; }
     """
 
     def __init__(self) -> None:
@@ -227,14 +232,16 @@ class StatusPage(PendantPage):
                 with Vertical(id="status-left"):
                     yield Section(id="st-controller")
                     yield Section(id="st-state")
-                    yield Section(id="st-alarms")
-                    yield Section(id="st-recent")
+                    yield Section(id="st-alarms")  # narrow layout
                 with Vertical(id="status-right"):
                     yield Section(id="st-axes-title")
                     with Horizontal(id="st-axes"):
                         yield Section(id="st-pos")
                         yield Section(id="st-motor")
                         yield Section(id="st-hist")
+            with Vertical(id="status-below"):  # wide layout: full width under both columns
+                yield Section(id="st-alarms-wide")
+                yield Section(id="st-recent")
 
     def on_mount(self) -> None:
         super().on_mount()
@@ -283,7 +290,8 @@ class StatusPage(PendantPage):
         sec = self.query_one("#st-controller", Section)
         version = s.version or t("sb.unknown")
         rtype = robot_type_text(s.robot_type, s.controller_limits)
-        sig = (version, rtype, s.stale, i18n.language())
+        link = link_item(s)
+        sig = (version, rtype, link, s.stale, i18n.language())
 
         def build():
             g = Table.grid(padding=(0, 1), expand=True)
@@ -293,6 +301,7 @@ class StatusPage(PendantPage):
             q = "?" if s.stale else ""
             g.add_row(t("st.controller"), Text(version + q, style=st))
             g.add_row(t("st.robot_type"), Text(rtype + q, style=st))
+            g.add_row(link[0], Text(link[1], style=link[2]))
             return g
 
         sec.show(sig, build)
@@ -335,6 +344,8 @@ class StatusPage(PendantPage):
 
         def build_pos():
             out = Text(no_wrap=True)
+            if not pos_rows:
+                return out
             out.append(f"{t('st.axes.axis'):<5}{t('st.axes.joint'):>9} {t('st.axes.cart'):>11}", style="bold")
             for name, jv, cname, cv in pos_rows:
                 out.append("\n")
@@ -363,6 +374,8 @@ class StatusPage(PendantPage):
 
         def build_motor():
             out = Text(no_wrap=True)
+            if not m_rows_t:
+                return out
             out.append(f"{t('st.axes.speed'):<{bar_w + 9}}{t('st.axes.torque'):<{bar_w + 9}}{t('st.axes.load')}", style="bold")
             for sp, spe, tq, tqe, ld, lde in m_rows_t:
                 out.append("\n")
@@ -379,6 +392,8 @@ class StatusPage(PendantPage):
 
             def build_hist():
                 out = Text(no_wrap=True)
+                if not hist_rows:
+                    return out
                 out.append(t("st.axes.history"), style="bold")
                 for h in hist_rows:
                     out.append("\n" + h, style="dim" if stale else "cyan")
@@ -387,7 +402,7 @@ class StatusPage(PendantPage):
             self.query_one("#st-hist", Section).show((hist_rows, stale, lang), build_hist)
 
     def _show_alarms(self, s: StoreState) -> None:
-        sec = self.query_one("#st-alarms", Section)
+        sec = self.query_one("#st-alarms-wide" if self.wide else "#st-alarms", Section)
         limit = 12 if self.wide else 4
         alarms = list(reversed(s.alarms))[:limit]
         more = max(0, len(s.alarms) - limit)
