@@ -35,7 +35,7 @@ from pathlib import Path, PurePosixPath
 from typing import Any
 
 from protocol.catalog import CATALOG
-from protocol.frames import FrameDecoder, ProtocolError, encode_frame
+from protocol.frames import MAX_RECV_LEN, FrameDecoder, ProtocolError, encode_frame
 
 from .registry import handles
 
@@ -68,7 +68,8 @@ def controller_json(payload: Any) -> bytes:
 
 def _frame(name: str, payload: Any) -> bytes:
     data = payload if isinstance(payload, (bytes, bytearray)) else controller_json(payload)
-    return encode_frame(C(name), bytes(data), max_len=max(CHUNK, 2000) + 64)
+    # chunks are at most CHUNK by construction; a long list must still go out (frames allow 65535)
+    return encode_frame(C(name), bytes(data), max_len=MAX_RECV_LEN)
 
 
 def resolve(state_dir: Path | str, name: Any) -> Path:
