@@ -704,10 +704,10 @@ async def _run_loop(run: JobRun, start: int, single: bool) -> None:
         _fail(sim, robot, f"job {run.job.name} line {run.line}: internal error {exc!r}", f"作业 {run.job.name} 第{run.line}行：内部错误")
     finally:
         if stop_reason != "cancelled":
-            _finish(sim, robot, run)
+            _finish(sim, robot, run, {"end": "ended", "step": "stepped", "error": "stopped by an error"}.get(stop_reason, "stopped"))
 
 
-def _finish(sim, robot: int, run: JobRun) -> None:
+def _finish(sim, robot: int, run: JobRun, how: str = "stopped") -> None:
     """Every way a run ends comes here: motion stopped, status 0, servo back to ready in run mode."""
     ctl = _ctrl(sim, robot)
     _stop_motion(sim, robot)
@@ -716,7 +716,7 @@ def _finish(sim, robot: int, run: JobRun) -> None:
     ctl.last_run_time = run.run_time
     run.status = RUN_STOP
     _set_run_status(sim, robot, RUN_STOP)
-    _log(sim, f"robot {robot}: job {run.job.name} stopped at line {run.line} after {run.run_time:.1f} s")
+    _log(sim, f"robot {robot}: job {run.job.name or '(no file)'} {how} at line {run.line} after {run.run_time:.1f} s")
     if not run.trial and _servo(sim, robot) == SERVO_RUNNING and _mode(sim, robot) != MODE_TEACH:
         _set_servo(sim, robot, SERVO_READY)
 
