@@ -110,6 +110,8 @@ def _guard(fn):
             return 0
         except OSError as exc:  # files
             return _fail(args, f"{exc.strerror or exc}: {exc.filename}" if exc.filename else str(exc), EXIT_FAIL)
+        except Exception as exc:  # a bug of ours: still one line, never a traceback
+            return _fail(args, f"internal error ({type(exc).__name__}: {exc}); please report it", EXIT_FAIL)
 
     return run
 
