@@ -9,6 +9,8 @@ import time
 import pytest
 
 from pendant_helpers import make_app, screen_text, until_live, wait_for
+from pendant_tui.widgets.bars import History, frac, hbar, spark
+from screens.status import cycles_text, duration_text, robot_type_text, speed_words
 
 
 def status_app(tmp_path, **kw):
@@ -26,6 +28,30 @@ def axis_row(text: str, name: str) -> list[str]:
             i = cells.index(name)
             return cells[i:]
     raise AssertionError(f"no row {name} on screen:\n{text}")
+
+
+def test_bars_and_sparklines():
+    assert hbar(0.0, 4) == "    " and hbar(1.0, 4) == "████" and hbar(0.5, 4) == "██  "
+    assert hbar(1 / 32, 4) == "▏   " and hbar(2.0, 3) == "███" and hbar(0.3, 0) == ""
+    assert frac(-50, 100) == 0.5 and frac(5, 0) == 0.0 and frac(None, 10) == 0.0 and frac(300, 100) == 1.0
+    assert spark([0, 0, 0], 5) == "     "  # idle: blank, however many samples
+    assert spark([0, 50, 100], 3, 100) == " ▄█" and spark([100] * 10, 4, 100) == "████"
+    h = History(3)
+    for v in ([1, 2], [3, None], [5, 6], [7, 8]):
+        h.add(v)
+    assert list(h.get(0)) == [3, 5, 7] and list(h.get(1)) == [0.0, 6, 8] and list(h.get(5)) == []
+
+
+def test_values_in_words():
+    from pendant_tui import i18n
+
+    i18n.set_language("en")  # the language is process-wide; another test may have switched it
+    assert robot_type_text(1) == "6-axis articulated (R_GENERAL_6S)"
+    assert robot_type_text("R_SCARA") == "SCARA (R_SCARA)"
+    assert robot_type_text(9) == "type 9"  # an unknown code stays visible
+    assert robot_type_text(9, {"robottype": {"R_SCARA": True, "R_GENERAL_6S": False}}) == "SCARA (R_SCARA)"
+    assert speed_words(25) == "25 %" and speed_words(101) == "inching 0.1 per press" and speed_words(None) == "?"
+    assert duration_text(3725.9) == "1:02:05" and cycles_text(2, 0) == "2 (endless)" and cycles_text(2, 5) == "2 of 5"
 
 
 async def test_shows_the_simulators_identity_and_state_in_words(tmp_path):
