@@ -548,3 +548,30 @@ async def test_instruction_without_a_job_file_and_the_socket_queue(sim, client, 
     await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0 and len(pushes.of("PROGRAMRUN_STATUS_RESPOND")) > n + 1, timeout=5)
     assert round(sim.robot(1).joints[0] - target[0], 6) == 0 and sim.io.dout[15] == 1
     assert not pushes.of("ERROR_CODE")[1:]
+
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    notes=st.lists(st.text(max_size=20), min_size=1, max_size=3),
+    values=st.lists(st.integers(-1000, 1000), min_size=1, max_size=3),
+    created=st.text(max_size=30),
+    data=st.lists(st.floats(-1000, 1000, allow_nan=False), min_size=6, max_size=7),
+)
+def test_job_text_round_trips_whatever_notes_and_values(notes, values, created, data):
+    variables = {f"I{i + 1:03d}": {"value": v, "note": n} for i, (v, n) in enumerate(zip(values, notes))}
+    job = Job("H", created=created, instructions=[normalize({"type": 125, "note": notes[0]})],
+              points={"P0001": {"ctype": 0, "data": data}}, variables=variables)
+    again = Job.from_text(job.to_text())
+    assert again.instructions == job.instructions
+    assert again.points == job.points
+    assert {k: v["value"] for k, v in again.variables.items()} == values_by_name(variables)
+    assert [v["note"] for v in again.variables.values()] == [" ".join(v["note"].split()) for v in variables.values()]
+    assert Job.from_text(again.to_text()).to_text() == again.to_text()
+
+
+def values_by_name(variables):
+    return {k: v["value"] for k, v in variables.items()}

@@ -48,6 +48,7 @@ from pydantic import ValidationError
 
 from protocol.models.base import PayloadError
 from protocol.models.instructions import Instruction
+from protocol.models.instructions import EXTRA_SEP
 from protocol.models.instructions import TYPES as _MODEL_TYPES
 from protocol.models.instructions import fmt_num as _fmt_num
 
@@ -99,9 +100,32 @@ def mnemonic(instr: dict) -> str:
     return NAMES.get(t, f"CMD{t}") if isinstance(t, int) else _model(instr).name
 
 
+def _flatten_breaks(v: Any) -> Any:
+    if isinstance(v, str):
+        return " ".join(v.splitlines())
+    if isinstance(v, dict):
+        return {k: _flatten_breaks(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_flatten_breaks(x) for x in v]
+    return v
+
+
 def to_listing(instr: dict) -> str:
     """One listing line for an instruction (either schema); lossless (see the module doc)."""
-    return _model(instr).to_listing(lossless=True)
+    m = _model(instr)
+    line = m.to_listing(lossless=True)
+    if "\n" not in line and "\r" not in line:
+        return line
+    # A note (or condition...) with a line break must not break the file: the line shows it
+    # flattened and the tail after ' ;; ' carries the real value (JSON escapes the break).
+    real = m.wire_dict()
+    clean = _model(_flatten_breaks(real))
+    body = clean.to_listing(lossless=False)
+    full = clean.to_listing(lossless=True)
+    tail = json.loads(full[len(body) + len(EXTRA_SEP):]) if len(full) > len(body) else {}
+    tail.update({k: v for k, v in real.items() if clean.wire_dict().get(k) != v})
+    text = json.dumps(tail, separators=(",", ":"), sort_keys=True, ensure_ascii=False)
+    return body + EXTRA_SEP + text.replace(";", "\\u003b")
 
 
 def from_listing(line: str) -> dict:
@@ -137,6 +161,16 @@ def coerce_var(name: str, value: Any, vtype: int | None = None) -> float | int |
     return v
 
 
+def _lines(text: str) -> list[str]:
+    # "\n" ends a line, nothing else: str.splitlines() would also split at \x85, \u2028... in a note
+    return [ln[:-1] if ln.endswith("\r") else ln for ln in text.split("\n")]
+
+
+def _one_line(text: Any) -> str:
+    """Header values and notes stay on their line, whatever a client sent."""
+    return " ".join(str(text).split())
+
+
 @dataclass
 class Job:
     name: str
@@ -169,7 +203,7 @@ class Job:
     def to_text(self) -> str:
         out = [HEADER, f"JOB {self.name}", f"ROBOT {self.robot}"]
         if self.created:
-            out.append(f"CREATED {self.created}")
+            out.append(f"CREATED {_one_line(self.created)}")
         out.append("/INST")
         out.extend(self.lines())
         out.append("/POS")
@@ -180,7 +214,7 @@ class Job:
             var = self.variables[name]
             text = f"{name} = {fmt_num(var.get('value', 0))}"
             if var.get("note"):
-                text += f" ; {var['note']}"
+                text += f" ; {_one_line(var['note'])}"
             out.append(text)
         return "\n".join(out) + "\n"
 
@@ -192,7 +226,7 @@ class Job:
         job = cls(name=name, robot=robot, suffix=suffix)
         section = "head"
         saw_inst = False
-        for n, raw in enumerate(text.splitlines(), 1):
+        for n, raw in enumerate(_lines(text), 1):
             line = raw.strip()
             if not line or (section == "head" and line.startswith(";")):
                 continue
@@ -238,7 +272,7 @@ class Job:
     @classmethod
     def _from_bare(cls, text: str, job: "Job") -> "Job":
         job.instructions = []
-        for n, raw in enumerate(text.splitlines(), 1):
+        for n, raw in enumerate(_lines(text), 1):
             line = raw.strip()
             if not line or line.startswith(";") or line.upper() in ("NOP", "END"):
                 continue
