@@ -1,6 +1,6 @@
 """Wire framing: ``4E 66 | LEN u16 BE | CMD u16 BE | DATA | CRC32 u32 BE``.
 
-LEN counts DATA only; the CRC (standard CRC-32, the zlib one) covers LEN+CMD+DATA, every byte after
+LEN counts DATA only; the CRC (standard CRC-32) covers LEN+CMD+DATA, every byte after
 the sync word.
 """
 
@@ -10,7 +10,7 @@ import json
 import json.encoder
 import json.scanner
 import struct
-import zlib
+import crcmod
 from typing import Any
 
 SYNC = b"\x4e\x66"
@@ -22,10 +22,10 @@ MAX_RECV_LEN = 0xFFFF
 #: The controller documents 2000 bytes as its maximum frame data.
 DEFAULT_MAX_SEND_LEN = 2000
 
-#: Standard CRC-32 (reflected 0x04C11DB7, init/xorout 0xFFFFFFFF). zlib's is the same function as
-#: crcmod's ``mkCrcFun(0x104C11DB7, initCrc=0, rev=True, xorOut=0xFFFFFFFF)`` (tests check that) and
-#: several times faster, so the codec uses it.
-crc32 = zlib.crc32
+#: Standard CRC-32 (reflected 0x04C11DB7, init/xorout 0xFFFFFFFF), the function the controller uses.
+#: crcmod as the project specifies; tests check it against zlib.crc32. It costs ~6 us more per
+#: 2000-byte frame than zlib, a few percent of decoding one (bench/bench_protocol.py).
+crc32 = crcmod.mkCrcFun(0x104C11DB7, initCrc=0, rev=True, xorOut=0xFFFFFFFF)
 
 _HEAD = struct.Struct(">HH")
 _CRC = struct.Struct(">I")
