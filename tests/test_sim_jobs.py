@@ -387,6 +387,7 @@ async def test_state_survives_a_restart(tmp_path):
     await c.connect(HOST, sim.port)
     await make_job(c, "KEEP", [{"type": 16, "port": 3, "value": 1}])
     await c.send("JOBFILE_MAINJOB_SET", {"robot": 1, "jobName": "KEEP"})
+    await c.send("CYCLE_INDEX_SET", {"robot": 1, "index": 5})
     await c.send("GLOBAL_VARIANT_SET", {"varName": "GD002", "varType": 3, "varValue": 2.5, "varNote": ""}, validate=False)
     await c.send("ROBOT_INTERFERRANGE_SET", {"robot": 1, "num": 2, "param": {"maxX": "10", "minX": "-10", "port": 3, "value": 1, "enable": True}}, validate=False)
     before = await job_list(c)
@@ -400,6 +401,7 @@ async def test_state_survives_a_restart(tmp_path):
         assert await job_list(c) == before
         main = await c.request("JOBFILE_MAINJOB_", {"robot": 1}, validate=False)
         assert main["jobName"] == "KEEP"
+        assert (await c.request("CYCLE_COUNT_INQUIRE", {"robot": 1}))["index"] == 5
         v = await c.request("GLOBAL_VARIANT_INQUIRE_560B", {"varType": 3, "varName": "GD002"}, validate=False)
         assert v["varValue"] == 2.5
         z = await c.request("ROBOT_INTERFERRANGE_INQUIRE", {"robot": 1, "num": 2}, validate=False)

@@ -430,7 +430,12 @@ def _ctrl(sim, robot: int) -> RobotJobs:
     if table is None:
         table = sim._job_runs = {}
     if robot not in table:
-        table[robot] = RobotJobs()
+        ctl = table[robot] = RobotJobs()
+        from .vars import vars_store
+
+        saved = vars_store(sim).tables.get("cycle_total", {}).get(str(robot))
+        if isinstance(saved, int) and saved >= 0:
+            ctl.cycle_total = saved  # 0x5011 survives a restart
     return table[robot]
 
 
@@ -989,6 +994,11 @@ def _cycle_set(sim, req):
     if n < 0:
         raise RunError("cycle count must be 0 (endless) or more", "循环次数无效")
     _ctrl(sim, robot).cycle_total = n
+    from .vars import vars_store
+
+    st = vars_store(sim)
+    st.tables.setdefault("cycle_total", {})[str(robot)] = n
+    st.save_tables()
     sim.push("CYCLE_COUNT_RESPOND", _cycle_payload(sim, robot))
 
 
