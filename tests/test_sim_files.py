@@ -240,3 +240,67 @@ async def test_uploaded_job_runs_and_a_broken_one_is_reported(sim):
         assert errors and "BROKEN" in errors[0] and "line 4" in errors[0]
     finally:
         await c.close()
+
+
+async def _tiny_controller(behaviour):
+    """An in-test file port that answers the way ``behaviour(frame, writer)`` says."""
+
+    async def serve(reader, writer):
+        dec = FrameDecoder()
+        try:
+            while data := await reader.read(65536):
+                for f in dec.feed(data):
+                    if await behaviour(f, writer) == "close":
+                        writer.close()
+                        return
+        except ConnectionError:
+            pass
+
+    server = await asyncio.start_server(serve, HOST, 0)
+    return server, server.sockets[0].getsockname()[1]
+
+
+def _reply(writer, name, payload):
+    writer.write(encode_frame(C(name), payload, max_len=4096))
+
+
+async def test_upload_to_a_controller_that_never_acknowledges_counts_as_done():
+    got = bytearray()
+
+    async def silent(f, w):
+        if f.command == C("REQUEST_UPLOAD_FILE"):
+            _reply(w, "REQUEST_UPLOAD_RESPOND", {"answer": "yes"})
+        elif f.command == C("UPLOAD_FILE_DATA"):
+            got.extend(f.data)
+
+    server, port = await _tiny_controller(silent)
+    try:
+        md5 = await upload(HOST, port, "job/R1/Q.JBR", b"q" * 3000, ack_wait=0.2)
+        assert md5 == hashlib.md5(b"q" * 3000).hexdigest() and bytes(got) == b"q" * 3000
+    finally:
+        server.close()
+
+
+async def test_download_cut_short_is_interrupted_and_busy_is_busy():
+    from protocol.filetransfer import TransferInterrupted
+
+    async def short(f, w):
+        if f.command == C("REQUEST_DOWNLOAD_FILE"):
+            name = f.json()["name"]
+            if name == "busy":
+                _reply(w, "REQUEST_DOWNLOAD_RESPOND", {"answer": "busy", "name": name, "size": 0})
+                return None
+            _reply(w, "REQUEST_DOWNLOAD_RESPOND", {"answer": "yes", "name": name, "size": 5000})
+            w.write(encode_frame(C("DOWNLOAD_FILE_DATA"), b"x" * 2048, max_len=4096))
+            await w.drain()
+            return "close"
+        return None
+
+    server, port = await _tiny_controller(short)
+    try:
+        with pytest.raises(TransferInterrupted, match="closed the connection"):
+            await download(HOST, port, "job/R1/Q.JBR")
+        with pytest.raises(TransferBusy, match="busy"):
+            await download(HOST, port, "busy")
+    finally:
+        server.close()
