@@ -70,7 +70,7 @@ class Link:
             for i in range(self.cursor, len(self.frames)):
                 f = self.frames[i]
                 if f.command == code and i not in self.consumed:
-                    payload = f.json()
+                    payload = f.json() if f.is_json() else f.data
                     if where is None or where(payload):
                         self.consumed.add(i)
                         self.cursor = i + 1
@@ -1018,3 +1018,32 @@ async def test_factory_reset_restores_parameters(sim, link):
     assert "factory" in (await link.expect("INFO_CODE"))["data"]
     assert sim.robot(1).axis[0].pos_limit == 170.0 and sim.robot(1).tool == 0 and sim.robot(1).tools == {}
     assert (await link.ask("INTERPOLATION_MODE_INQUIRE", None, "INTERPOLATION_MODE_RESPOND"))["stopTime"] == 240
+
+
+async def test_malformed_payloads_never_break_a_handler(tmp_path):
+    """Every registered handler (core, jobs, files, crafts) gets wrong types: clear refusals, no internal errors."""
+    from pendant_tui.simulator.registry import HANDLERS
+
+    s = Simulator(make_config(tmp_path, preset="ready"))
+    await s.start()
+    lk = await Link.open(s.port)
+    try:
+        payloads = [None, [], "str", 5, {"robot": "abc"}, {"robot": 99},
+                    {"robot": 1, "axis": [1], "pos": "x", "port": "x", "value": {}, "status": [], "speed": None,
+                     "jobname": 5, "jobName": [], "name": {}, "cmd": "x"},
+                    {"robot": 1, "pos": [1e308, -1e308], "AxisNum": 1e9, "toolNum": -1, "userNum": "x", "Joint": [],
+                     "Link": "x", "tool": 3}]
+        for code in sorted(HANDLERS):
+            if code == CATALOG.code("REBOOT_CONTROLLER"):
+                continue
+            for p in payloads:
+                lk.writer.write(encode_frame(code, p))
+            await lk.writer.drain()
+        await lk.send("HEARTBEAT_RECV", {"time": 12345})
+        await lk.expect("HEARTBEAT_SEND", timeout=10, where=lambda p: p == {"time": 12345})  # still answering
+        await asyncio.sleep(0.3)
+        assert [m["data"] for m in s.messages if m["code"] in (9000, 9001)] == []
+        assert not lk.closed.is_set()
+    finally:
+        await lk.close()
+        await s.stop()

@@ -92,8 +92,8 @@ def warn(sim, robot: int, code: int, en: str, zh: str) -> None:
 
 @_register("HEARTBEAT_RECV")
 def heartbeat(sim, req: Request) -> None:
-    payload = req.payload if isinstance(req.payload, dict) else {"time": 0}
-    sim.reply(req, "HEARTBEAT_SEND", payload)
+    # an echo: the same value back (raw bytes when it was not a JSON object)
+    sim.reply(req, "HEARTBEAT_SEND", req.payload if isinstance(req.payload, dict) else req.raw)
 
 
 # --- servo, mode, deadman, speed, coordinate ----------------------------------------------------------------
