@@ -129,8 +129,8 @@ def state_items(s: StoreState) -> list[tuple[str, str, str]]:
         (t("st.tool_user"), f"{tool}/{user}", "bold"),
         (t("sb.robot"), robot, "bold"),
         (t("st.alarm"), alarm, "bold white on red" if alarms else "bold green"),
-        (t("st.teachbox"), t("st.teachbox.out") if s.teach_box_plugged is False else t("st.teachbox.ok"),
-         "bold white on red" if s.teach_box_plugged is False else "bold"),
+        (t("st.teachbox"), {False: t("st.teachbox.out"), True: t("st.teachbox.ok")}.get(s.teach_box_plugged, t("st.teachbox.none")),
+         "bold white on red" if s.teach_box_plugged is False else ("bold" if s.teach_box_plugged else "dim")),
         (t("st.cycles"), cycles_text(s.cycle_count, s.cycle_total), "bold"),
         (t("st.run_time"), duration_text(s.run_time), "bold"),
     ]
@@ -505,7 +505,8 @@ STRINGS: dict[str, tuple[str, str]] = {
     "st.cycles.endless": ("{n} (endless)", "{n}（无限）"),
     "st.run_time": ("Run time", "运行时间"),
     "st.teachbox": ("Teach box", "示教盒"),
-    "st.teachbox.ok": ("connected", "已连接"),
+    "st.teachbox.ok": ("plugged in", "已插入"),
+    "st.teachbox.none": ("no report", "无报告"),  # only unplug/replug events exist (0x7277/0x7278)
     "st.teachbox.out": ("UNPLUGGED", "已拔出"),
     "st.speed.pct": ("{pct} %", "{pct} %"),
     "st.speed.inch": ("inching {step} per press", "微动 每次 {step}"),
