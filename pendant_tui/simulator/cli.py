@@ -120,6 +120,9 @@ def cmd_sim(args) -> int:
     )
     try:
         return asyncio.run(_run(config))
+    except ValueError as exc:
+        print(f"pendant sim: {exc}", file=sys.stderr)
+        return 2
     except OSError as exc:
         print(f"pendant sim: cannot start: {exc}", file=sys.stderr)
         return 3

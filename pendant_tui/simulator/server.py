@@ -134,6 +134,12 @@ class Simulator:
             raise ValueError("robots must be 1 to 4")
         if config.language not in ("en", "zh"):
             raise ValueError("language must be en or zh")
+        if not config.jog_timeout > 0 or not config.link_timeout > 0:
+            raise ValueError("jog_timeout and link_timeout must be positive seconds")
+        if config.preset not in ("idle", "ready"):
+            raise ValueError("preset must be idle or ready")
+        if not 0 <= config.external_axes <= 5:
+            raise ValueError("external_axes must be 0 to 5")
         self.host = config.host
         self.port: int | None = None
         self.file_port: int | None = None
