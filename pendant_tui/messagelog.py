@@ -325,7 +325,12 @@ class MessageLog:
         elif conn == "lost" and not self._lost_logged:
             # one entry per outage (the retry loop reports every failed attempt)
             key = "msglog.lost" if self._was_live else "msglog.failed"
-            self.add(LogEntry(self.clock(), "link", _t(key, target=s.target, detail=s.conn_detail or "?"), source="pendant"))
+            detail = s.conn_detail or "?"
+            if key == "msglog.failed" and s.target and s.target in detail:
+                text = detail[:1].upper() + detail[1:]  # the client already said "cannot connect to <target>: ..."
+            else:
+                text = _t(key, target=s.target, detail=detail)
+            self.add(LogEntry(self.clock(), "link", text, source="pendant"))
             self._lost_logged = True
 
 

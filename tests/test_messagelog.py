@@ -125,3 +125,34 @@ def test_config_section(tmp_path):
     warnings: list[str] = []
     parse_config({"colour": 1}, warnings=warnings)
     assert warnings == ["unknown key messages.colour ignored"]
+
+
+async def test_link_losses_of_a_real_store_are_logged_once_per_outage(tmp_path):
+    """A store pointed at a closed port: one entry for the failed connect, not one per retry."""
+    import asyncio
+    import socket
+
+    from pendant_tui.config import Config
+    from pendant_tui.store import Store
+
+    with socket.socket() as s:  # a loopback port with nobody listening
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    cfg = Config()
+    cfg.connection.reconnect_min = cfg.connection.reconnect_max = 0.05
+    cfg.connection.timeout = 0.5
+    store = Store("127.0.0.1", port, cfg)
+    log = MessageLog(tmp_path / "m.jsonl").attach(store)
+    await store.start()
+    try:
+        for _ in range(100):
+            await asyncio.sleep(0.02)
+            if store.state.conn.value == "lost" and store.state.retry_at:
+                break
+        await asyncio.sleep(0.3)  # several retries
+    finally:
+        await store.close()
+    links = [e for e in log.history() if e.kind == "link"]
+    assert len(links) == 1, [e.text for e in links]
+    assert links[0].text.lower().startswith("cannot connect to 127.0.0.1:") and links[0].text.count("127.0.0.1") == 1
+    assert links[0].source == "pendant"
