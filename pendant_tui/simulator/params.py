@@ -184,24 +184,15 @@ class ParamStore:
     # validation
     def validate(self, code: int, payload: Any) -> str | None:
         """None when valid, else a message naming the bad field."""
-        try:
-            from protocol import models  # written by a colleague; optional until it lands
-        except ImportError:
-            return None
-        table = getattr(models, "MODELS", None)
-        cls = table.get(code) if isinstance(table, dict) else None
+        from protocol import models
+
+        cls = models.MODELS.get(code)
         if cls is None:
             return None
         try:
-            cls.model_validate(payload if payload is not None else {})
-        except Exception as exc:  # pydantic.ValidationError: report the first field
-            errors = getattr(exc, "errors", None)
-            if callable(errors):
-                errs = errors()
-                if errs:
-                    loc = ".".join(str(x) for x in errs[0].get("loc", ())) or "payload"
-                    return f"field '{loc}': {errs[0].get('msg', 'invalid')}"
-            return str(exc).splitlines()[0]
+            cls.strict(payload if payload is not None else {})
+        except models.PayloadError as exc:
+            return str(exc)
         return None
 
     # dispatch fallback
