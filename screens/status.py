@@ -17,6 +17,7 @@ from typing import Any, Iterable
 
 from rich.table import Table
 from rich.text import Text
+from textual.binding import Binding
 from textual.containers import Horizontal, Vertical, VerticalScroll
 from textual.widgets import Static
 
@@ -196,6 +197,11 @@ class StatusPage(PendantPage):
     TITLE_KEY = "page.status"
     WANTS = ("positions", "motor", "counters")
 
+    BINDINGS = [
+        # not motion: clears the controller's fault state (servo error -> stop), as on the Jog page
+        Binding("x", "reset", "act.reset.short", id="status.reset"),
+    ]
+
     DEFAULT_CSS = """
     StatusPage #status-body { height: 1fr; }
     StatusPage #status-cols { layout: vertical; height: auto; }
@@ -264,6 +270,17 @@ class StatusPage(PendantPage):
         for sec in self.query(Section):
             sec.signature = None
         self.store_changed({"*"})
+
+    def action_reset(self) -> None:
+        store = getattr(self.app, "store", None)
+        if store is not None and store.reset_faults():
+            self.notify(t("st.reset.sent"), timeout=3)
+        else:
+            self.notify(t("st.reset.offline"), severity="warning", timeout=5)
+
+    def _reset_key(self) -> str:
+        cfg = getattr(self.app, "config", None)
+        return (getattr(cfg, "keys", {}) or {}).get("status.reset", "x")
 
     # ------------------------------------------------------------------ telemetry history
     def _sample(self) -> None:
@@ -407,7 +424,8 @@ class StatusPage(PendantPage):
         alarms = list(reversed(s.alarms))[:limit]
         more = max(0, len(s.alarms) - limit)
         servo_error = s.servo == 2 and not s.alarms
-        sig = (tuple((a.time, a.code, a.text) for a in alarms), more, servo_error, s.stale, i18n.language())
+        key = self._reset_key()
+        sig = (tuple((a.time, a.code, a.text) for a in alarms), more, servo_error, s.stale, key, i18n.language())
 
         def build():
             out = Text(no_wrap=False, overflow="fold")
@@ -426,7 +444,7 @@ class StatusPage(PendantPage):
             if more:
                 out.append("\n" + t("st.alarms.more", n=more), style="dim")
             if alarms or servo_error:
-                out.append("\n" + t("st.alarms.hint"), style="dim")
+                out.append("\n" + t("st.alarms.hint", key=key), style="dim")
             return out
 
         sec.show(sig, build)
@@ -531,7 +549,18 @@ STRINGS: dict[str, tuple[str, str]] = {
     "st.alarms.none": ("No alarms.", "无报警。"),
     "st.alarms.servo_error": ("Servo error (no message from the controller)", "伺服错误（控制器未给出消息）"),
     "st.alarms.more": ("... and {n} more (Messages page)", "……还有 {n} 条（消息页面）"),
-    "st.alarms.hint": ("Reset faults on the Jog page; all messages on the Messages page (f3).", "在点动页面复位故障；全部消息见消息页面（f3）。"),
+    "st.alarms.hint": ("Press {key} to reset faults; all messages are on the Messages page (f3).", "按 {key} 复位故障；全部消息见消息页面（f3）。"),
+    "st.reset.sent": ("Fault reset sent to the controller.", "已向控制器发送故障复位。"),
+    "st.reset.offline": ("Cannot reset faults: not connected to the controller.", "无法复位故障：未连接控制器。"),
 }
 for _k, _v in STRINGS.items():
     i18n.STRINGS.setdefault(_k, _v)
+
+
+def _register_palette() -> None:
+    from pendant_tui import app as app_module
+
+    app_module.ACTION_DESCRIPTIONS.setdefault("status.reset", "act.reset")
+
+
+_register_palette()

@@ -106,6 +106,12 @@ async def test_alarm_appears_and_values_go_stale_when_the_link_drops(tmp_path):
         await wait_for(pilot, lambda: "Collision on axis 3 (test)" in screen_text(app), what="alarm shown")
         text = screen_text(app)
         assert re.search(r"Alarm\s+1 active", text) and "Error 3001" in text
+        assert "Press x to reset faults" in text
+        sim.call(sim.sim.fault, "servo-error")
+        await wait_for(pilot, lambda: re.search(r"Servo\s+Error", screen_text(app)), what="servo error shown")
+        await pilot.press("x")  # reset from this page: the controller leaves the error state
+        await wait_for(pilot, lambda: app.store.state.servo == 0 and "No alarms." in screen_text(app), what="reset")
+        assert re.search(r"Servo\s+Stop", screen_text(app))
         await asyncio.to_thread(sim.stop)  # the controller goes away: connection refused from now on
         await wait_for(pilot, lambda: "STALE" in screen_text(app), timeout=8, what="stale marker")
         await wait_for(pilot, lambda: "LOST" in screen_text(app), timeout=8, what="link lost")
