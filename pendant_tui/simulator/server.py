@@ -123,10 +123,20 @@ class Connection:
             pass
 
 
+def _register_handler_modules() -> None:
+    """Import the handler modules (they register with registry.handles on import).
+
+    Done here rather than in the package ``__init__`` so that ``pendant send`` and friends do not
+    pay for importing the whole simulator just to list its sub-commands.
+    """
+    from . import core, crafts, files, jobs  # noqa: F401
+
+
 class Simulator:
     """A controller on loopback. See docs/INTERFACES.md for the Python API."""
 
     def __init__(self, config: SimConfig | None = None):
+        _register_handler_modules()
         self.config = config = config or SimConfig()
         if config.robot_type not in ROBOT_TYPES:
             raise ValueError(f"unknown robot type {config.robot_type!r} (choose {', '.join(ROBOT_TYPES)})")
