@@ -277,6 +277,8 @@ LISTING_LINES = {
     "JUMP": "JUMP *L1 IF I001<10",
     "UNTIL": "UNTIL IN#(1)==ON",
     "ENDUNTIL": "ENDUNTIL",
+    "ARCON": "ARCON",
+    "ARCOF": "ARCOF",
     "CRAFTLINE": "CRAFTLINE 12",
     "CMDNOTE": "CMDNOTE pick the part; then place it",
     "END": "END",

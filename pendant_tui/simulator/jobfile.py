@@ -49,12 +49,11 @@ from pydantic import ValidationError
 from protocol.models.base import PayloadError
 from protocol.models.instructions import Instruction
 from protocol.models.instructions import EXTRA_SEP
-from protocol.models.instructions import TYPES as _MODEL_TYPES
+from protocol.models.instructions import TYPES
 from protocol.models.instructions import fmt_num as _fmt_num
 
-# Instruction types: protocol.models.instructions (the listing and the instruction JSON are its
-# Instruction model), plus ARCON/ARCOF, which the simulator numbers itself (docs/job-format.md).
-TYPES: dict[str, int] = {**_MODEL_TYPES, "ARCON": 60, "ARCOF": 61}
+# Instruction types come from protocol.models.instructions (the listing and the instruction JSON
+# are its Instruction model).
 NAMES: dict[int, str] = {v: k for k, v in TYPES.items()}
 MOTION = {"MOVJ", "MOVL", "MOVC", "MOVCA", "IMOV", "MOVS"}
 

@@ -9,7 +9,7 @@ from pydantic import Field
 from .base import Bool, Check, Int, OneOf, Payload, Range, Str
 
 #: The controller's answers to an upload/download request.
-ANSWERS = ("yes", "busy", "nofile")
+ANSWERS = ("yes", "busy", "nofile", "no")  # "no": name refused (bad path)
 #: Largest raw chunk (0x5512 / 0x5522 frame data).
 CHUNK_SIZE = 2048
 

@@ -76,6 +76,8 @@ TYPES: dict[str, int] = {
     "JUMP": 51,
     "UNTIL": 85,
     "ENDUNTIL": 86,
+    "ARCON": 60,  # arc on (welding); numbered by the simulator, not the notes
+    "ARCOF": 61,  # arc off
     "CRAFTLINE": 87,
     "CMDNOTE": 125,
     "END": 255,
