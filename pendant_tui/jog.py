@@ -101,6 +101,7 @@ class JogEngine:
         self.deadline = 0.0  # ARMED: end of the initial window; MOVING/INCHING: release deadline
         self.latch_until = 0.0
         self.latch_reason = ""
+        self.last_stop_reason = ""  # why the last jog in motion was stopped by a trigger
         self.last_key_time = -1e9
         self.last_send = 0.0
         self._prev_event_time = -1e9
@@ -203,6 +204,7 @@ class JogEngine:
         self._now = now
         was_moving = self.moving
         if was_moving:
+            self.last_stop_reason = reason
             self._send_stop()
         # Idle: nothing to stop and no hold in progress (the trigger may be the page key itself).
         if was_moving or self.state in (JogState.ARMED, JogState.LATCHED):

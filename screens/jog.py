@@ -144,6 +144,8 @@ class JogPage(PendantPage):
 
     def _bar_width(self) -> int:
         width = self.size.width or 80
+        if width >= 120:
+            width -= 18  # the other-frame column
         return min(max(width - 60, BAR_WIDTH), 61)
 
     # ------------------------------------------------------------------ key path
@@ -277,6 +279,7 @@ class JogPage(PendantPage):
         n = self._axis_count()
         stale = s.stale
         bw = self._bar_width()
+        wide = (self.size.width or 80) >= 120
         for axis in range(1, 8):
             row = self.query_one(f"#axis-{axis}", AxisRow)
             row.display = axis <= n
@@ -311,6 +314,14 @@ class JogPage(PendantPage):
                 line.append(f" {hi:<6.0f}", "dim")
             else:
                 line.append(" " * (bw + 14))
+            if wide:  # room for the same axis in the other frame (joint <-> Cartesian)
+                other = 1 if coord == 0 else 0
+                ov = s.positions.get(other)
+                if ov is not None and axis <= len(ov):
+                    oname = AXIS_NAMES[other][axis - 1]
+                    line.append(f"  {oname:>3} {ov[axis - 1]:>9.3f}{axis_unit(other, axis):<2}", "dim italic" if stale else "")
+                else:
+                    line.append(" " * 17)
             if moving:
                 d = "+" if engine.key.direction > 0 else "-"
                 arrow = "▶" if engine.key.direction > 0 else "◀"

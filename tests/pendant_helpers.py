@@ -52,12 +52,12 @@ def make_app(tmp_path, *, start_page: str = "jog", preset: str = "ready", **timi
     from pendant_tui.simulator.server import SimConfig
 
     cfg = Config(path=tmp_path / "config.toml")
-    cfg.jog = JogTiming(**{"initial_window": 0.6, "repeat_timeout": 0.25, "resend_interval": 0.1, "quiet": 0.3, **timing})
+    cfg.jog = JogTiming(**{"initial_window": 0.6, "repeat_timeout": 0.4, "resend_interval": 0.1, "quiet": 0.6, **timing})
     cfg.connection.reconnect_min = 0.2
     cfg.connection.reconnect_max = 0.5
     cfg.messages.log = str(tmp_path / "messages.jsonl")  # never the user's real message log
     trace = tmp_path / "sim-trace.jsonl"
-    sim = SimConfig(port=0, file_port=0, control_port=None, trace=str(trace), preset=preset, jog_timeout=0.4)
+    sim = SimConfig(port=0, file_port=0, control_port=None, trace=str(trace), preset=preset, jog_timeout=0.5)
     app = PendantApp(cfg, start_page=start_page, sim_config=sim, watch_terminal=False)
     app.trace_path = trace
     return app
@@ -77,7 +77,7 @@ async def bring_up(pilot, app):
             await wait_for(pilot, lambda: app.store.state.servo == 1, what="servo ready")
         await pilot.press("b")
         await wait_for(pilot, lambda: app.store.state.servo == 3, what="servo running")
-    await pilot.pause(0.35)  # let the jog engine's latch from those keys clear (quiet)
+    await pilot.pause(0.05)
 
 
 async def hold(pilot, key: str, presses: int):

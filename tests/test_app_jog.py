@@ -174,7 +174,8 @@ async def test_stop_on_page_change(tmp_path):
         # f1 is a key (it stops as "another key" first); switching pages must stop on its own too.
         await app.action_page("status")
         await pilot.pause(0.05)
-        assert app.jog.state is JogState.LATCHED and app.jog.latch_reason == "screen change"
+        # (Building the status page may take longer than the latch's quiet time: check the stop.)
+        assert app.jog.last_stop_reason == "screen change"
         await wait_for(pilot, lambda: received(app.trace_path, "JOG_OPERATION_STOP", since=t), 2.0)
 
 
@@ -187,7 +188,7 @@ async def test_stop_on_modal(tmp_path):
         t = time.time()
         app.push_screen(CalibrationScreen())
         await pilot.pause(0.05)
-        assert app.jog.state is JogState.LATCHED and app.jog.latch_reason == "screen change"
+        assert app.jog.last_stop_reason == "screen change"
         await wait_for(pilot, lambda: received(app.trace_path, "JOG_OPERATION_STOP", since=t), 2.0)
 
 

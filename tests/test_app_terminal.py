@@ -60,7 +60,11 @@ def test_sighup_ends_the_process(tmp_path):
         out = _read_until(master, b"Connected", 20.0)
         assert b"Connected" in out
         proc.send_signal(1)  # SIGHUP, as sshd sends on a dropped session
-        rc = proc.wait(5)
+        # Keep reading like a terminal does, so the app's last writes never block on a full pty.
+        deadline = time.monotonic() + 5
+        while proc.poll() is None and time.monotonic() < deadline:
+            _read_until(master, b"\x00never\x00", 0.1)
+        rc = proc.wait(1)
         assert rc == 129
     finally:
         if proc.poll() is None:
