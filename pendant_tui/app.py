@@ -123,6 +123,7 @@ class PendantApp(App):
         Binding("ctrl+q", "quit", "act.quit.short", priority=True, id="quit"),
         Binding("ctrl+r", "retry", "act.retry.short", show=False, id="retry"),
         Binding("ctrl+l", "language", "act.language", show=False, id="language"),
+        Binding("ctrl+o", "next_robot", "act.robot_next", show=False, id="robot.next"),
         *[Binding(key, f"page('{pid}')", title, show=True, id=f"page.{pid}") for pid, (_m, _c, title, key) in PAGES.items()],
     ]
 
@@ -194,7 +195,7 @@ class PendantApp(App):
             except Exception as exc:  # say what failed, no traceback
                 self.exit(return_code=2, message=t("err.simulator", error=f"{type(exc).__name__}: {exc}"))
                 return
-            label = t("conn.simulator")
+            label = "simulator"  # the widgets show it in the current language
         else:
             label = f"{self.host}:{self.port}"
         self.store = Store(self.host, self.port, self.config, label=label)
@@ -399,6 +400,12 @@ class PendantApp(App):
         screen = self.screen
         if hasattr(screen, "stopped"):
             screen.stopped()
+
+    def action_next_robot(self) -> None:
+        s = self.store.state if self.store else None
+        if s is not None and s.robot_count and s.robot_count > 1:
+            self.jog.trigger("screen change", time.monotonic())
+            self.store.select_robot(s.robot % s.robot_count + 1)
 
     def action_retry(self) -> None:
         if self.store is not None:

@@ -35,6 +35,10 @@ def speed_text(speed: int | None) -> str:
     return f"{speed}%"
 
 
+def target_text(s: StoreState) -> str:
+    return t("conn.simulator") if s.target == "simulator" else s.target
+
+
 def conn_text(s: StoreState) -> str:
     key = {
         Conn.CONNECTED: "conn.connected",
@@ -103,7 +107,8 @@ class StatusBar(Static):
         l1 = Text(no_wrap=True, overflow="ellipsis")
         conn_style = CONN_STYLE[s.conn]
         l1.append(f"{CONN_MARK[s.conn]} {conn_text(s)} ", conn_style)
-        target = s.target if level < 2 or len(s.target) <= 12 else s.target[:11] + "…"
+        name = target_text(s)
+        target = name if level < 2 or len(name) <= 12 else name[:11] + "…"
         l1.append(target, "bold" if not stale else "dim")
         if stale:
             l1.append(f" ({t('conn.stale')})", "bold red")
@@ -159,12 +164,12 @@ class ConnectionBanner(Static):
         elif s.conn is Conn.LOST or s.conn is Conn.CLOSED:
             secs = max(0, round((s.retry_at or time.monotonic()) - time.monotonic()))
             key = "conn.banner.failed" if s.synced_at is None else "conn.banner.lost"
-            text = t(key, detail=s.conn_detail or "?", secs=secs, key=self.retry_key, target=s.target)
+            text = t(key, detail=s.conn_detail or "?", secs=secs, key=self.retry_key, target=target_text(s))
             cls = "-lost"
         elif s.conn is Conn.SYNCING:
-            text, cls = t("conn.banner.syncing", target=s.target), "-connecting"
+            text, cls = t("conn.banner.syncing", target=target_text(s)), "-connecting"
         else:
-            text, cls = t("conn.banner.connecting", target=s.target), "-connecting"
+            text, cls = t("conn.banner.connecting", target=target_text(s)), "-connecting"
         if text != self._last:
             self._last = text
             self.update(text)
