@@ -664,7 +664,10 @@ class ControllerClient:
                 found = CATALOG.by_name(name)
                 if found is not None:
                     return (found.code,)
-        if code & 0xFF == 0x02:  # INQUIRE xx02 -> RESPOND xx03
+            # The catalog knows this word and gives it no reply (GO_HOME 0x3002, ROBOTMOVELINEAR
+            # 0x4502, every RESPOND): the xx02 -> xx03 guess below would wait for an unrelated word.
+            return ()
+        if code & 0xFF == 0x02:  # a word the catalog lacks: INQUIRE xx02 -> RESPOND xx03
             return (code + 1,)
         return ()
 

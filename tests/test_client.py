@@ -278,6 +278,18 @@ async def test_request_for_command_without_reply_says_use_send(client):
         await client.request("JOG_OPERATION_STOP", {"axis": 1})
 
 
+def test_xx02_words_without_a_reply_wait_for_nothing():
+    # Regression: GO_HOME (0x3002) and ROBOTMOVELINEAR (0x4502) end in 02 but get no reply; the
+    # xx02 -> xx03 guess made `pendant send` wait for GO_POSITION / ROBOTMOVECIRULAR and time out.
+    for name in ("GO_HOME", "ROBOTMOVELINEAR", "FAULT_RESET_RESPOND", "RUNJOB_NOFILE", "CRAFT_JUMP_LINE_NUM"):
+        assert ControllerClient.reply_words(name) == (), name
+    for c in CATALOG:  # whatever the client waits for is an answer, never another request
+        for word in ControllerClient.reply_words(c.code):
+            assert CATALOG.get(word).kind in ("respond", "push"), (c, word)
+    assert ControllerClient.reply_words("SERVO_STATUS_INQUIRE") == (SERVO_R,)
+    assert ControllerClient.reply_words(0x7F02) == (0x7F03,)  # a word the catalog lacks: the usual rule
+
+
 async def test_unknown_command_name(client):
     with pytest.raises(ProtocolError, match="unknown command 'NO_SUCH'"):
         await client.send("NO_SUCH")
