@@ -48,11 +48,22 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
         help="send one command and print the reply payload as JSON",
         description="Send one command to a controller. Prints the reply payload as one line of JSON "
         "(a multi-frame reply as one object with summary, parts and end); prints nothing for a "
-        "command that gets no reply.",
+        "command that gets no reply. The controller accepts one pendant at a time, so send fails "
+        "while another pendant (or pendant watch) is connected. Each send is its own connection, and a "
+        "controller drops the deadman when its pendant goes: for a bring-up and jogging, use --script, "
+        "which runs many commands over one connection.",
+        epilog="Script lines (--script FILE, '-' for stdin): 'CMD [JSON]' sends and prints the reply "
+        "like a single send; 'sleep SECONDS' waits; 'repeat N SECONDS CMD [JSON]' sends N times, "
+        "SECONDS apart (a held jog key: 0x2901 refreshed within the jog watchdog); '#' starts a comment. "
+        "The whole script is checked before anything is sent; on the way out every axis the script "
+        "jogged is stopped.",
     )
     p.add_argument("address", metavar="HOST[:PORT]", help=f"controller address (port {DEFAULT_PORT} by default)")
-    p.add_argument("cmd", metavar="CMD", help="command word as hex (0x2002) or catalog name (SERVO_STATUS_INQUIRE)")
+    p.add_argument(
+        "cmd", metavar="CMD", nargs="?", help="command word as hex (0x2002) or catalog name (SERVO_STATUS_INQUIRE)"
+    )
     p.add_argument("payload", metavar="JSON", nargs="?", default=None, help="payload, e.g. '{\"robot\": 1}'")
+    p.add_argument("--script", metavar="FILE", help="run the commands of FILE ('-': stdin) over one connection")
     p.add_argument("--timeout", type=float, default=3.0, help="seconds to wait to connect and for the reply (default 3)")
     p.add_argument("--no-validate", action="store_true", help="send the payload even if it fails the payload model")
     p.add_argument("--trace", metavar="FILE", help="append every frame in and out to FILE (JSONL)")
@@ -169,11 +180,122 @@ def _one_line(payload: Any) -> str:
 
 def cmd_send(args: argparse.Namespace) -> int:
     host, port = parse_address(args.address)
-    code = ControllerClient.command_code(args.cmd)  # UnknownCommand -> exit 2
-    payload = _parse_payload(args.payload)
     if args.timeout <= 0:
         raise CliError("--timeout must be positive", EXIT_INPUT)
+    if args.script is not None:
+        if args.cmd is not None:
+            raise CliError("give either CMD [JSON] or --script, not both", EXIT_INPUT)
+        steps = parse_script(_read_script(args.script))
+        return asyncio.run(_send_script(host, port, steps, args))
+    if args.cmd is None:
+        raise CliError("missing CMD (or --script FILE)", EXIT_INPUT)
+    code = ControllerClient.command_code(args.cmd)  # UnknownCommand -> exit 2
+    payload = _parse_payload(args.payload)
     return asyncio.run(_send(host, port, code, payload, args))
+
+
+def _read_script(name: str) -> str:
+    try:
+        if name == "-":
+            return sys.stdin.read()
+        with open(name, encoding="utf-8") as f:
+            return f.read()
+    except UnicodeDecodeError as exc:
+        raise CliError(f"script {name} is not UTF-8 text: {exc}", EXIT_INPUT) from None
+
+
+def parse_script(text: str) -> list[tuple]:
+    """Script lines -> steps ``("send", line, code, payload, times, interval)`` or ``("sleep", line, s)``.
+
+    Everything is checked here, before connecting, so a typo on line 9 sends nothing at all.
+    """
+    steps: list[tuple] = []
+    for number, raw in enumerate(text.splitlines(), 1):
+        line = raw.strip()
+        if not line or line.startswith("#"):
+            continue
+        word, _, rest = line.partition(" ")
+        rest = rest.strip()
+        try:
+            if word.lower() == "sleep":
+                steps.append(("sleep", number, _seconds(rest)))
+                continue
+            times, interval = 1, 0.0
+            if word.lower() == "repeat":
+                count, _, rest = rest.partition(" ")
+                seconds, _, rest = rest.strip().partition(" ")
+                try:
+                    times = int(count)
+                except ValueError:
+                    raise CliError(f"repeat needs a count, not {count!r}", EXIT_INPUT) from None
+                if times < 1:
+                    raise CliError("repeat count must be at least 1", EXIT_INPUT)
+                interval = _seconds(seconds)
+                word, _, rest = rest.strip().partition(" ")
+                if not word:
+                    raise CliError("repeat N SECONDS needs a command", EXIT_INPUT)
+            code = ControllerClient.command_code(word)
+            payload = _parse_payload(rest.strip() or None)
+        except (CliError, ProtocolError) as exc:
+            raise CliError(f"script line {number}: {exc}", EXIT_INPUT) from None
+        steps.append(("send", number, code, payload, times, interval))
+    if not steps:
+        raise CliError("the script has no commands", EXIT_INPUT)
+    return steps
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise CliError(f"expected seconds, not {text!r}", EXIT_INPUT) from None
+    if not 0 <= value <= 3600:
+        raise CliError(f"seconds out of range (0-3600): {text}", EXIT_INPUT)
+    return value
+
+
+async def _send_script(host: str, port: int, steps: list[tuple], args: argparse.Namespace) -> int:
+    client = ControllerClient(heartbeat_interval=2.0, link_timeout=None, reconnect=False, trace=args.trace)
+    validate = not args.no_validate
+    try:
+        await client.connect(host, port, timeout=args.timeout)
+        for step in steps:
+            if step[0] == "sleep":
+                await asyncio.sleep(step[2])
+                continue
+            _, number, code, payload, times, interval = step
+            for i in range(times):
+                if i:
+                    await asyncio.sleep(interval)
+                try:
+                    await _send_one(client, code, payload, args.timeout, validate)
+                except CliError as exc:
+                    raise CliError(f"script line {number}: {exc}", exc.code) from None
+                except ClientError as exc:  # a lost link
+                    raise CliError(f"script line {number}: {exc}", EXIT_FAIL) from None
+                except ProtocolError as exc:  # a payload the model refuses
+                    raise CliError(f"script line {number}: {exc}", EXIT_INPUT) from None
+        # As after a single send: a controller that hangs up on us is reported, not hidden.
+        end = time.monotonic() + LINGER
+        while client.connected and time.monotonic() < end:
+            await asyncio.sleep(0.01)
+        if not client.connected:
+            raise NotConnected(f"link to {client.address} lost: {client.detail}")
+    finally:
+        await client.close()  # stops every axis the script jogged
+    return 0
+
+
+async def _send_one(client: ControllerClient, code: int, payload: Any, timeout: float, validate: bool) -> None:
+    if not ControllerClient.reply_words(code):
+        await client.send(code, payload, validate=validate)
+        return
+    try:
+        result = await client.request(code, payload, timeout=timeout, validate=validate)
+    except RequestTimeout as exc:
+        raise CliError(f"no {CATALOG.name(exc.reply)} reply to {CATALOG.name(code)} within {timeout:g} s{exc.partial}") from None
+    sys.stdout.write(_one_line(result) + "\n")
+    sys.stdout.flush()
 
 
 async def _send(host: str, port: int, code: int, payload: Any, args: argparse.Namespace) -> int:

@@ -154,6 +154,42 @@ def test_send_without_reply_prints_nothing(ctl):
     assert [(f.command, f.json()) for f in ctl.received] == [(C("JOG_OPERATION_STOP"), {"axis": 1})]
 
 
+def test_send_script_runs_over_one_connection_and_stops_its_jog(ctl, tmp_path):
+    # A bring-up needs one connection: the controller drops the deadman when its pendant goes.
+    script = tmp_path / "s.txt"
+    script.write_text(
+        "# comment\n"
+        'SERVO_STATUS_INQUIRE {"robot": 1}\n'
+        "sleep 0.05\n"
+        'repeat 3 0.05 JOG_OPERATION_MOVE {"axis": 2, "direction": 1}\n'
+        '0x2002 {"robot": 2}\n'
+    )
+    proc = pendant("send", f"127.0.0.1:{ctl.port}", "--script", str(script))
+    assert proc.returncode == 0, proc.stderr
+    assert [json.loads(line) for line in proc.stdout.splitlines()] == [
+        {"robot": 1, "status": 1},
+        {"robot": 2, "status": 1},
+    ]
+    assert len(ctl.conns) == 1
+    words = [f.command for f in ctl.received if f.command != HB]
+    assert words[:5] == [SERVO_Q, C("JOG_OPERATION_MOVE"), C("JOG_OPERATION_MOVE"), C("JOG_OPERATION_MOVE"), SERVO_Q]
+    assert C("JOG_OPERATION_STOP") in words[5:]  # the jogged axis is stopped on the way out
+
+
+def test_send_script_from_stdin_is_checked_before_connecting(ctl):
+    proc = pendant("send", f"127.0.0.1:{ctl.port}", "--script", "-", stdin='SERVO_STATUS_INQUIRE\nsleep x\n')
+    assert_one_line_error(proc, "script line 2", "'x'")
+    assert proc.returncode == 2
+    proc = pendant("send", f"127.0.0.1:{ctl.port}", "--script", "-", stdin="NO_SUCH_WORD\n")
+    assert_one_line_error(proc, "script line 1", "NO_SUCH_WORD")
+    proc = pendant("send", f"127.0.0.1:{ctl.port}", "--script", "-", stdin="# nothing\n")
+    assert_one_line_error(proc, "no commands")
+    proc = pendant("send", f"127.0.0.1:{ctl.port}")
+    assert_one_line_error(proc, "missing CMD")
+    time.sleep(0.1)
+    assert ctl.conns == []
+
+
 def test_send_timeout(ctl):
     t0 = time.monotonic()
     proc = pendant("send", f"127.0.0.1:{ctl.port}", "OPERATION_MODE_INQUIRE", '{"robot": 1}', "--timeout", "0.5")
