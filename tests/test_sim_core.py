@@ -383,6 +383,21 @@ async def test_jog_refusals_say_why(sim, link):
     assert sim.robot(1).joints == [0.0] * 6
 
 
+async def test_stop_all_releases_a_refused_press_in_teach_mode(sim, link):
+    # Regression: 0x2902 {} in teach mode left a refused press latched, so pressing the same key
+    # again within the watchdog (deadman now held) neither moved nor said why.
+    await link.send("SERVO_STATUS_SET", {"robot": 1, "status": 1})
+    await link.send("JOG_OPERATION_MOVE", {"axis": 1, "direction": 1})
+    assert "deadman" in await warnings(link)
+    await link.send("JOG_OPERATION_STOP", {})  # the key released
+    await link.send("DEADMAN_STATUS_SET", {"deadman": 1})
+    await link.expect("SERVO_STATUS_RESPOND", where=lambda p: p["status"] == 3)
+    await link.send("JOG_OPERATION_MOVE", {"axis": 1, "direction": 1})  # a new press at once
+    await asyncio.sleep(0.05)
+    assert sim.motion.is_moving(1)
+    await link.send("JOG_OPERATION_STOP", {})
+
+
 async def test_inching_one_step_per_press(sim, link):
     await bring_up(link, speed=101)
     await link.send("JOG_OPERATION_MOVE", {"axis": 1, "direction": 1})

@@ -348,6 +348,7 @@ def jog_stop(sim, req: Request) -> None:
         # {} (or no data) means every axis; in teach mode it ends a direct move too (a running job
         # in run mode is stopped with 0x2503, not by a pendant's routine stop-all)
         if sim.mode == MODE_TEACH:
+            sim.motion.jog_stop(robot)  # also releases refused/stopped presses (motion.stop keeps them)
             sim.motion.stop(robot, "0x2902 stop all")
         else:
             sim.motion.jog_stop(robot)
