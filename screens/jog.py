@@ -16,7 +16,7 @@ from rich.text import Text
 from textual import events
 from textual.app import ComposeResult
 from textual.binding import Binding
-from textual.containers import Vertical
+from textual.containers import Horizontal, Vertical
 from textual.screen import ModalScreen
 from textual.widgets import Static
 
@@ -59,19 +59,40 @@ def limit_bar(value: float, lo: float, hi: float, width: int = BAR_WIDTH) -> tup
     return bar, style
 
 
-class AxisRow(Static):
-    DEFAULT_CSS = "AxisRow { height: 1; width: 1fr; }"
+class AxisRow(Horizontal):
+    """One axis: three parts (value, limit bar, other frame + motion) so a change repaints only its part."""
+
+    DEFAULT_CSS = """
+    AxisRow { height: 1; width: 1fr; }
+    AxisRow > Static { height: 1; }
+    AxisRow > .part2 { width: 1fr; }
+    """
 
     def __init__(self, axis: int, **kw) -> None:
-        super().__init__("", **kw)
+        super().__init__(**kw)
         self.axis = axis
-        self._plain = None
+        self._keys: list = [None, None, None]
 
-    def show(self, text: Text) -> None:
-        key = (text.plain, tuple((s.start, s.end, str(s.style)) for s in text.spans))
-        if key != self._plain:  # repaint only on change: keeps terminal output small
-            self._plain = key
-            self.update(text)
+    def compose(self) -> ComposeResult:
+        for i in range(3):
+            yield Static("", classes=f"part{i}")
+
+    def show(self, parts: list[Text]) -> None:
+        statics = list(self.query(Static))
+        for i, text in enumerate(parts):
+            if i >= len(statics):
+                break
+            key = (text.plain, tuple((s.start, s.end, str(s.style)) for s in text.spans))
+            if key == self._keys[i]:
+                continue  # repaint only what changed
+            self._keys[i] = key
+            relayout = False
+            if i < 2:  # fixed widths: a new value repaints the part without a layout pass
+                width = text.cell_len
+                if statics[i].styles.width is None or statics[i].styles.width.value != width:
+                    statics[i].styles.width = width
+                    relayout = True
+            statics[i].update(text, layout=relayout)
 
 
 class JogPage(PendantPage):
@@ -301,6 +322,7 @@ class JogPage(PendantPage):
                 v = None
                 line.append(f"{'?':>10}  " + " ", "dim")
             line.append(" ")
+            cut1 = len(line.plain)
             # Soft limits are joint limits: in other frames the bar shows the joint, named.
             lim = s.soft_limits.get(axis)
             jv = v if coord == 0 else (s.positions.get(0) or [None] * 7)[axis - 1] if axis <= len(s.positions.get(0) or ()) else None
@@ -314,6 +336,7 @@ class JogPage(PendantPage):
                 line.append(f" {hi:<6.0f}", "dim")
             else:
                 line.append(" " * (bw + 14))
+            cut2 = len(line.plain)
             if wide:  # room for the same axis in the other frame (joint <-> Cartesian)
                 other = 1 if coord == 0 else 0
                 ov = s.positions.get(other)
@@ -328,7 +351,7 @@ class JogPage(PendantPage):
                 line.append(f" {arrow} {t('jog.moving')} {d}", "bold reverse green")
             elif armed:
                 line.append(" … " + t("jog.state.armed").split(" ")[0], "yellow")
-            row.show(line)
+            row.show([line[:cut1], line[cut1:cut2], line[cut2:]])
 
     def _update_legend(self) -> None:
         k = self._key_for
