@@ -52,3 +52,17 @@ def test_pendant_sim_port_in_use_is_one_line(tmp_path):
                             "--control-port", "0", "--state-dir", str(tmp_path)], capture_output=True, text=True, timeout=20)
     assert r.returncode == 3
     assert "cannot start" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_sim_io_to_a_port_that_never_answers_says_so(tmp_path):
+    # Regression: a silent port (e.g. the command port instead of the control port) gave
+    # "cannot reach ...: " with an empty reason, since str(TimeoutError()) is "".
+    with socket.socket() as silent:
+        silent.bind(("127.0.0.1", 0))
+        silent.listen()
+        port = silent.getsockname()[1]
+        r = subprocess.run([sys.executable, "-m", "pendant_tui.cli", "sim-io", f"127.0.0.1:{port}", "din", "1", "1",
+                            "--timeout", "0.3"], capture_output=True, text=True, timeout=20)
+    assert r.returncode == 3
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "no answer" in lines[0] and "0.3 s" in lines[0] and "control port" in lines[0]

@@ -44,6 +44,7 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("kind", choices=["din", "dout", "ain", "aout"])
     p.add_argument("port", type=int, help="IO port number, from 1")
     p.add_argument("value", help="0/1 for digital, volts for analog")
+    p.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for the answer (default 5)")
     p.set_defaults(handler=cmd_sim_io)
 
     p = subparsers.add_parser("sim-fault", help="inject a fault into a running simulator",
@@ -51,6 +52,7 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("address", metavar="HOST:PORT", help=f"simulator control address (default port {DEFAULT_CONTROL_PORT})")
     p.add_argument("kind", choices=["drop", "silence", "garbage", "delay", "servo-error", "alarm", "clear"])
     p.add_argument("arg", nargs="*", help="SECONDS for silence/delay, TEXT for alarm")
+    p.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for the answer (default 5)")
     p.set_defaults(handler=cmd_sim_fault)
 
 
@@ -70,13 +72,18 @@ def _control(args, payload: dict) -> int:
 
     host, port = _address(args.address)
     try:
-        answer = asyncio.run(request(host, port, payload))
-    except (OSError, asyncio.TimeoutError) as exc:
-        print(f"pendant {args.command}: cannot reach the simulator control port {host}:{port}: {exc or 'timeout'}"
+        answer = asyncio.run(request(host, port, payload, timeout=args.timeout))
+    except asyncio.TimeoutError:  # str() of a TimeoutError is empty: say what happened
+        print(f"pendant {args.command}: no answer from {host}:{port} within {args.timeout:g} s; is it the simulator's control port"
+              " (not its command port)? pendant sim prints its control port at start-up", file=sys.stderr)
+        return 3
+    except OSError as exc:
+        print(f"pendant {args.command}: cannot reach the simulator control port {host}:{port}: {exc}"
               " (pendant sim prints its control port at start-up)", file=sys.stderr)
         return 3
     except ValueError as exc:
-        print(f"pendant {args.command}: bad answer from {host}:{port}: {exc}", file=sys.stderr)
+        print(f"pendant {args.command}: bad answer from {host}:{port} (not a simulator control port?): {exc}",
+              file=sys.stderr)
         return 1
     if not answer.get("ok"):
         print(f"pendant {args.command}: {answer.get('error')}", file=sys.stderr)
