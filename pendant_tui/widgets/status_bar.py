@@ -79,7 +79,7 @@ class StatusBar(Static):
     def render_state(s: StoreState, width: int = 80) -> Text:
         # Fit the width: full labels first, then shorter ones, then a shortened target.
         room = max(20, width - 2)
-        for level in range(3):
+        for level in range(4):
             l1, l2 = StatusBar._lines(s, level, width)
             if max(l1.cell_len, l2.cell_len) <= room:
                 break
@@ -94,7 +94,7 @@ class StatusBar(Static):
         stale = s.stale
         q = "?" if stale else ""
         vstyle = (lambda st: "dim italic") if stale else (lambda st: st)
-        sep = "  " if width < 110 else "  │  "
+        sep = "  │  " if width >= 110 else ("  " if level < 2 else " ")
         unknown = t("sb.unknown")
 
         def item(line: Text, label: str, value: str, style: str = "bold") -> None:
@@ -108,7 +108,7 @@ class StatusBar(Static):
         conn_style = CONN_STYLE[s.conn]
         l1.append(f"{CONN_MARK[s.conn]} {conn_text(s)} ", conn_style)
         name = target_text(s)
-        target = name if level < 2 or len(name) <= 12 else name[:11] + "…"
+        target = name if level < 3 or len(name) <= 12 else name[:11] + "…"
         l1.append(target, "bold" if not stale else "dim")
         if stale:
             l1.append(f" ({t('conn.stale')})", "bold red")
