@@ -713,6 +713,13 @@ async def test_fault_silence_and_delay(sim, link):
     await link.ask("HEARTBEAT_RECV", {"time": 3}, "HEARTBEAT_SEND")
     assert loop.time() - t0 >= 0.2
     sim.fault("delay", 0)
+    # Regression: a negative time was taken ("silent for -1s", nothing happened); now refused
+    for kind, arg in [("silence", -1), ("delay", "inf"), ("delay", "soon")]:
+        with pytest.raises(ValueError, match=f"{kind} "):
+            sim.fault(kind, arg)
+    bad = await control.request("127.0.0.1", sim.control_port, {"op": "fault", "kind": "silence", "arg": -2})
+    assert not bad["ok"] and "0..3600" in bad["error"]
+    assert not sim.faults.silent() and sim.faults.delay == 0
 
 
 async def test_fault_garbage_then_frames_still_decode(sim, link):

@@ -48,10 +48,13 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=cmd_sim_io)
 
     p = subparsers.add_parser("sim-fault", help="inject a fault into a running simulator",
-                              description="drop | silence SECONDS | garbage | delay SECONDS | servo-error | alarm TEXT | clear")
+                              description="drop: abort the pendant's connection; silence SECONDS (default 5): read and ignore "
+                              "everything; garbage: send random bytes and a bad-CRC frame; delay SECONDS (default 0.5; "
+                              "0 ends it): every reply late; servo-error: every servo to error (2) with an error "
+                              "message, until a fault reset; alarm TEXT: an error message; clear: end silence and delay.")
     p.add_argument("address", metavar="HOST:PORT", help=f"simulator control address (default port {DEFAULT_CONTROL_PORT})")
     p.add_argument("kind", choices=["drop", "silence", "garbage", "delay", "servo-error", "alarm", "clear"])
-    p.add_argument("arg", nargs="*", help="SECONDS for silence/delay, TEXT for alarm")
+    p.add_argument("arg", nargs="*", help="SECONDS (0-3600) for silence/delay, TEXT for alarm")
     p.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for the answer (default 5)")
     p.set_defaults(handler=cmd_sim_fault)
 

@@ -618,7 +618,7 @@ class Simulator:
             self.pendant.close()
             return f"dropped connection to {peer}"
         if kind == "silence":
-            seconds = float(arg if arg is not None else 5.0)
+            seconds = _fault_seconds(kind, arg, 5.0)
             self.faults.silence_until = time.monotonic() + seconds
             return f"silent for {seconds:g}s"
         if kind == "garbage":
@@ -631,7 +631,7 @@ class Simulator:
             self.pendant.send_raw(junk + bytes(bad))
             return "sent garbage"
         if kind == "delay":
-            self.faults.delay = max(0.0, float(arg if arg is not None else 0.5))
+            self.faults.delay = _fault_seconds(kind, arg, 0.5)
             return f"replies delayed by {self.faults.delay:g}s"
         if kind in ("servo-error", "servo_error"):
             for i in self.robots:
@@ -646,6 +646,17 @@ class Simulator:
             self.faults = _Faults()
             return "faults cleared"
         raise ValueError(f"unknown fault {kind!r} (drop, silence, garbage, delay, servo-error, alarm, clear)")
+
+
+def _fault_seconds(kind: str, arg: Any, default: float) -> float:
+    # a negative or endless time was taken silently ("silent for -1s" did nothing): refuse it
+    try:
+        seconds = float(arg if arg is not None else default)
+    except (TypeError, ValueError):
+        raise ValueError(f"{kind} needs SECONDS, not {arg!r}") from None
+    if not 0.0 <= seconds <= 3600.0:
+        raise ValueError(f"{kind} SECONDS must be 0..3600, not {arg!r}")
+    return seconds
 
 
 class _Faults:
