@@ -437,7 +437,7 @@ def parse_hex(text: str) -> bytes:
     digits = "".join(cleaned.split())
     if len(digits) % 2:
         raise ProtocolError("hex text has an odd number of digits")
-    try:
-        return bytes.fromhex(digits)
-    except ValueError as exc:
-        raise ProtocolError(f"not hex: {exc}") from None
+    bad = next((c for c in digits if c not in "0123456789abcdefABCDEF"), None)
+    if bad is not None:  # say which character, in the user's terms rather than fromhex()'s
+        raise ProtocolError(f"not hex: {bad!r} is not a hex digit")
+    return bytes.fromhex(digits)

@@ -157,8 +157,10 @@ def test_parse_hex():
     assert parse_hex("0x4E,0x66:00-17") == b"\x4e\x66\x00\x17"
     with pytest.raises(ProtocolError, match="odd number"):
         parse_hex("4e 6")
-    with pytest.raises(ProtocolError, match="not hex"):
+    with pytest.raises(ProtocolError, match="not hex: 'z' is not a hex digit"):  # not fromhex()'s wording
         parse_hex("zz")
+    with pytest.raises(ProtocolError, match="'g' is not a hex digit"):
+        parse_hex("4e 6g")
 
 
 # ------------------------------------------------------------------ decoding
