@@ -101,9 +101,10 @@ class JogPage(PendantPage):
     WANTS = ("positions",)
 
     BINDINGS = [
-        Binding("c", "frame", "act.frame.short", id="jog.frame"),
-        Binding("plus,equals_sign", "speed(1)", "act.speed_up.short", key_display="+", id="jog.speed_up"),
-        Binding("minus", "speed(-1)", "act.speed_down.short", key_display="-", id="jog.speed_down"),
+        # Most page keys are in the on-page legend; the footer keeps bring-up keys, STOP and pages.
+        Binding("c", "frame", "act.frame.short", show=False, id="jog.frame"),
+        Binding("plus,equals_sign", "speed(1)", "act.speed_up.short", key_display="+", show=False, id="jog.speed_up"),
+        Binding("minus", "speed(-1)", "act.speed_down.short", key_display="-", show=False, id="jog.speed_down"),
         Binding("o", "tool(1)", "act.tool_next.short", show=False, id="jog.tool_next"),
         Binding("O", "tool(-1)", "act.tool_prev", show=False, id="jog.tool_prev"),
         Binding("p", "user(1)", "act.user_next.short", show=False, id="jog.user_next"),
