@@ -342,6 +342,10 @@ class Store:
         try:
             return await c.request(name, payload, timeout=timeout)
         except Exception as exc:
+            if type(exc).__name__ == "NoReply":
+                # The client knows no reply word for it: send anyway, the answer arrives as a push.
+                await self._send_now(name, payload)
+                return None
             self._request_failed(name, exc)
             return None
 
