@@ -66,3 +66,16 @@ def test_sim_io_to_a_port_that_never_answers_says_so(tmp_path):
     assert r.returncode == 3
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "no answer" in lines[0] and "0.3 s" in lines[0] and "control port" in lines[0]
+
+
+@pytest.mark.parametrize("args, text", [
+    (["--port", "70000"], "port must be 0 to 65535"),
+    (["--port", "0", "--file-port", "-1"], "file port must be 0 to 65535"),
+    (["--port", "65535"], "give --control-port"),
+])
+def test_pendant_sim_port_out_of_range_is_one_line(tmp_path, args, text):
+    # Regression: an out-of-range port ended in an OverflowError traceback from bind()
+    r = subprocess.run([sys.executable, "-m", "pendant_tui.cli", "sim", "--file-port", "0", *args,
+                        "--state-dir", str(tmp_path)], capture_output=True, text=True, timeout=20)
+    assert r.returncode == 2
+    assert text in r.stderr and "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1

@@ -122,6 +122,9 @@ def cmd_sim(args) -> int:
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                         format="%(asctime)s %(name)s: %(message)s", stream=sys.stderr)
     control = args.control_port if args.control_port is not None else (args.port + 1 if args.port else 0)
+    if args.control_port is None and args.port <= 65535 < control:
+        print(f"pendant sim: no room for the control port after {args.port}: give --control-port", file=sys.stderr)
+        return 2
     config = SimConfig(
         host=args.host, port=args.port, file_port=args.file_port, control_port=control,
         state_dir=args.state_dir or default_state_dir(), trace=args.trace, robots=args.robots,

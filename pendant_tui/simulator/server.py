@@ -150,6 +150,10 @@ class Simulator:
             raise ValueError("preset must be idle or ready")
         if not 0 <= config.external_axes <= 5:
             raise ValueError("external_axes must be 0 to 5")
+        for what, port in (("port", config.port), ("file port", config.file_port), ("control port", config.control_port)):
+            # out of range, bind() raises OverflowError, which no caller expects from start()
+            if port is not None and not (isinstance(port, int) and 0 <= port <= 65535):
+                raise ValueError(f"{what} must be 0 to 65535 (0: any free port), not {port!r}")
         self.host = config.host
         self.port: int | None = None
         self.file_port: int | None = None
