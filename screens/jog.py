@@ -317,7 +317,7 @@ class JogPage(PendantPage):
             unit = axis_unit(coord, axis)
             if values is not None and axis <= len(values):
                 v = values[axis - 1]
-                vtxt = f"{v:>10.3f}{unit:<2}"
+                vtxt = f"{(v if abs(v) >= 0.0005 else 0.0):>10.3f}{unit:<2}"  # no "-0.000"
                 line.append(vtxt + ("?" if stale else " "), "dim italic" if stale else "bold")
             else:
                 v = None
@@ -343,7 +343,7 @@ class JogPage(PendantPage):
                 ov = s.positions.get(other)
                 if ov is not None and axis <= len(ov):
                     oname = AXIS_NAMES[other][axis - 1]
-                    line.append(f"  {oname:>3} {ov[axis - 1]:>9.3f}{axis_unit(other, axis):<2}", "dim italic" if stale else "")
+                    line.append(f"  {oname:>3} {(ov[axis - 1] if abs(ov[axis - 1]) >= 0.0005 else 0.0):>9.3f}{axis_unit(other, axis):<2}", "dim italic" if stale else "")
                 else:
                     line.append(" " * 17)
             if moving:
