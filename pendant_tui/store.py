@@ -487,7 +487,14 @@ class Store:
         h[C("SPEED_RESPOND")] = field_handler("speed", "speed")
         h[C("TOOLNUMBER_RESPOND")] = field_handler("tool", "curToolNum", "toolNum")
         h[C("USERCOORDINATE_RESPOND")] = field_handler("user", "curUserNum", "userNum")
-        h[C("PROGRAMRUN_STATUS_RESPOND")] = field_handler("run_status", "status", "runStatus", "state")
+        run_status = field_handler("run_status", "status", "runStatus", "state")
+
+        def run_status_and_home(p, code, raw):
+            run_status(p, code, raw)
+            if self.state.run_status == 0:
+                self._homing = False  # a go-home (or job) has ended: STOP needs no job stop any more
+
+        h[C("PROGRAMRUN_STATUS_RESPOND")] = run_status_and_home
         h[C("ROBOT_SUM_RESPOND")] = field_handler("robot_count", "sum", robot_scoped=False)
 
         def version(p, _c, raw):

@@ -45,3 +45,34 @@ async def test_warning_and_info_messages(tmp_path):
         by_sev = {n.severity for n in notes(app)}
         assert {"warning", "information"} <= by_sev
         assert not app.store.state.alarms  # warnings are not alarms
+
+
+async def test_go_home_asks_first_and_space_stops_it(tmp_path):
+    import time as _time
+
+    from pendant_helpers import received
+    from screens.jog import ConfirmHome
+
+    app = make_app(tmp_path)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until_live(pilot, app)
+        sim = app.simulator
+        sim.call(lambda: sim.sim.robot(1).joints.__setitem__(0, 60.0))  # away from home
+        await pilot.press("i")
+        await wait_for(pilot, lambda: isinstance(app.screen, ConfirmHome), what="confirmation")
+        assert "home position" in screen_text(app)
+        await pilot.press("n")  # anything but Enter cancels
+        await pilot.pause(0.2)
+        assert not received(app.trace_path, "GO_HOME")
+        await pilot.press("i")
+        await wait_for(pilot, lambda: isinstance(app.screen, ConfirmHome), what="confirmation")
+        await pilot.press("enter")
+        await wait_for(pilot, lambda: app.store.state.run_status == 2, 3.0, what="homing")
+        t = _time.time()
+        await pilot.press("space")
+        await wait_for(pilot, lambda: app.store.state.run_status == 0, 3.0, what="stopped")
+        assert received(app.trace_path, "JOG_OPERATION_STOP", since=t)
+        j1 = sim.call(lambda: sim.sim.robot(1).joints[0])
+        assert 0.0 < j1 < 60.0  # stopped on the way, not at home
+        await pilot.pause(0.3)
+        assert sim.call(lambda: sim.sim.robot(1).joints[0]) == j1
