@@ -556,6 +556,26 @@ async def test_go_home_and_stop_all_interrupts_a_move(sim, link):
     assert await pos(link, 0) == held
 
 
+async def test_a_stop_sent_after_a_move_wins_even_in_the_same_read(sim, link):
+    # Regression: move handlers run as tasks, after every frame of the same read; a 0x2902 {}
+    # sent right after a MOVJ ran first, then the MOVJ started anyway and the robot moved.
+    await bring_up(link)
+    move = encode_frame(CATALOG.code("ROBOTMOVEJOINT"), {"robot": 1, "vel": 100, "coord": 0, "pos": [30, 0, 0, 0, 0, 0]})
+    home = encode_frame(CATALOG.code("GO_HOME"), {"robot": 1, "type": 0})
+    stop = encode_frame(CATALOG.code("JOG_OPERATION_STOP"), {})
+    for first in (move, home):
+        link.writer.write(first + stop)
+        await link.writer.drain()
+        assert "not started: a stop came after it" in await warnings(link)
+        await asyncio.sleep(0.1)
+        assert not sim.motion.is_moving(1) and sim.robot(1).joints == [0.0] * 6
+    # a move sent after the stop still runs
+    link.writer.write(stop + move)
+    await link.writer.drain()
+    await link.expect("PROGRAMRUN_STATUS_RESPOND", where=lambda p: p["status"] == 2)
+    await link.send("JOG_OPERATION_STOP", {})
+
+
 # --- motion API (for the job runner) ---------------------------------------------------------------------------
 
 

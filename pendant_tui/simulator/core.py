@@ -1000,8 +1000,12 @@ def io_names_set(sim, req: Request) -> None:
 # --- direct moves, go home, go to -------------------------------------------------------------------------------
 
 
-def _move_ready(sim, robot: int, what: str) -> None:
+def _move_ready(sim, robot: int, what: str, req: Request | None = None) -> None:
     r = sim.robot(robot)
+    if req is not None and req.stops != sim.motion.stops:
+        # the move's task runs after the frames read with it: a 0x2902 (or any stop) sent after
+        # the move must win, as it does on the wire
+        raise MotionError(f"{what} not started: a stop came after it", f"{what}未执行：其后收到了停止")
     if sim.mode != MODE_TEACH:
         raise MotionError(f"{what} refused: direct moves need teach mode", f"{what}被拒绝：需要示教模式")
     if r.servo != SERVO_RUNNING:
@@ -1055,7 +1059,7 @@ def _cart_target(sim, robot: int, values: Any, coord: int) -> list[float]:
 @_register("ROBOTMOVEJOINT")
 async def movej(sim, req: Request) -> None:
     robot = sim.robot_of(req)
-    _move_ready(sim, robot, "MOVJ")
+    _move_ready(sim, robot, "MOVJ", req)
     coord = _int(req.get("coord"), 0)
     vel = _float(req.get("vel"), 10.0)
     if not 1 <= vel <= 100:
@@ -1067,7 +1071,7 @@ async def movej(sim, req: Request) -> None:
 @_register("ROBOTMOVELINEAR")
 async def movel(sim, req: Request) -> None:
     robot = sim.robot_of(req)
-    _move_ready(sim, robot, "MOVL")
+    _move_ready(sim, robot, "MOVL", req)
     coord = _int(req.get("coord"), 1)
     vel = _float(req.get("vel"), 50.0)
     if vel < 1:
@@ -1079,7 +1083,7 @@ async def movel(sim, req: Request) -> None:
 @_register("ROBOTMOVECIRULAR")
 async def movec(sim, req: Request) -> None:
     robot = sim.robot_of(req)
-    _move_ready(sim, robot, "MOVC")
+    _move_ready(sim, robot, "MOVC", req)
     coord = _int(req.get("coord"), 1)
     vel = _float(req.get("vel"), 50.0)
     if vel < 1:
@@ -1092,7 +1096,7 @@ async def movec(sim, req: Request) -> None:
 @_register("ROBOTMOVESPLINE")
 async def movs(sim, req: Request) -> None:
     robot = sim.robot_of(req)
-    _move_ready(sim, robot, "MOVS")
+    _move_ready(sim, robot, "MOVS", req)
     coord = _int(req.get("coord"), 1)
     vel = _float(req.get("vel"), 50.0)
     points = req.get("pos")
@@ -1116,7 +1120,7 @@ def _default_speed(sim, robot: int) -> float:
 @_register("GO_HOME")
 async def go_home(sim, req: Request) -> None:
     robot = sim.robot_of(req)
-    _move_ready(sim, robot, "go home")
+    _move_ready(sim, robot, "go home", req)
     r = sim.robot(robot)
     with_external = _int(req.get("type"), 0) == 1
     target = [0.0] * r.axes + ([0.0] * r.external_axes if with_external else list(r.joints[r.axes :]))
@@ -1174,7 +1178,7 @@ def _resolve_point(sim, robot: int, job: str | None, name: str):
 @_register("GO_POSITION")
 async def go_position(sim, req: Request) -> None:
     robot = sim.robot_of(req)
-    _move_ready(sim, robot, "go to position")
+    _move_ready(sim, robot, "go to position", req)
     if not isinstance(req.payload, dict):
         raise MotionError("go to position refused: payload must be an instruction object", "运动到点被拒绝：数据无效")
     kind, values, coord, speed = _instruction_target(sim, robot, req.payload)
@@ -1192,7 +1196,7 @@ async def go_position(sim, req: Request) -> None:
 @_register("GO_JOB_POSITION")
 async def go_job_point(sim, req: Request) -> None:
     robot = sim.robot_of(req)
-    _move_ready(sim, robot, "go to point")
+    _move_ready(sim, robot, "go to point", req)
     job = req.get("jobName", req.get("jobname"))
     name = req.get("posName")
     resolved = _resolve_point(sim, robot, job, name) if name else None
@@ -1206,7 +1210,7 @@ async def go_job_point(sim, req: Request) -> None:
 @_register("GO_USER_CALIBRATION_POSITION")
 async def go_user_point(sim, req: Request) -> None:
     robot = sim.robot_of(req)
-    _move_ready(sim, robot, "go to calibration point")
+    _move_ready(sim, robot, "go to calibration point", req)
     num = _int(req.get("userNum"), 1)
     which = "OXY"[_int(req.get("posType"), 0) % 3]
     doc = _user_doc(sim, robot, num, which)

@@ -103,6 +103,7 @@ class MotionEngine:
         self.sim = sim
         self._kin: dict[int, Kinematics] = {}
         self._jogs: dict[int, dict[int, _JogAxis]] = {}
+        self.stops = 0  #: counts stop() calls (see Request.stops)
         #: presses that were refused or stopped (limit, singularity): robot -> axis -> (direction, deadline).
         #: Refreshes of such a press stay silent and motionless until it is released (0x2902 or a gap
         #: longer than the watchdog), so a held key gives one warning, not twenty a second.
@@ -210,6 +211,7 @@ class MotionEngine:
     def stop(self, robot: int | None = None, reason: str = "stop") -> None:
         """Stop jogs and moves at once; a pending move's awaiter gets MotionStopped."""
         robots = list(self.sim.robots) if robot is None else [robot]
+        self.stops += 1
         for ri in robots:
             if self._jogs.get(ri):
                 log.info("robot %d: jog stopped (%s)", ri, reason)

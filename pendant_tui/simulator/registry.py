@@ -23,6 +23,9 @@ class Request:
     payload: Any  # decoded JSON (dict/list/None) or raw bytes when the data is not JSON
     raw: bytes
     connection: Any = None  # the server's connection object that sent it
+    #: ``sim.motion.stops`` when the frame arrived: a move handler (run later, as a task) that
+    #: finds it changed must not start, since a stop came after the move on the wire
+    stops: int = 0
 
     @property
     def robot(self) -> int:

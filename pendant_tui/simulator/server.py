@@ -586,6 +586,8 @@ class Simulator:
         except Exception:
             payload = frame.data
         req = Request(frame.command, CATALOG.name(frame.command), payload, frame.data, conn)
+        if self.motion is not None:
+            req.stops = self.motion.stops
         handler = HANDLERS.get(frame.command)
         try:
             if handler is None:
