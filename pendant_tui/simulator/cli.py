@@ -18,24 +18,29 @@ DEFAULT_CONTROL_PORT = 6001
 
 def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("sim", help="run the controller simulator until interrupted",
-                              description="Run a simulated controller on loopback (SIGINT/SIGTERM stop it).")
+                              description="Run a simulated controller on loopback (SIGINT/SIGTERM stop it). One pendant at a "
+                              "time on the command port; a pendant that disconnects releases the deadman and stops "
+                              "all motion, as on a real controller.")
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=6000, help="command port (default 6000; 0: any free port)")
     p.add_argument("--file-port", type=int, default=5000, help="file transfer port (default 5000)")
     p.add_argument("--control-port", type=int, default=None,
                    help="loopback control port for sim-io/sim-fault (default: command port + 1; 0: any)")
-    p.add_argument("--state-dir", default=None, help="where jobs, points, variables and parameters persist "
-                   "(default: ~/.local/share/pendant/sim)")
-    p.add_argument("--trace", default=None, help="append every frame in and out to this JSONL file")
+    p.add_argument("--state-dir", metavar="DIR", default=None, help="where jobs, points, variables and parameters "
+                   "persist (default: $XDG_DATA_HOME/pendant/sim, i.e. ~/.local/share/pendant/sim)")
+    p.add_argument("--trace", metavar="FILE", default=None,
+                   help="append every frame in and out to this JSONL file (read it with pendant decode)")
     p.add_argument("--robots", type=int, default=1, choices=[1, 2, 3, 4], help="number of robots (1-4)")
-    p.add_argument("--robot-type", default="R_GENERAL_6S", choices=["R_GENERAL_6S", "R_SCARA"])
+    p.add_argument("--robot-type", default="R_GENERAL_6S", choices=["R_GENERAL_6S", "R_SCARA"],
+                   help="6-axis arm (default) or 4-axis SCARA")
     p.add_argument("--external-axes", type=int, default=0, choices=range(0, 6), metavar="N",
                    help="external axes per robot, jogged as axes 8.. (default 0)")
     p.add_argument("--preset", default="idle", choices=["idle", "ready"],
                    help="idle: teach mode, servo stop, deadman off; ready: servo running, deadman on")
-    p.add_argument("--jog-timeout", type=float, default=0.4, help="jog watchdog in seconds (default 0.4)")
+    p.add_argument("--jog-timeout", metavar="SECONDS", type=float, default=0.4,
+                   help="jog watchdog: an axis stops this long after its last 0x2901 (default 0.4)")
     p.add_argument("--language", default="en", choices=["en", "zh"], help="language of pushed messages")
-    p.add_argument("-v", "--verbose", action="store_true", help="log every connection and refusal detail")
+    p.add_argument("-v", "--verbose", action="store_true", help="debug logging (every motion stop and its reason, asyncio details)")
     p.set_defaults(handler=cmd_sim)
 
     p = subparsers.add_parser("sim-io", help="set a simulator input (or output) from outside",
