@@ -40,7 +40,7 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--jog-timeout", metavar="SECONDS", type=float, default=0.4,
                    help="jog watchdog: an axis stops this long after its last 0x2901 (default 0.4)")
     p.add_argument("--language", default="en", choices=["en", "zh"], help="language of pushed messages")
-    p.add_argument("-v", "--verbose", action="store_true", help="debug logging (every motion stop and its reason, asyncio details)")
+    p.add_argument("-v", "--verbose", action="store_true", help="debug logging (also words the simulator ignores or cannot answer)")
     p.set_defaults(handler=cmd_sim)
 
     p = subparsers.add_parser("sim-io", help="set a simulator input (or output) from outside",
