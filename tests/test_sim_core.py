@@ -620,6 +620,11 @@ async def test_io_set_push_and_outside_inputs(sim, link):
     assert (await link.expect("ANALOG_OUT_RESPOND"))["value"][1] == 1.33
     await link.send("GPIO_DOUT_SET", {"port": 40, "status": 1})
     assert "does not exist" in await warnings(link)
+    # Regression: a missing level was reported in float()'s words ("... not 'NoneType'")
+    for bad in ({"port": 2}, {"port": 2, "status": "half"}):
+        await link.send("GPIO_DOUT_SET", bad)
+        text = await warnings(link)
+        assert "level must be 0/1" in text and "float" not in text
     # the control socket (what pendant sim-io uses)
     answer = await control.request("127.0.0.1", sim.control_port, {"op": "ain", "port": 1, "value": 2.5})
     assert answer["ok"] and sim.io.ain[0] == 2.5
@@ -677,6 +682,12 @@ async def test_invalid_set_changes_nothing_and_names_the_field(sim, link):
     err = await link.expect("ERROR_CODE")
     assert "teachType" in err["data"] and "nothing changed" in err["data"]
     assert (await link.ask("TEACHTYPE_INQUIRE", None, "TEACHTYPE_RESPOND")) == {"teachType": 1}
+    # Regression: an extra key the model lacks (pendants add "robot") refused the whole SET
+    await link.send("INTERPOLATION_MODE_SET", {"robot": 1, "interpolationMethod": 0, "absolutePosResolution": 0.02,
+                                               "runDelayTime": 100, "stopTime": 77})
+    assert (await link.expect("INTERPOLATION_MODE_RESPOND"))["stopTime"] == 77
+    await link.send("INTERPOLATION_MODE_SET", {"robot": 1, "stopTime": "soon"})  # a bad known field still refuses
+    assert "stopTime" in (await link.expect("ERROR_CODE"))["data"]
 
 
 # --- persistence -----------------------------------------------------------------------------------------------

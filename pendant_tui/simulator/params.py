@@ -189,6 +189,10 @@ class ParamStore:
         cls = models.MODELS.get(code)
         if cls is None:
             return None
+        if isinstance(payload, dict):
+            # a controller reads the keys it knows: an extra one (often "robot") is no error
+            known = _known_keys(cls)
+            payload = {k: v for k, v in payload.items() if k in known}
         try:
             cls.strict(payload if payload is not None else {})
         except models.PayloadError as exc:
@@ -228,3 +232,18 @@ class ParamStore:
             sim.reply(req, entry.reply, self.get(entry.reply, req.payload))
             return
         log.debug("ignoring %s (no handler, nothing to store)", req.name)
+
+
+def _known_keys(cls) -> set[str]:
+    """Field names and aliases of a payload model (top level)."""
+    keys: set[str] = set()
+    for name, field in cls.model_fields.items():
+        keys.add(name)
+        if field.alias:
+            keys.add(field.alias)
+        alias = field.validation_alias
+        if isinstance(alias, str):
+            keys.add(alias)
+        elif alias is not None:
+            keys.update(c for c in getattr(alias, "choices", ()) if isinstance(c, str))
+    return keys

@@ -208,13 +208,18 @@ class IOState:
 
 def normalise_level(value: Any) -> int:
     """IO levels arrive as 1, "1", 1.0, true: anything non-zero is high."""
+    if value is None or isinstance(value, (list, dict)):  # say it in words, not float()'s
+        raise ValueError(f"the level must be 0/1 (or on/off), got {value!r}")
     if isinstance(value, str):
         value = value.strip().lower()
         if value in ("true", "on", "high"):
             return 1
         if value in ("false", "off", "low", ""):
             return 0
-        value = float(value)
+        try:
+            value = float(value)
+        except ValueError:
+            raise ValueError(f"the level must be 0/1 (or on/off), got {value!r}") from None
     return 1 if float(value) else 0
 
 
