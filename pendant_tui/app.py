@@ -297,7 +297,19 @@ class PendantApp(App):
             if self.store is not None:
                 self.store.stop_all()
                 await self.store.stop_all_now(timeout=0.3)
-            self.exit(return_code=129)
+            if self.is_headless:
+                self.exit(return_code=129)
+                return
+            # The terminal is gone: Textual's own shutdown writes to it and can block forever
+            # (its writer queue), so close what matters here, bounded, and leave at once.
+            try:
+                if self.store is not None:
+                    await asyncio.wait_for(self.store.close(), 1.0)
+                if self.simulator is not None:
+                    await asyncio.wait_for(asyncio.to_thread(self.simulator.stop, 2.0), 2.5)
+            except Exception:
+                pass
+            os._exit(129)
 
         asyncio.get_running_loop().create_task(stop_and_exit())
 
@@ -452,4 +464,25 @@ def run_app(args) -> int:
         return 2
     app = PendantApp(cfg, host, port)
     app.run()
-    return app.return_code or 0
+    rc = app.return_code or 0
+    if rc == 129 or not _terminal_alive():
+        # Hang-up: motion is stopped and the link closed (on_unmount ran), but with the terminal
+        # gone Textual's input thread can spin forever and block the interpreter's exit.
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+        except Exception:
+            pass
+        os._exit(rc or 129)
+    return rc
+
+
+def _terminal_alive() -> bool:
+    try:
+        if not os.isatty(0):
+            return True  # not started on a terminal (pipes, tests): nothing to detect
+        p = select.poll()
+        p.register(0, select.POLLHUP | select.POLLERR | select.POLLNVAL)
+        return not any(ev & (select.POLLHUP | select.POLLERR | select.POLLNVAL) for _fd, ev in p.poll(0))
+    except (OSError, ValueError):
+        return False

@@ -17,11 +17,24 @@ import termios
 import time
 
 
-def _spawn(tmp_path):
+def _spawn(tmp_path, controlling: bool = False):
     master, slave = pty.openpty()
     fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 80, 0, 0))
     env = dict(os.environ, TERM="xterm-256color", HOME=str(tmp_path), XDG_CONFIG_HOME=str(tmp_path / "cfg"), XDG_DATA_HOME=str(tmp_path / "data"))
-    proc = subprocess.Popen([sys.executable, "-m", "pendant_tui.cli"], stdin=slave, stdout=slave, stderr=slave, env=env, start_new_session=True)
+
+    def make_controlling_tty():  # like a terminal emulator or sshd: the pty is the session's tty
+        os.setsid()
+        fcntl.ioctl(0, termios.TIOCSCTTY, 0)
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pendant_tui.cli"],
+        stdin=slave,
+        stdout=slave,
+        stderr=slave,
+        env=env,
+        start_new_session=not controlling,
+        preexec_fn=make_controlling_tty if controlling else None,
+    )
     os.close(slave)
     return master, proc
 
@@ -71,3 +84,22 @@ def test_sighup_ends_the_process(tmp_path):
             proc.kill()
             proc.wait(5)
         os.close(master)
+
+
+def test_terminal_closed_with_hangup_exits(tmp_path):
+    """A closed terminal window / killed tmux pane: SIGHUP and a dead tty at once (Textual's own
+    shutdown can block writing to it; the pendant stops motion and leaves without it)."""
+    master, proc = _spawn(tmp_path, controlling=True)
+    try:
+        out = _read_until(master, b"Connected", 20.0)
+        assert b"Connected" in out
+        _read_until(master, b"\x00never\x00", 0.3)
+    finally:
+        os.close(master)  # the kernel hangs up the session: SIGHUP + EIO
+    try:
+        rc = proc.wait(5)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait(5)
+        raise AssertionError("pendant kept running after its terminal was closed")
+    assert rc == 129
