@@ -453,7 +453,8 @@ class ControllerClient:
             self._trace("rx", frame)
         payload = _payload_of(frame)
         if code == self._hb_echo_code:
-            self._heartbeat_echo(payload)
+            # an echo of a heartbeat the caller sent itself with request() is its reply, not a mismatch
+            self._heartbeat_echo(payload, expected=any(not p.future.done() for p in self._waiters.get(code, ())))
         elif code in self._message_codes and isinstance(payload, dict):
             text = payload.get("data") or payload.get("text")
             if isinstance(text, str) and text:
@@ -502,9 +503,11 @@ class ControllerClient:
             return ""
         return f" (controller said: {last[1]})"
 
-    def _heartbeat_echo(self, payload: Any) -> None:
+    def _heartbeat_echo(self, payload: Any, expected: bool = False) -> None:
         value = _as_int(payload.get("time")) if isinstance(payload, dict) else None
         sent = self._hb_outstanding.pop(value, None) if value is not None else None
+        if sent is None and expected:
+            return
         if sent is None:
             self.heartbeat_mismatches += 1
             log.warning("heartbeat echo %r matches no heartbeat sent", payload)

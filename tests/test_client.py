@@ -195,6 +195,17 @@ async def test_wrong_heartbeat_echo_counts_and_link_is_lost(ctl):
         await c.close()
 
 
+async def test_own_heartbeat_request_is_not_a_mismatch(ctl, client, caplog):
+    # Regression: `pendant send HOST HEARTBEAT_RECV '{"time": 5}'` printed "heartbeat echo ...
+    # matches no heartbeat sent": the echo answers the caller's request, the client sent none itself
+    await client.connect("127.0.0.1", ctl.port)
+    assert await client.request("HEARTBEAT_RECV", {"time": 5}) == {"time": 5}
+    assert client.heartbeat_mismatches == 0
+    assert "matches no heartbeat" not in caplog.text
+    ctl.push(HB_ECHO, {"time": 6})  # unasked: still counted
+    await wait_for(lambda: client.heartbeat_mismatches == 1)
+
+
 async def test_link_lost_after_silence(ctl):
     ctl.echo = "none"
     events = []
