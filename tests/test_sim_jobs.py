@@ -348,6 +348,18 @@ async def test_pause_and_resume(sim, client, pushes):
     assert sim.io.dout[8] == 1
 
 
+async def test_exe_mode_without_a_type_is_refused_not_step_mode(sim, client, pushes):
+    # Regression: a missing type defaulted to 0, so every later run stopped after one line
+    await client.send("JOBEXE_MODE_SET", {"robot": 1}, validate=False)
+    err = await pushes.wait("ERROR_CODE", lambda p: "JOBEXE_MODE_SET" in p["data"])
+    assert "needs a type" in err["data"]
+    await make_job(client, "S", [{"type": 16, "port": 4, "value": 1}, {"type": 16, "port": 5, "value": 1}])
+    await to_run_mode(client, pushes)
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "S", "line": 1, "continueRun": 0})
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0, timeout=3)
+    assert sim.io.dout[3:5] == [1, 1]  # the whole job ran
+
+
 async def test_reverse_switch(sim, client, pushes):
     await client.send("REVERSEORDER_RUN", {"robot": 1, "switch": True}, validate=False)
     assert (await pushes.wait("REVERSEORDER_RUN_RESPOND"))["switch"] is True

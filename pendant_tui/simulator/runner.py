@@ -945,7 +945,9 @@ def _stop(sim, req):
 @handles("JOBEXE_MODE_SET")
 @_guard
 def _exe_mode(sim, req):
-    t = _int(req.get("type", 0))
+    t = _int(req.get("type"), None)
+    if t is None:  # defaulting to 0 silently put every later run into step mode
+        raise RunError("JOBEXE_MODE_SET needs a type (0 step, 1 pause, 2 continuous)", "JOBEXE_MODE_SET缺少type")
     robots = [r for r in range(1, 5) if r in getattr(sim, "_job_runs", {})] if req.get("robot") in (0, "0") else [_robot_of(sim, req)]
     for robot in robots:
         ctl = _ctrl(sim, robot)
