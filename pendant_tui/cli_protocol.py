@@ -73,9 +73,12 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
         "watch",
         help="print every frame received, live",
         description="Connect and print every frame the controller sends (time, code, name, payload) "
-        "until interrupted. Reconnects when the link drops.",
+        "until interrupted (Ctrl-C, SIGTERM). Reconnects when the link drops. The watch is the "
+        "controller's one pendant: while it runs, other connections (pendant send, the app) are "
+        "refused. To see the pushes of your own commands, use pendant send --script ... --trace FILE "
+        "and pendant decode FILE (or pendant sim --trace).",
     )
-    p.add_argument("address", metavar="HOST[:PORT]")
+    p.add_argument("address", metavar="HOST[:PORT]", help=f"controller address (port {DEFAULT_PORT} by default)")
     p.add_argument("--only", metavar="CMD", action="append", default=[], help="show only this command (repeatable)")
     p.add_argument("--hide-heartbeat", action="store_true", help="do not show heartbeat echoes")
     p.add_argument("--timeout", type=float, default=3.0, help="seconds to wait to connect (default 3)")
@@ -214,16 +217,15 @@ def parse_script(text: str) -> list[tuple]:
         line = raw.strip()
         if not line or line.startswith("#"):
             continue
-        word, _, rest = line.partition(" ")
-        rest = rest.strip()
+        word, rest = _split(line)
         try:
             if word.lower() == "sleep":
                 steps.append(("sleep", number, _seconds(rest)))
                 continue
             times, interval = 1, 0.0
             if word.lower() == "repeat":
-                count, _, rest = rest.partition(" ")
-                seconds, _, rest = rest.strip().partition(" ")
+                count, rest = _split(rest)
+                seconds, rest = _split(rest)
                 try:
                     times = int(count)
                 except ValueError:
@@ -231,7 +233,7 @@ def parse_script(text: str) -> list[tuple]:
                 if times < 1:
                     raise CliError("repeat count must be at least 1", EXIT_INPUT)
                 interval = _seconds(seconds)
-                word, _, rest = rest.strip().partition(" ")
+                word, rest = _split(rest)
                 if not word:
                     raise CliError("repeat N SECONDS needs a command", EXIT_INPUT)
             code = ControllerClient.command_code(word)
@@ -242,6 +244,12 @@ def parse_script(text: str) -> list[tuple]:
     if not steps:
         raise CliError("the script has no commands", EXIT_INPUT)
     return steps
+
+
+def _split(text: str) -> tuple[str, str]:
+    """First word and the rest, split at any whitespace (tabs too)."""
+    parts = text.split(None, 1)
+    return (parts[0], parts[1].strip()) if len(parts) == 2 else (parts[0] if parts else "", "")
 
 
 def _seconds(text: str) -> float:

@@ -160,8 +160,8 @@ def test_send_script_runs_over_one_connection_and_stops_its_jog(ctl, tmp_path):
     script.write_text(
         "# comment\n"
         'SERVO_STATUS_INQUIRE {"robot": 1}\n'
-        "sleep 0.05\n"
-        'repeat 3 0.05 JOG_OPERATION_MOVE {"axis": 2, "direction": 1}\n'
+        "sleep\t0.05\n"  # tabs separate too
+        'repeat 3  0.05 JOG_OPERATION_MOVE {"axis": 2, "direction": 1}\n'
         '0x2002 {"robot": 2}\n'
     )
     proc = pendant("send", f"127.0.0.1:{ctl.port}", "--script", str(script))
