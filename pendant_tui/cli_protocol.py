@@ -64,6 +64,10 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("payload", metavar="JSON", nargs="?", default=None, help="payload, e.g. '{\"robot\": 1}'")
     p.add_argument("--script", metavar="FILE", help="run the commands of FILE ('-': stdin) over one connection")
+    p.add_argument(
+        "--watch", action="store_true",
+        help="also print every frame received (pushes, messages) on stderr, as pendant watch does",
+    )
     p.add_argument("--timeout", type=float, default=3.0, help="seconds to wait to connect and for the reply (default 3)")
     p.add_argument("--no-validate", action="store_true", help="send the payload even if it fails the payload model")
     p.add_argument("--trace", metavar="FILE", help="append every frame in and out to FILE (JSONL)")
@@ -75,8 +79,8 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
         description="Connect and print every frame the controller sends (time, code, name, payload) "
         "until interrupted (Ctrl-C, SIGTERM). Reconnects when the link drops. The watch is the "
         "controller's one pendant: while it runs, other connections (pendant send, the app) are "
-        "refused. To see the pushes of your own commands, use pendant send --script ... --trace FILE "
-        "and pendant decode FILE (or pendant sim --trace).",
+        "refused. To see the pushes of your own commands, use pendant send --watch (with --script for "
+        "many commands over one connection).",
     )
     p.add_argument("address", metavar="HOST[:PORT]", help=f"controller address (port {DEFAULT_PORT} by default)")
     p.add_argument("--only", metavar="CMD", action="append", default=[], help="show only this command (repeatable)")
@@ -264,6 +268,7 @@ def _seconds(text: str) -> float:
 
 async def _send_script(host: str, port: int, steps: list[tuple], args: argparse.Namespace) -> int:
     client = ControllerClient(heartbeat_interval=2.0, link_timeout=None, reconnect=False, trace=args.trace)
+    _watch_on_stderr(client, args)
     validate = not args.no_validate
     try:
         await client.connect(host, port, timeout=args.timeout)
@@ -308,6 +313,7 @@ async def _send_one(client: ControllerClient, code: int, payload: Any, timeout: 
 
 async def _send(host: str, port: int, code: int, payload: Any, args: argparse.Namespace) -> int:
     client = ControllerClient(heartbeat_interval=None, link_timeout=None, reconnect=False, trace=args.trace)
+    _watch_on_stderr(client, args)
     validate = not args.no_validate
     deadline = time.monotonic() + args.timeout
     try:
@@ -335,6 +341,22 @@ async def _send(host: str, port: int, code: int, payload: Any, args: argparse.Na
     finally:
         await client.close()
     return 0
+
+
+def _watch_on_stderr(client: ControllerClient, args: argparse.Namespace) -> None:
+    """--watch: the controller takes one pendant, so pendant watch cannot run beside a send."""
+    if not getattr(args, "watch", False):
+        return
+    err = _console(stderr=True)
+    hide = {client._hb_echo_code}
+
+    def on_frame(frame: Frame, payload: Any) -> None:
+        if frame.command in hide:
+            return
+        raw = isinstance(payload, (bytes, bytearray))
+        err.print(_frame_text(time.time(), frame.command, None if raw else payload, frame.data if raw else None))
+
+    client.subscribe(None, on_frame)
 
 
 # ------------------------------------------------------------------ watch

@@ -176,6 +176,14 @@ def test_send_script_runs_over_one_connection_and_stops_its_jog(ctl, tmp_path):
     assert C("JOG_OPERATION_STOP") in words[5:]  # the jogged axis is stopped on the way out
 
 
+def test_send_watch_prints_pushes_on_stderr(ctl):
+    # pendant watch takes the controller's one pendant slot, so send shows the pushes itself
+    proc = pendant("send", f"127.0.0.1:{ctl.port}", "SERVO_STATUS_INQUIRE", '{"robot": 1}', "--watch")
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout) == {"robot": 1, "status": 1}
+    assert "0x2003 SERVO_STATUS_RESPOND" in proc.stderr and "Traceback" not in proc.stderr
+
+
 def test_send_script_from_stdin_is_checked_before_connecting(ctl):
     proc = pendant("send", f"127.0.0.1:{ctl.port}", "--script", "-", stdin='SERVO_STATUS_INQUIRE\nsleep x\n')
     assert_one_line_error(proc, "script line 2", "'x'")
