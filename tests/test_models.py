@@ -194,6 +194,15 @@ def test_speed_error_text_reads_well():
         Speed.outbound(robot=1, speed=0)
 
 
+def test_many_items_with_one_complaint_make_one_short_line():
+    # Regression: 30 over-long IO names gave a 2000-character error line, one clause per item
+    with pytest.raises(PayloadError) as info:
+        dump_outbound("DIN_ANNOTATION_NAME_SET", {"name": ["x" * 100] * 30})
+    text = str(info.value)
+    assert "name.0, name.1 and 28 more: " in text and len(text) < 120
+    assert len(info.value.fields) == 30 and len(info.value.problems) == 30  # the detail stays available
+
+
 def test_direct_construction_is_strict_too():
     with pytest.raises(ValidationError):
         ServoStatusSet(robot=1, status=3)

@@ -92,7 +92,17 @@ class PayloadError(ProtocolError, ValueError):
                     msg = msg[len(prefix) :]
             problems.append((field, msg))
         fields = list(dict.fromkeys(f for f, _ in problems))
-        text = "; ".join(f"{f}: {m}" for f, m in problems)
+        # One line a person reads: the same complaint about 30 list items is said once, with the count.
+        shown: list[str] = []
+        by_msg: dict[str, list[str]] = {}
+        for f, m in problems:
+            by_msg.setdefault(m, []).append(f)
+        for m, fs in by_msg.items():
+            if len(fs) > 3:
+                shown.append(f"{fs[0]}, {fs[1]} and {len(fs) - 2} more: {m}")
+            else:
+                shown.extend(f"{f}: {m}" for f in fs)
+        text = "; ".join(shown)
         if model:
             text = f"{model}: {text}"
         return cls(text, fields, problems)
