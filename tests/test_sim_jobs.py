@@ -562,6 +562,10 @@ async def test_instruction_without_a_job_file_and_the_socket_queue(sim, client, 
     await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0 and len(pushes.of("PROGRAMRUN_STATUS_RESPOND")) > n + 1, timeout=5)
     assert round(sim.robot(1).joints[0] - target[0], 6) == 0 and sim.io.dout[15] == 1
     assert not pushes.of("ERROR_CODE")[1:]
+    # Regression: an error in a queue read "job  line 2: ..." (no job name)
+    await client.send("SOCKET_MOTION_QUEUE_SEND", {"robot": 1, "data": [{"type": 16, "port": 99, "value": 1}]}, validate=False)
+    err = await pushes.wait("ERROR_CODE", lambda p: "line" in p["data"])
+    assert err["data"].startswith("instruction queue line 2: ") and "job " not in err["data"]
 
 
 from hypothesis import given, settings

@@ -458,6 +458,13 @@ def is_running(sim, robot: int) -> bool:
 # -------------------------------------------------------------------------------- execution
 
 
+def _what(run, zh: bool = False) -> str:
+    """What a message is about: "job Q1", or the instructions run without a job file (no name)."""
+    if run.job.name:
+        return f"作业 {run.job.name}" if zh else f"job {run.job.name}"
+    return "无文件指令" if zh else "instruction queue"
+
+
 def _fail(sim, robot: int, en: str, zh: str) -> None:
     sim.message("error", 0, en, zh, robot=robot)
     _log(sim, f"robot {robot}: {en}")
@@ -575,8 +582,8 @@ async def _execute_line(run: JobRun, line: int) -> int | None:
         sim.message(
             "warning",
             0,
-            f"job {run.job.name} line {line}: {name or 'instruction ' + str(g('type'))} is not simulated, skipped",
-            f"作业 {run.job.name} 第{line}行：指令未仿真，已跳过",
+            f"{_what(run)} line {line}: {name or 'instruction ' + str(g('type'))} is not simulated, skipped",
+            f"{_what(run, True)} 第{line}行：指令未仿真，已跳过",
             robot=robot,
         )
     return nxt
@@ -695,18 +702,18 @@ async def _run_loop(run: JobRun, start: int, single: bool) -> None:
         raise
     except RunError as exc:
         stop_reason = "error"
-        _fail(sim, robot, f"job {run.job.name} line {run.line}: {exc.en}", f"作业 {run.job.name} 第{run.line}行：{exc.zh}")
+        _fail(sim, robot, f"{_what(run)} line {run.line}: {exc.en}", f"{_what(run, True)} 第{run.line}行：{exc.zh}")
     except motion_errors as exc:  # type: ignore[misc]
         stop_reason = "error"
         en, zh = getattr(exc, "text_en", str(exc)), getattr(exc, "text_zh", str(exc))
-        _fail(sim, robot, f"job {run.job.name} line {run.line}: {en}", f"作业 {run.job.name} 第{run.line}行：{zh}")
+        _fail(sim, robot, f"{_what(run)} line {run.line}: {en}", f"{_what(run, True)} 第{run.line}行：{zh}")
     except ValueError as exc:  # e.g. an IO port that does not exist
         stop_reason = "error"
-        _fail(sim, robot, f"job {run.job.name} line {run.line}: {exc}", f"作业 {run.job.name} 第{run.line}行：{exc}")
+        _fail(sim, robot, f"{_what(run)} line {run.line}: {exc}", f"{_what(run, True)} 第{run.line}行：{exc}")
     except Exception as exc:  # noqa: BLE001 - a bug must stop the run, not leave the robot "running"
         stop_reason = "error"
         log.exception("job run failed")
-        _fail(sim, robot, f"job {run.job.name} line {run.line}: internal error {exc!r}", f"作业 {run.job.name} 第{run.line}行：内部错误")
+        _fail(sim, robot, f"{_what(run)} line {run.line}: internal error {exc!r}", f"{_what(run, True)} 第{run.line}行：内部错误")
     finally:
         if stop_reason != "cancelled":
             _finish(sim, robot, run, {"end": "ended", "step": "stepped", "error": "stopped by an error"}.get(stop_reason, "stopped"))
