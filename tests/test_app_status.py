@@ -60,6 +60,9 @@ async def test_shows_the_simulators_identity_and_state_in_words(tmp_path):
         await until_live(pilot, app)
         await wait_for(pilot, lambda: "pendant-sim 0.1" in screen_text(app) and "flange" in screen_text(app)
                        and "STALE" not in screen_text(app), what="live values painted")
+        # Sections paint independently; under load the last one can land a frame later.
+        await wait_for(pilot, lambda: re.search(r"Cycles\s+0 of 1", screen_text(app))
+                       and re.search(r"Run time\s+0:00:00", screen_text(app)), what="cycle count and run time painted")
         text = screen_text(app)
         assert "6-axis articulated (R_GENERAL_6S)" in text
         assert re.search(r"Mode\s+Teach", text) and re.search(r"Servo\s+Stop", text) and re.search(r"Deadman\s+Off", text)
@@ -83,8 +86,9 @@ async def test_positions_torque_and_speed_follow_a_jog(tmp_path):
         await wait_for(pilot, lambda: float(axis_row(screen_text(app), "J2")[6]) > 10.0, what="J2 holding torque")
         before = axis_row(screen_text(app), "J1")
         saw_speed = False
-        deadline = time.monotonic() + 1.2
-        while time.monotonic() < deadline:  # what the jog engine does while a key is held
+        start = time.monotonic()
+        # What the jog engine does while a key is held; hold longer (up to 4 s) on a loaded machine.
+        while time.monotonic() - start < (1.2 if saw_speed else 4.0):
             store.jog(1, 1)
             await pilot.pause(0.1)
             saw_speed = saw_speed or float(axis_row(screen_text(app), "J1")[4]) > 0.0
@@ -104,6 +108,8 @@ async def test_alarm_appears_and_values_go_stale_when_the_link_drops(tmp_path):
         sim = app.simulator
         sim.call(sim.sim.fault, "alarm", "Collision on axis 3 (test)")
         await wait_for(pilot, lambda: "Collision on axis 3 (test)" in screen_text(app), what="alarm shown")
+        await wait_for(pilot, lambda: "Press x to reset faults" in screen_text(app)
+                       and re.search(r"Alarm\s+1 active", screen_text(app)), what="alarm indicator and hint painted")
         text = screen_text(app)
         assert re.search(r"Alarm\s+1 active", text) and "Error 3001" in text
         assert "Press x to reset faults" in text
