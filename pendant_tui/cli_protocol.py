@@ -196,9 +196,25 @@ def cmd_send(args: argparse.Namespace) -> int:
         return asyncio.run(_send_script(host, port, steps, args))
     if args.cmd is None:
         raise CliError("missing CMD (or --script FILE)", EXIT_INPUT)
-    code = ControllerClient.command_code(args.cmd)  # UnknownCommand -> exit 2
+    code = _command(args.cmd)  # UnknownCommand -> exit 2
     payload = _parse_payload(args.payload)
     return asyncio.run(_send(host, port, code, payload, args))
+
+
+def _command(text: str) -> int:
+    """A command word by hex or name; bare digits get a hint (0x2002, not 2002: is 2002 hex or decimal?)."""
+    try:
+        return ControllerClient.command_code(text)
+    except ProtocolError as exc:
+        t = text.strip()
+        hints = []
+        if len(t) == 4 and all(c in "0123456789abcdefABCDEF" for c in t) and CATALOG.get(int(t, 16)):
+            hints.append(f"write hex with 0x: 0x{t.upper()}")
+        if t.isdigit() and CATALOG.get(int(t)):
+            hints.append(f"decimal {t} is 0x{int(t):04X}")
+        if hints:
+            raise CliError(f"{exc} ({'; '.join(hints)})", EXIT_INPUT) from None
+        raise
 
 
 def _read_script(name: str) -> str:
@@ -240,7 +256,7 @@ def parse_script(text: str) -> list[tuple]:
                 word, rest = _split(rest)
                 if not word:
                     raise CliError("repeat N SECONDS needs a command", EXIT_INPUT)
-            code = ControllerClient.command_code(word)
+            code = _command(word)
             payload = _parse_payload(rest.strip() or None)
         except (CliError, ProtocolError) as exc:
             raise CliError(f"script line {number}: {exc}", EXIT_INPUT) from None
@@ -387,7 +403,7 @@ def _frame_text(t: float | None, command: int, payload: Any, data: bytes | None 
 
 def cmd_watch(args: argparse.Namespace) -> int:
     host, port = parse_address(args.address)
-    only = {ControllerClient.command_code(c) for c in args.only} or None
+    only = {_command(c) for c in args.only} or None
     return asyncio.run(_watch(host, port, only, args))
 
 

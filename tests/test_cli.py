@@ -218,6 +218,14 @@ def test_send_unknown_command():
     assert_one_line_error(proc, "unknown command 'NO_SUCH_COMMAND'")
 
 
+def test_send_bare_digits_get_a_hint():
+    proc = pendant("send", "127.0.0.1:1", "2002")
+    assert_one_line_error(proc, "unknown command '2002'", "write hex with 0x: 0x2002")
+    assert proc.returncode == 2
+    proc = pendant("send", "127.0.0.1:1", "8194")
+    assert_one_line_error(proc, "decimal 8194 is 0x2002")
+
+
 def test_send_invalid_json():
     proc = pendant("send", "127.0.0.1:1", "SERVO_STATUS_INQUIRE", "{robot: 1")
     assert proc.returncode == 2
