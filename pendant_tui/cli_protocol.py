@@ -92,7 +92,8 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "catalog",
         help="list the protocol's commands",
-        description="List all commands (code, name, description), or those matching a code, name or word.",
+        description="List all commands (code, name, reply word, description), or those matching a code, a "
+        "name, or words (each must occur in the name or the description; 'jog stop').",
     )
     p.add_argument("query", metavar="QUERY", nargs="?", help="code (0x2001, 2001), name or word")
     p.add_argument("--zh", action="store_true", help="Chinese descriptions")
@@ -101,8 +102,9 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "decode",
         help="decode frames from hex or a trace file",
-        description="Read hex bytes (spaces allowed) or a JSONL trace from FILE (stdin when no FILE) "
-        "and print the decoded frames.",
+        description="Read hex bytes (spaces allowed), a JSONL trace (pendant sim/send/watch --trace) or a raw "
+        "byte capture from FILE (stdin when no FILE) and print the decoded frames; bad CRCs and skipped "
+        "bytes are counted on stderr. Exit 1 when no frame was found.",
     )
     p.add_argument("file", metavar="FILE", nargs="?", help="hex text, trace (JSONL) or raw capture; '-' or none: stdin")
     p.set_defaults(handler=_guard(cmd_decode))
