@@ -194,12 +194,14 @@ def cmd_send(args: argparse.Namespace) -> int:
     if args.script is not None:
         if args.cmd is not None:
             raise CliError("give either CMD [JSON] or --script, not both", EXIT_INPUT)
-        steps = parse_script(_read_script(args.script))
+        steps = parse_script(_read_script(args.script), validate=not args.no_validate)
         return asyncio.run(_send_script(host, port, steps, args))
     if args.cmd is None:
         raise CliError("missing CMD (or --script FILE)", EXIT_INPUT)
     code = _command(args.cmd)  # UnknownCommand -> exit 2
     payload = _parse_payload(args.payload)
+    if not args.no_validate:
+        _require_payload(code, payload)
     return asyncio.run(_send(host, port, code, payload, args))
 
 
@@ -219,6 +221,25 @@ def _command(text: str) -> int:
         raise
 
 
+def _require_payload(code: int, payload: Any) -> None:
+    """A SET or action sent without JSON when its model needs fields: say so instead of sending
+    empty data the controller refuses in a message nobody sees (send prints no pushes)."""
+    entry = CATALOG.get(code)
+    if payload is not None or entry is None or entry.kind not in ("set", "action") or entry.model_cls is None:
+        return
+    from protocol.models import dump_outbound
+
+    try:
+        dump_outbound(code, {})
+    except ProtocolError as exc:
+        raise CliError(f"{exc} (give the JSON payload, e.g. {_example(entry)})", EXIT_INPUT) from None
+
+
+def _example(entry) -> str:
+    fields = [n for n, f in entry.model_cls.model_fields.items() if f.is_required()]
+    return "'{" + ", ".join(f'"{n}": ...' for n in fields) + "}'"
+
+
 def _read_script(name: str) -> str:
     try:
         if name == "-":
@@ -229,7 +250,7 @@ def _read_script(name: str) -> str:
         raise CliError(f"script {name} is not UTF-8 text: {exc}", EXIT_INPUT) from None
 
 
-def parse_script(text: str) -> list[tuple]:
+def parse_script(text: str, validate: bool = True) -> list[tuple]:
     """Script lines -> steps ``("send", line, code, payload, times, interval)`` or ``("sleep", line, s)``.
 
     Everything is checked here, before connecting, so a typo on line 9 sends nothing at all.
@@ -260,6 +281,8 @@ def parse_script(text: str) -> list[tuple]:
                     raise CliError("repeat N SECONDS needs a command", EXIT_INPUT)
             code = _command(word)
             payload = _parse_payload(rest.strip() or None)
+            if validate:
+                _require_payload(code, payload)
         except (CliError, ProtocolError) as exc:
             raise CliError(f"script line {number}: {exc}", EXIT_INPUT) from None
         steps.append(("send", number, code, payload, times, interval))

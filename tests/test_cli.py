@@ -226,6 +226,18 @@ def test_send_bare_digits_get_a_hint():
     assert_one_line_error(proc, "decimal 8194 is 0x2002")
 
 
+def test_send_set_without_its_payload_is_refused_before_sending(ctl):
+    # Regression: `pendant send HOST SERVO_STATUS_SET` sent empty data and exited 0; the
+    # controller's refusal is a push that send never shows
+    proc = pendant("send", f"127.0.0.1:{ctl.port}", "SERVO_STATUS_SET")
+    assert_one_line_error(proc, "status: required", "give the JSON payload")
+    assert proc.returncode == 2
+    proc = pendant("send", f"127.0.0.1:{ctl.port}", "JOG_OPERATION_STOP")  # {} / nothing is a valid stop-all
+    assert proc.returncode == 0, proc.stderr
+    time.sleep(0.1)
+    assert [f.command for f in ctl.received if f.command != HB] == [C("JOG_OPERATION_STOP")]
+
+
 def test_send_invalid_json():
     proc = pendant("send", "127.0.0.1:1", "SERVO_STATUS_INQUIRE", "{robot: 1")
     assert proc.returncode == 2
