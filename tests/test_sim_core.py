@@ -628,6 +628,13 @@ async def test_io_set_push_and_outside_inputs(sim, link):
     # the control socket (what pendant sim-io uses)
     answer = await control.request("127.0.0.1", sim.control_port, {"op": "ain", "port": 1, "value": 2.5})
     assert answer["ok"] and sim.io.ain[0] == 2.5
+    # Regression: nan was stored and answered as NaN, which is not JSON
+    for bad in ("nan", "inf"):
+        answer = await control.request("127.0.0.1", sim.control_port, {"op": "ain", "port": 1, "value": float(bad)})
+        assert not answer["ok"] and "finite" in answer["error"]
+    assert sim.io.ain[0] == 2.5
+    await link.send("ANALOG_IN_INQUIRE", {"robot": 1})
+    assert (await link.expect("ANALOG_IN_RESPOND"))["value"][0] == 2.5
     bad = await control.request("127.0.0.1", sim.control_port, {"op": "din", "port": 99, "value": 1})
     assert not bad["ok"] and "does not exist" in bad["error"]
     # WAIT support: wait_for wakes on a change

@@ -13,6 +13,7 @@ import asyncio
 import inspect
 import json
 import logging
+import math
 import os
 import shutil
 import tempfile
@@ -437,10 +438,10 @@ class Simulator:
         self.io._set("dout", port, normalise_level(value))
 
     def set_ain(self, port: int, value: float) -> None:
-        self.io._set("ain", port, float(value))
+        self.io._set("ain", port, _volts(value))
 
     def set_aout(self, port: int, value: float) -> None:
-        self.io._set("aout", port, float(value))
+        self.io._set("aout", port, _volts(value))
 
     def _io_changed(self, kind: str, port: int, value: Any) -> None:
         word, key = {
@@ -654,6 +655,14 @@ class Simulator:
             self.faults = _Faults()
             return "faults cleared"
         raise ValueError(f"unknown fault {kind!r} (drop, silence, garbage, delay, servo-error, alarm, clear)")
+
+
+def _volts(value: Any) -> float:
+    # NaN/inf would go out as NaN/Infinity, which is not JSON: no controller sends that
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"an analog value must be a finite number of volts, not {value!r}")
+    return v
 
 
 def _fault_seconds(kind: str, arg: Any, default: float) -> float:
