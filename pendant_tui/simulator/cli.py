@@ -126,6 +126,7 @@ def cmd_sim(args) -> int:
 
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                         format="%(asctime)s %(name)s: %(message)s", stream=sys.stderr)
+    logging.getLogger("asyncio").setLevel(logging.WARNING)  # -v is about the simulator, not the selector in use
     control = args.control_port if args.control_port is not None else (args.port + 1 if args.port else 0)
     if args.control_port is None and args.port <= 65535 < control:
         print(f"pendant sim: no room for the control port after {args.port}: give --control-port", file=sys.stderr)
