@@ -550,7 +550,7 @@ class Simulator:
             self.motion.stop(None, why)
         if self.deadman:
             # say it: from a shell, "servo back to ready after my send" is otherwise a mystery
-            log.info("%s: deadman released, servo running -> ready", why)
+            log.info("%s: deadman released", why)
             self.set_deadman(0)
         elif self.mode == MODE_TEACH:
             for i, r in self.robots.items():
