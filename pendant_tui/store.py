@@ -635,7 +635,7 @@ class Store:
         def fault_reset_reply(p, _c, _r):
             self._set("alarms", [])
 
-        h[C("FAULT_RESET") + 1] = fault_reset_reply  # 0x3202 is not in the catalog yet
+        h[C("FAULT_RESET_RESPOND")] = fault_reset_reply
         return h
 
     def _message(self, severity: str, text: str, command: int, payload: Any, err_code: int | None) -> None:
