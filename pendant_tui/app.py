@@ -214,8 +214,13 @@ class PendantApp(App):
 
     async def _start_simulator(self) -> None:
         from pendant_tui.simulator.server import EmbeddedSimulator, SimConfig
+        from pendant_tui.simulator.state import default_state_dir
 
-        cfg = self.sim_config or SimConfig(port=0, file_port=0, language=self.config.language)
+        # The same per-user state as `pendant sim`: jobs and points taught on the simulator are
+        # still there next time.
+        cfg = self.sim_config or SimConfig(
+            port=0, file_port=0, language=self.config.language, state_dir=str(default_state_dir())
+        )
         self.simulator = EmbeddedSimulator(cfg)
         self.host, self.port = await asyncio.to_thread(self.simulator.start)
 
