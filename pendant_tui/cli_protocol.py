@@ -1,8 +1,9 @@
-"""Protocol tools of the ``pendant`` command line: send, watch, catalog, decode.
+"""Protocol tools of the ``pendant`` command line: send, watch, catalog, decode, jobs, get, put.
 
 Errors are one line on stderr and a non-zero exit code, never a traceback:
-1 failure (no reply in time, link lost), 2 bad input (unknown command, invalid JSON or hex),
-3 cannot connect.
+1 failure (no reply in time, link lost, transfer busy or interrupted), 2 bad input (unknown
+command, invalid JSON or hex, a file name the controller refuses), 3 cannot connect,
+4 no such file on the controller.
 """
 
 from __future__ import annotations
@@ -28,10 +29,12 @@ from protocol import (
     RequestTimeout,
     parse_hex,
 )
+from protocol.filetransfer import NoSuchFile, TransferError, TransferRefused, download, upload
 from protocol.trace import TraceWriter, read_trace, record_data
 
 DEFAULT_PORT = 6000
-EXIT_FAIL, EXIT_INPUT, EXIT_CONNECT = 1, 2, 3
+DEFAULT_FILE_PORT = 5000
+EXIT_FAIL, EXIT_INPUT, EXIT_CONNECT, EXIT_NOFILE = 1, 2, 3, 4
 #: Seconds ``send`` waits after a command without a reply, to catch a controller hanging up.
 LINGER = 0.2
 
@@ -109,6 +112,45 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("file", metavar="FILE", nargs="?", help="hex text, trace (JSONL) or raw capture; '-' or none: stdin")
     p.set_defaults(handler=_guard(cmd_decode))
 
+    p = subparsers.add_parser(
+        "jobs",
+        help="list the controller's job files with their MD5",
+        description="Ask the controller for its job file list (0x5532) and print robot, name and MD5 "
+        "(the MD5 of the bytes pendant get returns) as a table, or as JSON with --json. Like send, "
+        "this is a connection of its own: it fails while another pendant is connected.",
+    )
+    p.add_argument("address", metavar="HOST[:PORT]", help=f"controller address (port {DEFAULT_PORT} by default)")
+    p.add_argument("--robot", type=int, metavar="N", help="only the files of robot N")
+    p.add_argument("--json", action="store_true", help="print one JSON array of {robot, name, MD5}")
+    p.add_argument("--timeout", type=float, default=3.0, help="seconds to wait to connect and for the list (default 3)")
+    p.set_defaults(handler=_guard(cmd_jobs))
+
+    names = "controller file name: job/R1/NAME.JBR, log/logInfo.0, config/params.json, or any other (kept under files/)"
+    p = subparsers.add_parser(
+        "get",
+        help="download a file from the controller's file port",
+        description="Download NAME from the file port (port 5000 by default) to DEST: '-' writes the "
+        "bytes to stdout; a directory or no DEST writes the file's own name there (the current "
+        "directory). Exit 4 when the controller has no such file.",
+    )
+    p.add_argument("address", metavar="HOST[:FILEPORT]", help=f"controller address (file port {DEFAULT_FILE_PORT} by default)")
+    p.add_argument("name", metavar="NAME", help=names)
+    p.add_argument("dest", metavar="DEST", nargs="?", help="local file or directory; '-' for stdout")
+    p.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for each answer (default 5)")
+    p.set_defaults(handler=_guard(cmd_get))
+
+    p = subparsers.add_parser(
+        "put",
+        help="upload a file to the controller's file port",
+        description="Upload SRC ('-': stdin) to the file port (port 5000 by default) as NAME and print "
+        "the MD5 of the bytes sent (the job list shows the same MD5 for a job file).",
+    )
+    p.add_argument("address", metavar="HOST[:FILEPORT]", help=f"controller address (file port {DEFAULT_FILE_PORT} by default)")
+    p.add_argument("src", metavar="SRC", help="local file; '-' for stdin")
+    p.add_argument("name", metavar="NAME", help=names)
+    p.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for each answer (default 5)")
+    p.set_defaults(handler=_guard(cmd_put))
+
 
 def _guard(fn):
     """Turn every expected failure into one line on stderr and an exit code."""
@@ -124,6 +166,13 @@ def _guard(fn):
             return _fail(args, str(exc), EXIT_FAIL)
         except NotConnected as exc:
             return _fail(args, str(exc), EXIT_FAIL)
+        except NoSuchFile as exc:
+            return _fail(args, str(exc), EXIT_NOFILE)
+        except TransferRefused as exc:
+            return _fail(args, str(exc), EXIT_INPUT)
+        except TransferError as exc:
+            # The bare class is a failed connect; the subclasses (busy, interrupted, timeout) are failures.
+            return _fail(args, str(exc), EXIT_CONNECT if type(exc) is TransferError else EXIT_FAIL)
         except ProtocolError as exc:  # unknown command, bad payload, over-long data
             return _fail(args, str(exc), EXIT_INPUT)
         except BrokenPipeError:  # output piped into head
@@ -572,4 +621,110 @@ def _decode_trace(raw: bytes) -> Iterable[dict[str, Any]]:
     return records
 
 
-__all__ = ["add_commands", "parse_address", "TraceWriter"]
+# ------------------------------------------------------------- job files
+
+
+def cmd_jobs(args: argparse.Namespace) -> int:
+    if args.robot is not None and not 1 <= args.robot <= 4:
+        raise CliError(f"--robot {args.robot}: robots are numbered 1 to 4", EXIT_INPUT)
+    host, port = parse_address(args.address)
+    reply = asyncio.run(_jobs(host, port, args.timeout))
+    rows = job_rows(reply)
+    if args.robot is not None:
+        rows = [r for r in rows if r["robot"] == args.robot]
+    if args.json:
+        sys.stdout.write(json.dumps(rows, ensure_ascii=False) + "\n")
+        return 0
+    if not rows:
+        _console(stderr=True).print("no job files" + (f" for robot {args.robot}" if args.robot else ""), markup=False)
+        return 0
+    from rich.table import Table
+
+    table = Table(show_header=True, header_style="bold", box=None, pad_edge=False)
+    table.add_column("robot", no_wrap=True, justify="right")
+    table.add_column("name", no_wrap=True, style="green")
+    sized = any("size" in r for r in rows)
+    if sized:
+        table.add_column("size", no_wrap=True, justify="right")
+    table.add_column("MD5", no_wrap=True)
+    for r in rows:
+        cells = [str(r["robot"]), r["name"]] + ([str(r.get("size", ""))] if sized else []) + [r["MD5"]]
+        table.add_row(*cells)
+    _console().print(table)
+    return 0
+
+
+async def _jobs(host: str, port: int, timeout: float) -> Any:
+    client = ControllerClient(heartbeat_interval=None, link_timeout=None, reconnect=False)
+    try:
+        await client.connect(host, port, timeout=timeout)
+        return await client.request("JOBFILE_LIST_INQUIRE", None, timeout=timeout)
+    finally:
+        await client.close()
+
+
+def job_rows(reply: Any) -> list[dict[str, Any]]:
+    """The multi-frame 0x5532 reply as rows ``{robot, name, MD5[, size]}``; odd entries are skipped."""
+    rows: list[dict[str, Any]] = []
+    parts = reply.get("parts", []) if isinstance(reply, dict) else []
+    for part in parts if isinstance(parts, list) else []:
+        if not isinstance(part, dict):
+            continue
+        robot = part.get("robot", 1)
+        for entry in part.get("jobfilelist") or []:
+            if isinstance(entry, str):
+                entry = {"name": entry}
+            if not isinstance(entry, dict) or not entry.get("name"):
+                continue
+            row = {"robot": robot, "name": str(entry["name"]), "MD5": str(entry.get("MD5", entry.get("md5", "")))}
+            if "size" in entry:
+                row["size"] = entry["size"]
+            rows.append(row)
+    return rows
+
+
+def check_file_name(name: str) -> str:
+    """Refuse, before connecting, names that could reach outside the controller's file area."""
+    text = name.strip()
+    parts = text.replace("\\", "/").split("/")
+    if not text or "\x00" in text or ".." in parts or text.startswith("/") and not text.startswith(("/job/", "/log/")):
+        raise CliError(f"file name {name!r} is not allowed (no '..', no absolute paths)", EXIT_INPUT)
+    return text
+
+
+def cmd_get(args: argparse.Namespace) -> int:
+    host, port = parse_address(args.address, DEFAULT_FILE_PORT)
+    name = check_file_name(args.name)
+    target = None
+    if args.dest != "-":
+        import os
+
+        base = name.rstrip("/").rsplit("/", 1)[-1]
+        target = args.dest or base
+        if os.path.isdir(target):
+            target = os.path.join(target, base)
+    data = asyncio.run(download(host, port, name, timeout=args.timeout))
+    if target is None:
+        sys.stdout.buffer.write(data)
+        sys.stdout.flush()
+        return 0
+    with open(target, "wb") as f:
+        f.write(data)
+    _console(stderr=True).print(f"{name}: {len(data)} bytes -> {target}", markup=False)
+    return 0
+
+
+def cmd_put(args: argparse.Namespace) -> int:
+    host, port = parse_address(args.address, DEFAULT_FILE_PORT)
+    name = check_file_name(args.name)
+    if args.src == "-":
+        data = sys.stdin.buffer.read()
+    else:
+        with open(args.src, "rb") as f:
+            data = f.read()
+    md5 = asyncio.run(upload(host, port, name, data, timeout=args.timeout))
+    sys.stdout.write(f"{md5}  {name}\n")
+    return 0
+
+
+__all__ = ["add_commands", "parse_address", "parse_script", "job_rows", "check_file_name", "TraceWriter"]

@@ -395,3 +395,103 @@ def test_send_to_a_controller_that_hangs_up_is_an_error():
         assert_one_line_error(proc, "controller busy")
     finally:
         sock.close()
+
+
+# ------------------------------------------------------- jobs, get, put (against the real simulator)
+
+
+@pytest.fixture(scope="module")
+def sim():
+    from pendant_tui.simulator import EmbeddedSimulator, SimConfig
+
+    emb = EmbeddedSimulator(SimConfig(port=0, file_port=0, control_port=None))
+    emb.start()
+    yield emb
+    emb.stop()
+
+
+def test_put_then_jobs_shows_its_md5_and_get_returns_the_same_bytes(sim, tmp_path):
+    import hashlib
+
+    data = "NOP\nMOVJ P0001 V=20 PL=0\nEND\n".encode()
+    src = tmp_path / "CLI1.JBR"
+    src.write_bytes(data)
+    md5 = hashlib.md5(data).hexdigest()
+    fa = f"127.0.0.1:{sim.file_port}"
+
+    put = pendant("put", fa, str(src), "job/R1/CLI1.JBR")
+    assert put.returncode == 0, put.stderr
+    assert put.stdout.split() == [md5, "job/R1/CLI1.JBR"]
+
+    listed = pendant("jobs", f"127.0.0.1:{sim.port}", "--json")
+    assert listed.returncode == 0, listed.stderr
+    rows = json.loads(listed.stdout)
+    assert {"robot": 1, "name": "CLI1.JBR", "MD5": md5} in rows
+
+    table = pendant("jobs", f"127.0.0.1:{sim.port}", "--robot", "1")
+    assert table.returncode == 0, table.stderr
+    line = next(x for x in table.stdout.splitlines() if "CLI1.JBR" in x)
+    assert md5 in line and line.split()[0] == "1"
+    assert "CLI1.JBR" not in pendant("jobs", f"127.0.0.1:{sim.port}", "--robot", "2", "--json").stdout
+
+    got = subprocess.run(
+        [sys.executable, "-m", "pendant_tui.cli", "get", fa, "job/R1/CLI1.JBR", "-"],
+        capture_output=True, timeout=20, env=ENV,
+    )
+    assert got.returncode == 0, got.stderr
+    assert got.stdout == data
+
+    dest = tmp_path / "out"
+    dest.mkdir()
+    to_dir = pendant("get", fa, "job/R1/CLI1.JBR", str(dest))
+    assert to_dir.returncode == 0, to_dir.stderr
+    assert (dest / "CLI1.JBR").read_bytes() == data
+
+
+def test_put_from_stdin(sim):
+    put = pendant("put", f"127.0.0.1:{sim.file_port}", "-", "notes/readme.txt", stdin="hello\n")
+    assert put.returncode == 0, put.stderr
+    got = pendant("get", f"127.0.0.1:{sim.file_port}", "notes/readme.txt", "-")
+    assert got.stdout == "hello\n"
+
+
+def test_get_missing_file_is_exit_4(sim):
+    proc = pendant("get", f"127.0.0.1:{sim.file_port}", "job/R1/NOPE.JBR", "-")
+    assert_one_line_error(proc, "pendant get:", "no file job/R1/NOPE.JBR")
+    assert proc.returncode == 4
+
+
+@pytest.mark.parametrize("name", ["../etc/passwd", "job/R1/../../x.JBR", "/etc/passwd", "files\\..\\..\\x"])
+def test_path_traversal_is_refused_before_connecting(name):
+    # A port nobody listens on: the refusal must come before any connection attempt.
+    for cmd in (("get", f"127.0.0.1:{free_port()}", name, "-"), ("put", f"127.0.0.1:{free_port()}", "-", name)):
+        proc = pendant(*cmd, stdin="x")
+        assert_one_line_error(proc, "not allowed")
+        assert proc.returncode == 2
+
+
+def test_put_of_a_name_the_controller_refuses(sim, tmp_path):
+    src = tmp_path / "x.JBR"
+    src.write_text("END\n")
+    proc = pendant("put", f"127.0.0.1:{sim.file_port}", str(src), "job/R9/x.JBR")
+    assert_one_line_error(proc, "pendant put:", "refused")
+    assert proc.returncode == 2
+
+
+def test_put_missing_source_file(sim, tmp_path):
+    proc = pendant("put", f"127.0.0.1:{sim.file_port}", str(tmp_path / "absent.JBR"), "job/R1/A.JBR")
+    assert_one_line_error(proc, "absent.JBR")
+    assert proc.returncode == 1
+
+
+def test_get_and_jobs_unreachable():
+    assert_one_line_error(pendant("get", f"127.0.0.1:{free_port()}", "job/R1/A.JBR", "-"), "cannot connect")
+    proc = pendant("jobs", f"127.0.0.1:{free_port()}", "--timeout", "1")
+    assert_one_line_error(proc)
+    assert proc.returncode == 3
+
+
+def test_jobs_against_a_plain_controller(ctl):
+    proc = pendant("jobs", f"127.0.0.1:{ctl.port}", "--json")
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout) == [{"robot": 1, "name": "A.JBR", "MD5": "0"}]
