@@ -24,7 +24,9 @@ import re
 from pathlib import Path
 from typing import Any
 
+from . import refusals as codes
 from .jobfile import Job, JobFormatError, coerce_var, normalize, var_type
+from .refusals import Refusal, guard, request_robot
 from .registry import handles
 
 SUFFIXES = ("JBR", "JBP", "JBPG")
@@ -33,13 +35,10 @@ LIST_CHUNK = 10
 _NAME_RE = re.compile(r"^[A-Za-z0-9_\-\u4e00-\u9fff]{1,32}$")
 
 
-class JobError(Exception):
-    """A refused job operation; ``en``/``zh`` are the operator texts."""
+class JobError(Refusal):
+    """A refused job operation; ``en``/``zh`` are the operator texts, ``code`` the message code."""
 
-    def __init__(self, en: str, zh: str = ""):
-        super().__init__(en)
-        self.en = en
-        self.zh = zh or en
+    code = codes.JOB_REFUSED
 
 
 def split_name(name: Any, suffix: Any = None) -> tuple[str, str]:
@@ -226,18 +225,12 @@ def store(sim) -> JobStore:
 
 
 def refuse(sim, robot: int, exc: JobError) -> None:
-    sim.message("error", 0, exc.en, exc.zh, robot=robot)
+    sim.message("error", exc.code, exc.en, exc.zh, robot=robot)
 
 
 def _robot(sim, req) -> int:
     """The request's robot; without a ``robot`` field (0x3121 has none) the current robot."""
-    if not (isinstance(req.payload, dict) and "robot" in req.payload):
-        return int(getattr(sim, "current_robot", 1) or 1)
-    r = req.robot
-    n = robot_count(sim)
-    if not 1 <= r <= n:
-        raise JobError(f"robot {r} does not exist (this controller has {n})", f"机器人{r}不存在")
-    return r
+    return request_robot(sim, req, JobError, codes.JOB_NO_ROBOT)
 
 
 def robot_count(sim) -> int:
@@ -284,18 +277,8 @@ def _guard_not_running(sim, robot: int, name: str | None = None) -> None:
         )
 
 
-def _guarded(fn):
-    """Turn a JobError into an error message (the operator sees why); never a traceback."""
-
-    def wrapper(sim, req):
-        try:
-            return fn(sim, req)
-        except JobError as exc:
-            refuse(sim, req.robot, exc)
-
-    wrapper.__name__ = fn.__name__
-    wrapper.__doc__ = fn.__doc__
-    return wrapper
+#: Turn a JobError into an error message (the operator sees why); never a traceback.
+_guarded = guard(JobError, refuse)
 
 
 # ----------------------------------------------------------------------------- management words

@@ -24,7 +24,9 @@ import re
 import time
 from typing import Any
 
+from . import refusals as codes
 from .jobfile import NAMES, Job, coerce_var, var_type
+from .refusals import Refusal, guard, request_robot
 from .registry import handles
 from .state import MODE_REMOTE, MODE_RUN, MODE_TEACH, RUN_PAUSE, RUN_RUNNING, RUN_STOP, SERVO_READY, SERVO_RUNNING
 
@@ -34,11 +36,10 @@ log = logging.getLogger("pendant.sim.jobs")
 LINE_TIME = 0.002
 
 
-class RunError(Exception):
-    def __init__(self, en: str, zh: str = ""):
-        super().__init__(en)
-        self.en = en
-        self.zh = zh or en
+class RunError(Refusal):
+    """A refused or failed run; ``en``/``zh`` are the operator texts, ``code`` the message code."""
+
+    code = codes.RUN_REFUSED
 
 
 # ------------------------------------------------------------------------ adapters to the core
@@ -465,8 +466,8 @@ def _what(run, zh: bool = False) -> str:
     return "无文件指令" if zh else "instruction queue"
 
 
-def _fail(sim, robot: int, en: str, zh: str) -> None:
-    sim.message("error", 0, en, zh, robot=robot)
+def _fail(sim, robot: int, en: str, zh: str, code: int = codes.RUN_FAILED) -> None:
+    sim.message("error", code, en, zh, robot=robot)
     _log(sim, f"robot {robot}: {en}")
 
 
@@ -901,15 +902,7 @@ def stop_all(sim) -> None:
 
 
 def _robot_of(sim, req) -> int:
-    from .jobs import robot_count
-
-    if not (isinstance(req.payload, dict) and "robot" in req.payload):
-        return int(getattr(sim, "current_robot", 1) or 1)
-    r = req.robot
-    n = robot_count(sim)
-    if not 1 <= r <= n:
-        raise RunError(f"robot {r} does not exist (this controller has {n})", f"机器人{r}不存在")
-    return r
+    return request_robot(sim, req, RunError, codes.RUN_NO_ROBOT)
 
 
 def _int(v: Any, default: int = 0) -> int:
@@ -919,15 +912,11 @@ def _int(v: Any, default: int = 0) -> int:
         return default
 
 
-def _guard(fn):
-    def wrapper(sim, req):
-        try:
-            return fn(sim, req)
-        except RunError as exc:
-            _fail(sim, req.robot, exc.en, exc.zh)
+def _refused(sim, robot: int, exc: RunError) -> None:
+    _fail(sim, robot, exc.en, exc.zh, exc.code)
 
-    wrapper.__name__ = fn.__name__
-    return wrapper
+
+_guard = guard(RunError, _refused)
 
 
 @handles("START_JOB_RUN")
