@@ -230,3 +230,19 @@ async def test_tool_calibration_from_seven_points(sim, client):
     # without all seven points it says which are missing
     await client.send("TOOL_CALIBRATION_MARK_CLEAR", {"robot": 1, "toolNum": 2, "pointNum": 3}, validate=False)
     assert (await calibrate())["result"] is False
+
+
+async def test_craft_and_variable_refusals_carry_their_codes(sim, client):
+    from pendant_tui.simulator import refusals as codes
+
+    errors: asyncio.Queue = asyncio.Queue()
+    client.subscribe("ERROR_CODE", lambda frame, payload: errors.put_nowait(payload))
+    await client.send("WELD_HANDOP_SET", {"type": 42, "value": 1}, validate=False)
+    err = await asyncio.wait_for(errors.get(), 5)
+    assert "type 42" in err["data"] and err["code"] == codes.WELD_REFUSED
+    await client.send("PAL_STATE_SET", {"robot": 1, "pallet": 3}, validate=False)
+    err = await asyncio.wait_for(errors.get(), 5)
+    assert "PAL_STATE_SET" in err["data"] and err["code"] == codes.CRAFT_REFUSED
+    await client.send("GLOBAL_POSITION_SET", {"robot": 1, "posName": "nope", "pos": [0]}, validate=False)
+    err = await asyncio.wait_for(errors.get(), 5)
+    assert "global point name" in err["data"] and err["code"] == codes.VAR_REFUSED

@@ -593,3 +593,47 @@ def test_job_text_round_trips_whatever_notes_and_values(notes, values, created, 
 
 def values_by_name(variables):
     return {k: v["value"] for k, v in variables.items()}
+
+
+def test_message_codes_are_distinct_and_named():
+    from pendant_tui.simulator import refusals
+
+    names = [k for k, v in vars(refusals).items() if k.isupper() and isinstance(v, int) and k != "CODES"]
+    values = [getattr(refusals, k) for k in names]
+    assert len(set(values)) == len(values)  # one meaning per code
+    assert sorted(refusals.CODES) == sorted(values) and 0 not in refusals.CODES
+
+
+async def test_job_and_run_refusals_push_their_codes(sim, client, pushes):
+    from pendant_tui.simulator import refusals as codes
+
+    def code_of(fragment: str):
+        return lambda p: fragment in p["data"]
+
+    await make_job(client, "A", [{"type": 7, "time": 0.01}])
+    await client.send("JOBFILE_CREATE", {"robot": 1, "jobName": "A"})
+    assert (await pushes.wait("ERROR_CODE", code_of("already exists")))["code"] == codes.JOB_EXISTS
+    await client.send("JOBFILE_OPEN", {"robot": 1, "jobName": "nope"})
+    assert (await pushes.wait("ERROR_CODE", code_of("nope")))["code"] == codes.JOB_NOT_FOUND
+    await client.send("JOBFILE_CREATE", {"robot": 1, "jobName": "../x"}, validate=False)
+    assert (await pushes.wait("ERROR_CODE", code_of("invalid job name")))["code"] == codes.JOB_BAD_NAME
+    await client.send("JOBFILE_CREATE", {"robot": 9, "jobName": "Z"}, validate=False)
+    assert (await pushes.wait("ERROR_CODE", code_of("robot 9")))["code"] == codes.JOB_NO_ROBOT
+    # the runner: a JobError's code survives into the run refusal; readiness and a failed run differ
+    await client.send("OPERATION_MODE_SET", {"mode": 2})
+    await client.send("SERVO_STATUS_SET", {"robot": 1, "status": 0})
+    await pushes.wait("SERVO_STATUS_RESPOND", lambda p: p["status"] == 0)
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "A", "line": 1, "continueRun": 0})
+    assert (await pushes.wait("ERROR_CODE", code_of("servo")))["code"] == codes.RUN_NOT_READY
+    await client.send("SERVO_STATUS_SET", {"robot": 1, "status": 1})
+    await pushes.wait("SERVO_STATUS_RESPOND", lambda p: p["status"] == 1)
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "NOJOB", "line": 1, "continueRun": 0})
+    assert (await pushes.wait("ERROR_CODE", code_of("NOJOB")))["code"] == codes.JOB_NOT_FOUND
+    await make_job(client, "BAD", [movj("P0009")])
+    await client.send("START_JOB_RUN", {"robot": 1, "jobname": "BAD", "line": 1, "continueRun": 0})
+    assert (await pushes.wait("ERROR_CODE", code_of("P0009")))["code"] == codes.RUN_FAILED
+    await pushes.wait("PROGRAMRUN_STATUS_RESPOND", lambda p: p["status"] == 0)
+    await client.send("OPERATION_MODE_SET", {"mode": 0})
+    await client.send("JOBFILE_EMPTY", {"robot": 1})
+    assert (await pushes.wait("INFO_CODE", code_of("deleted")))["code"] == codes.JOBS_DELETED
+    assert all(p["code"] != 0 for p in pushes.of("ERROR_CODE"))

@@ -33,6 +33,7 @@ import math
 import time
 from typing import Any
 
+from . import refusals as codes
 from .registry import handles
 from .state import Persistence
 
@@ -293,7 +294,7 @@ def _pallet_set(sim, req):
     robot, craft, graphic = _ids(req)
     value = req.get("pallet")
     if not isinstance(value, dict):
-        sim.message("error", 0, f"{req.name}: 'pallet' must be an object", f"{req.name}：pallet 格式错误", robot=robot)
+        sim.message("error", codes.CRAFT_REFUSED, f"{req.name}: 'pallet' must be an object", f"{req.name}：pallet 格式错误", robot=robot)
         return
     st = crafts(sim)
     st.put(group, robot, craft, graphic, value)
@@ -368,7 +369,7 @@ def _state_set(sim, req):
     robot, craft, _ = _ids(req)
     p = req.get("pallet")
     if not isinstance(p, dict):
-        sim.message("error", 0, "PAL_STATE_SET: 'pallet' must be an object", "码垛状态格式错误", robot=robot)
+        sim.message("error", codes.CRAFT_REFUSED, "PAL_STATE_SET: 'pallet' must be an object", "码垛状态格式错误", robot=robot)
         return
     st = crafts(sim)
     prog = st.progress.setdefault(f"{robot}:{craft}", {})
@@ -441,7 +442,7 @@ def _handop(sim, req):
         for k in ("handArconMode", "feedWire", "returnWire", "aspiration"):
             st.handop[k] = 0
     else:
-        sim.message("error", 0, f"weld hand operation type {t} is unknown (1..7)", f"未知焊接手动操作 {t}", robot=req.robot)
+        sim.message("error", codes.WELD_REFUSED, f"weld hand operation type {t} is unknown (1..7)", f"未知焊接手动操作 {t}", robot=req.robot)
         return
     st.arc_changed()
     st.save_weld()
@@ -468,7 +469,7 @@ def _curvol(sim, req):
     st = crafts(sim)
     t = _int(req.get("type", 0))
     if t not in (1, 2):
-        sim.message("error", 0, "WELD_CURVOL_DIRECTSET: type must be 1 (current) or 2 (voltage)", "类型须为1或2", robot=req.robot)
+        sim.message("error", codes.WELD_REFUSED, "WELD_CURVOL_DIRECTSET: type must be 1 (current) or 2 (voltage)", "类型须为1或2", robot=req.robot)
         return
     st.handop["newCurrent" if t == 1 else "newVoltage"] = _num(req.get("value"))
     st.save_weld()

@@ -51,11 +51,12 @@ def split_name(name: Any, suffix: Any = None) -> tuple[str, str]:
     if not sfx:
         sfx = "JBR"
     if sfx not in SUFFIXES:
-        raise JobError(f"unknown job file suffix .{sfx} (use JBR, JBP or JBPG)", f"未知作业文件后缀 .{sfx}")
+        raise JobError(f"unknown job file suffix .{sfx} (use JBR, JBP or JBPG)", f"未知作业文件后缀 .{sfx}", codes.JOB_BAD_NAME)
     if not _NAME_RE.match(text):
         raise JobError(
             f"invalid job name {text!r}: 1-32 letters, digits, '_' or '-'",
             f"作业文件名 {text!r} 无效",
+            codes.JOB_BAD_NAME,
         )
     return text, sfx
 
@@ -115,14 +116,14 @@ class JobStore:
             st = p.stat()
             mtime = (st.st_mtime_ns, st.st_size)  # an upload replaces the file: both change
         except OSError:
-            raise JobError(f"job {name} does not exist (robot {robot})", f"作业文件 {name} 不存在") from None
+            raise JobError(f"job {name} does not exist (robot {robot})", f"作业文件 {name} 不存在", codes.JOB_NOT_FOUND) from None
         hit = self._cache.get(p)
         if hit and hit[0] == mtime:
             return hit[1]
         try:
             job = Job.from_bytes(p.read_bytes(), name=name, robot=robot, suffix=suffix)
         except JobFormatError as exc:
-            raise JobError(f"job {name} cannot be read: {exc}", f"作业文件 {name} 格式错误: {exc}") from None
+            raise JobError(f"job {name} cannot be read: {exc}", f"作业文件 {name} 格式错误: {exc}", codes.JOB_UNREADABLE) from None
         job.name, job.robot, job.suffix = name, robot, suffix
         self._cache[p] = (mtime, job)
         return job
@@ -139,7 +140,7 @@ class JobStore:
     # --- management
     def create(self, robot: int, name: str, suffix: str = "JBR", created: str = "") -> Job:
         if self.exists(robot, name, suffix):
-            raise JobError(f"job {name} already exists (robot {robot})", f"作业文件 {name} 已存在")
+            raise JobError(f"job {name} already exists (robot {robot})", f"作业文件 {name} 已存在", codes.JOB_EXISTS)
         job = Job(name=name, robot=robot, suffix=suffix, created=created)
         self.save(job)
         self.open_job[robot] = (name, suffix)
@@ -148,7 +149,7 @@ class JobStore:
     def delete(self, robot: int, name: str, suffix: str = "JBR") -> None:
         p = self.path(robot, name, suffix)
         if not p.is_file():
-            raise JobError(f"job {name} does not exist (robot {robot})", f"作业文件 {name} 不存在")
+            raise JobError(f"job {name} does not exist (robot {robot})", f"作业文件 {name} 不存在", codes.JOB_NOT_FOUND)
         p.unlink()
         self._cache.pop(p, None)
         if self.open_job.get(robot) == (name, suffix):
@@ -160,9 +161,9 @@ class JobStore:
     def rename(self, robot: int, old: str, new: str, suffix: str = "JBR") -> None:
         src, dst = self.path(robot, old, suffix), self.path(robot, new, suffix)
         if not src.is_file():
-            raise JobError(f"job {old} does not exist (robot {robot})", f"作业文件 {old} 不存在")
+            raise JobError(f"job {old} does not exist (robot {robot})", f"作业文件 {old} 不存在", codes.JOB_NOT_FOUND)
         if dst.exists():
-            raise JobError(f"job {new} already exists (robot {robot})", f"作业文件 {new} 已存在")
+            raise JobError(f"job {new} already exists (robot {robot})", f"作业文件 {new} 已存在", codes.JOB_EXISTS)
         job = self.load(robot, old, suffix)
         job.name = new
         self.save(job)
@@ -176,7 +177,7 @@ class JobStore:
 
     def copy(self, robot: int, old: str, new: str, suffix: str = "JBR") -> None:
         if self.exists(robot, new, suffix):
-            raise JobError(f"job {new} already exists (robot {robot})", f"作业文件 {new} 已存在")
+            raise JobError(f"job {new} already exists (robot {robot})", f"作业文件 {new} 已存在", codes.JOB_EXISTS)
         job = self.load(robot, old, suffix)
         copy = Job.from_text(job.to_text(), name=new, robot=robot, suffix=suffix)
         copy.name = new
@@ -196,7 +197,7 @@ class JobStore:
 
     def set_main(self, robot: int, name: str) -> None:
         if name and not any(self.exists(robot, name, s) for s in SUFFIXES):
-            raise JobError(f"job {name} does not exist (robot {robot})", f"作业文件 {name} 不存在")
+            raise JobError(f"job {name} does not exist (robot {robot})", f"作业文件 {name} 不存在", codes.JOB_NOT_FOUND)
         self.main_job[robot] = name
         self._save_meta()
 
@@ -207,7 +208,7 @@ class JobStore:
 
     def current(self, robot: int) -> Job:
         if robot not in self.open_job:
-            raise JobError(f"no job is open on robot {robot}: open one first", f"机器人{robot}未打开作业文件")
+            raise JobError(f"no job is open on robot {robot}: open one first", f"机器人{robot}未打开作业文件", codes.JOB_NOT_OPEN)
         name, suffix = self.open_job[robot]
         return self.load(robot, name, suffix)
 
@@ -274,6 +275,7 @@ def _guard_not_running(sim, robot: int, name: str | None = None) -> None:
         raise JobError(
             f"job {running} is running on robot {robot}: stop it before changing it",
             f"机器人{robot}正在运行作业 {running}，请先停止",
+            codes.JOB_RUNNING,
         )
 
 
@@ -334,7 +336,7 @@ def _empty(sim, req):
     robot = _robot(sim, req)
     _guard_not_running(sim, robot)
     n = store(sim).clear(robot)
-    sim.message("info", 0, f"{n} job files of robot {robot} deleted", f"已删除机器人{robot}的{n}个作业文件", robot=robot)
+    sim.message("info", codes.JOBS_DELETED, f"{n} job files of robot {robot} deleted", f"已删除机器人{robot}的{n}个作业文件", robot=robot)
 
 
 def _main_payload(sim, robot: int) -> dict:
@@ -389,7 +391,7 @@ def _pos(req) -> int:
     try:
         return int(float(v))
     except (TypeError, ValueError):
-        raise JobError("the edit has no line number 'pos'", "缺少行号 pos") from None
+        raise JobError("the edit has no line number 'pos'", "缺少行号 pos", codes.JOB_BAD_EDIT) from None
 
 
 def _cmd(req) -> dict:
@@ -398,13 +400,13 @@ def _cmd(req) -> dict:
         try:
             cmd = json.loads(cmd)
         except json.JSONDecodeError:
-            raise JobError("'cmd' is not instruction JSON", "指令格式错误") from None
+            raise JobError("'cmd' is not instruction JSON", "指令格式错误", codes.JOB_BAD_EDIT) from None
     if isinstance(cmd, list) and len(cmd) == 1:
         cmd = cmd[0]
     try:
         return normalize(cmd)
     except JobFormatError as exc:
-        raise JobError(f"cannot insert that instruction: {exc}", f"指令无法识别: {exc}") from None
+        raise JobError(f"cannot insert that instruction: {exc}", f"指令无法识别: {exc}", codes.JOB_BAD_EDIT) from None
 
 
 def _editable(sim, req) -> Job:
@@ -430,7 +432,7 @@ def _modify(sim, req):
     job = _editable(sim, req)
     line = _pos(req)
     if job.instruction_at(line) is None:
-        raise JobError(f"job {job.name} has no instruction on line {line}", f"作业 {job.name} 第{line}行无指令")
+        raise JobError(f"job {job.name} has no instruction on line {line}", f"作业 {job.name} 第{line}行无指令", codes.JOB_BAD_EDIT)
     job.instructions[line - 2] = _cmd(req)
     store(sim).save(job)
 
@@ -441,7 +443,7 @@ def _erase(sim, req):
     job = _editable(sim, req)
     line = _pos(req)
     if job.instruction_at(line) is None:
-        raise JobError(f"job {job.name} has no instruction on line {line}", f"作业 {job.name} 第{line}行无指令")
+        raise JobError(f"job {job.name} has no instruction on line {line}", f"作业 {job.name} 第{line}行无指令", codes.JOB_BAD_EDIT)
     del job.instructions[line - 2]
     store(sim).save(job)
 
@@ -454,7 +456,7 @@ def _robotpos(req, job: Job) -> tuple[str, dict]:
         except json.JSONDecodeError:
             rp = None
     if not isinstance(rp, dict):
-        raise JobError("the point edit has no 'robotpos' object", "缺少 robotpos")
+        raise JobError("the point edit has no 'robotpos' object", "缺少 robotpos", codes.JOB_BAD_EDIT)
     rp = dict(rp)
     name = None
     for k in ("name", "posName", "positionId", "varname", "posname"):
@@ -472,7 +474,7 @@ def _robotpos(req, job: Job) -> tuple[str, dict]:
     if not isinstance(data, list) or not all(
         isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in data
     ):
-        raise JobError(f"point {name} has no 'data' list of finite numbers", f"点 {name} 数据无效")
+        raise JobError(f"point {name} has no 'data' list of finite numbers", f"点 {name} 数据无效", codes.JOB_BAD_EDIT)
     rp["data"] = [float(x) for x in data]
     rp.pop("pos", None)
     rp.setdefault("ctype", 0)
@@ -494,7 +496,7 @@ def _value_var(sim, req):
     job = _editable(sim, req)
     name = str(_get(req, "varName", "varname", default="") or "").strip()
     if not re.match(r"^[BID]\d{1,4}$", name, re.I):
-        raise JobError(f"invalid local variable name {name!r} (B001, I001, D001...)", f"局部变量名 {name!r} 无效")
+        raise JobError(f"invalid local variable name {name!r} (B001, I001, D001...)", f"局部变量名 {name!r} 无效", codes.JOB_BAD_EDIT)
     vtype = _get(req, "varType", "vartype")
     try:
         vtype = int(float(vtype)) if vtype is not None else var_type(name)
@@ -508,7 +510,7 @@ def _value_var(sim, req):
     except (TypeError, ValueError):
         ok = False
     if not ok:
-        raise JobError(f"local variable {name}: 'varValue' must be a finite number", f"局部变量 {name} 数值无效")
+        raise JobError(f"local variable {name}: 'varValue' must be a finite number", f"局部变量 {name} 数值无效", codes.JOB_BAD_EDIT)
     job.variables[name.upper()] = {
         "value": coerce_var(name, raw, vtype),
         "note": str(note) if note is not None else old.get("note", ""),

@@ -582,7 +582,7 @@ async def _execute_line(run: JobRun, line: int) -> int | None:
     else:
         sim.message(
             "warning",
-            0,
+            codes.RUN_NOT_SIMULATED,
             f"{_what(run)} line {line}: {name or 'instruction ' + str(g('type'))} is not simulated, skipped",
             f"{_what(run, True)} 第{line}行：指令未仿真，已跳过",
             robot=robot,
@@ -763,7 +763,7 @@ def start(sim, robot: int, name: str, line: int | None = None, continue_run: boo
     ctl = _ctrl(sim, robot)
     current = ctl.run
     if current is not None and current.status == RUN_RUNNING:
-        raise RunError(f"job {current.job.name} is already running on robot {robot}", f"机器人{robot}正在运行作业 {current.job.name}")
+        raise RunError(f"job {current.job.name} is already running on robot {robot}", f"机器人{robot}正在运行作业 {current.job.name}", codes.RUN_BUSY)
     mode, servo = _check_can_run(sim, robot)
     # a paused job resumes in the mode it was started in; after a mode change it starts afresh
     resume = (
@@ -786,11 +786,11 @@ def start(sim, robot: int, name: str, line: int | None = None, continue_run: boo
             jname, sfx = jobs.split_name(name)
             job = jobs.store(sim).load(robot, jname, sfx)
         except jobs.JobError as exc:
-            raise RunError(exc.en, exc.zh) from None
+            raise RunError(exc.en, exc.zh, exc.code) from None
         try:
             run = JobRun(sim, robot, job)
         except RunError as exc:  # IF without ENDIF and the like: say which job
-            raise RunError(f"job {jname}: {exc.en}", f"作业 {jname}：{exc.zh}") from None
+            raise RunError(f"job {jname}: {exc.en}", f"作业 {jname}：{exc.zh}", codes.JOB_UNREADABLE) from None
         if continue_run and ctl.cursor_job == jname:
             start_line = ctl.cursor_line
         elif line and line > 0:
@@ -810,13 +810,13 @@ def _check_can_run(sim, robot: int) -> tuple[int, int]:
     servo = _servo(sim, robot)
     if mode == MODE_TEACH:
         if servo != SERVO_RUNNING:
-            raise RunError("teach mode: hold the deadman (servo running) to try a line", "示教模式下请按住使能开关")
+            raise RunError("teach mode: hold the deadman (servo running) to try a line", "示教模式下请按住使能开关", codes.RUN_NOT_READY)
     elif mode in (MODE_RUN, MODE_REMOTE):
         if servo not in (SERVO_READY, SERVO_RUNNING):
             state = {0: "off", 2: "in error"}.get(servo, str(servo))
-            raise RunError(f"the servo is {state}: switch it on (ready) before running a job", "伺服未就绪，无法运行作业")
+            raise RunError(f"the servo is {state}: switch it on (ready) before running a job", "伺服未就绪，无法运行作业", codes.RUN_NOT_READY)
     else:
-        raise RunError(f"unknown operation mode {mode}", "未知模式")
+        raise RunError(f"unknown operation mode {mode}", "未知模式", codes.RUN_NOT_READY)
     return mode, servo
 
 
@@ -852,7 +852,7 @@ def run_instructions(sim, robot: int, instructions: list[dict], append: bool = F
         current._analyse()
         return
     if current is not None and current.status == RUN_RUNNING:
-        raise RunError(f"job {current.job.name} is running on robot {robot}", f"机器人{robot}正在运行作业")
+        raise RunError(f"job {current.job.name} is running on robot {robot}", f"机器人{robot}正在运行作业", codes.RUN_BUSY)
     if current is not None and current.status == RUN_PAUSE:
         stop(sim, robot)
     mode, _ = _check_can_run(sim, robot)
@@ -1044,7 +1044,7 @@ def _row_set(sim, req):
             jname, sfx = jobs.split_name(name)
             job = jobs.store(sim).load(robot, jname, sfx)
         except jobs.JobError as exc:
-            raise RunError(exc.en, exc.zh) from None
+            raise RunError(exc.en, exc.zh, exc.code) from None
         if not 1 <= num <= job.line_count:
             raise RunError(f"job {jname} has no line {num} (1..{job.line_count})", f"作业 {jname} 没有第{num}行")
         ctl.cursor_job = jname

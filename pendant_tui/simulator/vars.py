@@ -17,6 +17,7 @@ from typing import Any
 
 from protocol.catalog import CATALOG
 
+from . import refusals as codes
 from .jobfile import coerce_var, var_type
 from .registry import handles
 from .state import Persistence
@@ -95,8 +96,8 @@ def _int(v: Any, default: int = 0) -> int:
         return default
 
 
-def _err(sim, robot: int, en: str, zh: str) -> None:
-    sim.message("error", 0, en, zh, robot=robot)
+def _err(sim, robot: int, en: str, zh: str, code: int = codes.VAR_REFUSED) -> None:
+    sim.message("error", code, en, zh, robot=robot)
 
 
 # -------------------------------------------------------------------------------- global points
@@ -494,7 +495,7 @@ def _tool_calc(sim, req):
     missing = [i for i in range(TOOL_POINTS) if str(i) not in pts]
 
     def fail(en: str, zh: str):
-        _err(sim, robot, f"tool {num} calibration failed: {en}", f"工具{num}标定失败：{zh}")
+        _err(sim, robot, f"tool {num} calibration failed: {en}", f"工具{num}标定失败：{zh}", codes.TOOL_CALIBRATION_FAILED)
         sim.push("TOOLCALIBRATION_RESULT", {"result": False, "toolNum": num, "error": -1.0})
 
     if missing:
