@@ -31,6 +31,15 @@ STRINGS: dict[str, tuple[str, str]] = {
     ),
     "conn.banner.connecting": ("Connecting to {target}...", "正在连接 {target}..."),
     "conn.banner.syncing": ("Connected to {target}; reading the controller state...", "已连接 {target}；正在读取控制器状态..."),
+    "conn.no_answer": ("Connected, no answer", "已连接，无应答"),
+    "conn.banner.no_answer": (
+        "Connected to {target}, but no answer from the controller (is this its command port?). Values are not live. Giving up in {secs} s.",
+        "已连接 {target}，但控制器无应答（是否为命令端口？）。数值并非实时。{secs} 秒后放弃。",
+    ),
+    "conn.detail.no_answer": (
+        "connected, but no answer from the controller in {secs} s (is this its command port?)",
+        "已连接，但控制器 {secs} 秒内无应答（是否为命令端口？）",
+    ),
     "conn.banner.failed": (
         "Not connected: {detail}. Retrying in {secs} s - press {key} to retry now.",
         "未连接：{detail}。{secs} 秒后重试 - 按 {key} 立即重试。",
@@ -128,6 +137,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "jog.state.latched": ("STOPPED - release all keys", "已停止 - 松开所有按键"),
     "why.disconnected": ("Cannot jog: not connected to the controller. Press {key} to reconnect.", "无法点动：未连接控制器。按 {key} 重连。"),
     "why.syncing": ("Cannot jog: still reading the controller state.", "无法点动：正在读取控制器状态。"),
+    "why.no_answer": ("Cannot jog: connected, but no answer from the controller.", "无法点动：已连接，但控制器无应答。"),
     "why.not_teach": ("Cannot jog: not in teach mode. Press {key} to switch to teach mode.", "无法点动：不在示教模式。按 {key} 切换到示教模式。"),
     "why.servo_error": ("Cannot jog: servo error. Press {key} to reset faults.", "无法点动：伺服错误。按 {key} 复位故障。"),
     "why.servo_stop": ("Cannot jog: servo is stopped. Press {key} for servo ready.", "无法点动：伺服停止。按 {key} 伺服就绪。"),

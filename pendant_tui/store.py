@@ -29,6 +29,7 @@ from protocol.catalog import CATALOG
 from .config import Config
 
 C = CATALOG.code  # command words by name, never literals
+_HB_ECHO = C("HEARTBEAT_SEND")  # controller -> pendant heartbeat echo
 
 SPEED_STEPS: tuple[int, ...] = (103, 102, 101, 1, 2, 5, 10, 20, 30, 50, 75, 100)
 INCH_STEP_TEXT = {101: "0.1", 102: "0.01", 103: "0.001"}
@@ -65,6 +66,9 @@ class StoreState:
     retry_at: float | None = None  # time.monotonic() of the next automatic reconnect
     stale: bool = True  # values are not live (not connected, or not re-read yet)
     synced_at: float | None = None  # time.monotonic() of the last complete re-sync
+    # Connected, but nothing but TCP so far: set (the give-up time, monotonic) once the controller has
+    # not answered for a moment; None otherwise. Values are never live before a first answer.
+    answer_deadline: float | None = None
     version: str | None = None
     robot_count: int | None = None
     robot: int = 1  # current robot
@@ -102,6 +106,11 @@ class StoreState:
     @property
     def live(self) -> bool:
         return self.conn is Conn.CONNECTED and not self.stale
+
+    @property
+    def no_answer(self) -> bool:
+        """Connected (TCP) but the controller has answered nothing yet."""
+        return self.conn is Conn.SYNCING and self.answer_deadline is not None
 
     @property
     def inching(self) -> bool:
@@ -168,6 +177,7 @@ class Store:
         self._interest_changed = asyncio.Event()
         self._retry = asyncio.Event()
         self._lost: asyncio.Event | None = None
+        self._answered = asyncio.Event()  # this connection got a frame other than a heartbeat echo
         self._closing = False
         self._main: asyncio.Task | None = None
         self._tasks: list[asyncio.Task] = []
@@ -282,11 +292,16 @@ class Store:
                 client.on_state_change(self._on_client_state)
             except Exception:
                 pass
+            self._answered = asyncio.Event()
+            connected_at = time.monotonic()
             self._set("conn", Conn.SYNCING)
             self._set("conn_detail", "")
             self._flush()
             await self._send_now("JOG_OPERATION_STOP", {})  # never inherit motion across a reconnect
-            await self.sync()
+            if await self._first_answer(connected_at):
+                await self.sync()
+            else:
+                failures += 1  # a port that never answers is retried with a growing delay
             pollers = []
             if not self._lost.is_set():
                 self._set("conn", Conn.CONNECTED)
@@ -306,8 +321,9 @@ class Store:
             if self._closing:
                 return
             self._set("stale", True)
+            self._set("answer_deadline", None)
             self._drain_outq()
-            await self._wait_retry(1, self.state.conn_detail or "link lost")
+            await self._wait_retry(max(1, failures), self.state.conn_detail or "link lost")
 
     async def _wait_retry(self, failures: int, detail: str) -> None:
         cc = self.config.connection
@@ -322,9 +338,55 @@ class Store:
         except asyncio.TimeoutError:
             pass
 
+    async def _first_answer(self, connected_at: float) -> bool:
+        """Wait until the controller answers anything (a TCP accept alone proves nothing: a port
+        that does not speak the protocol, such as the file port, must never look live). The sync's
+        first queries go out at once; after a short grace the state says "connected, no answer";
+        past the link timeout the link is dropped with that reason. True when answered."""
+        lost = self._lost
+        assert lost is not None
+        first = asyncio.ensure_future(self._ask("VERSIONNUM_INQUIRE", {"version": ""}))
+        lt = self.config.connection.link_timeout
+        lt = lt if lt and lt > 0 else 6.0
+        try:
+            if await self._until_answer(lost, min(1.0, lt / 3)):
+                return True
+            if lost.is_set():
+                return False
+            self._set("answer_deadline", connected_at + lt)
+            self._flush()
+            if await self._until_answer(lost, connected_at + lt - time.monotonic()):
+                self._set("answer_deadline", None)
+                return True
+            if not lost.is_set():
+                self._set("conn_detail", self._no_answer_detail())
+                lost.set()
+                self._mark_lost()
+            return False
+        finally:
+            if not first.done():
+                first.cancel()
+
+    async def _until_answer(self, lost: asyncio.Event, timeout: float) -> bool:
+        waits = [asyncio.ensure_future(self._answered.wait()), asyncio.ensure_future(lost.wait())]
+        try:
+            await asyncio.wait(waits, timeout=max(0.0, timeout), return_when=asyncio.FIRST_COMPLETED)
+        finally:
+            for w in waits:
+                w.cancel()
+        return self._answered.is_set() and not lost.is_set()
+
+    def _no_answer_detail(self) -> str:
+        from .i18n import t
+
+        lt = self.config.connection.link_timeout
+        return t("conn.detail.no_answer", secs=f"{lt if lt and lt > 0 else 6.0:g}")
+
     def _on_client_state(self, state, detail: str = "") -> None:
         name = getattr(state, "name", str(state)).upper()
         if name in ("LOST", "CLOSED", "RECONNECTING") and self._lost is not None and not self._lost.is_set():
+            if not self._answered.is_set() and not self._closing:
+                detail = self._no_answer_detail()  # the real reason, not "no frame for N s"
             self._set("conn_detail", detail or name.lower())
             self._lost.set()
             self._mark_lost()
@@ -448,6 +510,8 @@ class Store:
     # ------------------------------------------------------------------ inbound frames
     def _on_frame(self, frame, payload=None) -> None:
         self.state.last_frame_at = time.monotonic()
+        if frame.command != _HB_ECHO:  # a port that only echoes heartbeats (the file port) is no controller
+            self._answered.set()
         if payload is None:
             try:
                 payload = frame.json()
@@ -789,6 +853,8 @@ class Store:
         s = self.state
         if not s.connected or s.conn is Conn.LOST:
             return "why.disconnected"
+        if s.no_answer:
+            return "why.no_answer"
         if s.stale or s.conn is Conn.SYNCING:
             return "why.syncing"
         if s.mode != 0:

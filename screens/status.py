@@ -106,6 +106,8 @@ def link_item(s: StoreState) -> tuple[str, str, str]:
         Conn.LOST: t("st.link.lost", target=s.target),
         Conn.CLOSED: t("st.link.closed", target=s.target),
     }[s.conn]
+    if s.no_answer:
+        link = t("st.link.no_answer", target=s.target)
     return t("st.link"), link, "bold green" if s.live else "bold white on red"
 
 
@@ -505,6 +507,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "st.link": ("Link", "连接"),
     "st.link.live": ("{target}, live", "{target}，实时"),
     "st.link.syncing": ("{target}, reading state", "{target}，读取状态中"),
+    "st.link.no_answer": ("{target}, connected, no answer", "{target}，已连接，无应答"),
     "st.link.connecting": ("connecting to {target}", "正在连接 {target}"),
     "st.link.lost": ("LOST ({target})", "断开（{target}）"),
     "st.link.closed": ("closed", "已关闭"),

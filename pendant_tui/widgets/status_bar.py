@@ -49,6 +49,8 @@ def conn_text(s: StoreState) -> str:
     }[s.conn]
     if s.conn is Conn.LOST and s.synced_at is None:
         key = "conn.none"
+    elif s.no_answer:
+        key = "conn.no_answer"
     return t(key)
 
 
@@ -166,6 +168,9 @@ class ConnectionBanner(Static):
             key = "conn.banner.failed" if s.synced_at is None else "conn.banner.lost"
             text = t(key, detail=s.conn_detail or "?", secs=secs, key=self.retry_key, target=target_text(s))
             cls = "-lost"
+        elif s.no_answer:
+            secs = max(0, round((s.answer_deadline or time.monotonic()) - time.monotonic()))
+            text, cls = t("conn.banner.no_answer", target=target_text(s), secs=secs), "-lost"
         elif s.conn is Conn.SYNCING:
             text, cls = t("conn.banner.syncing", target=target_text(s)), "-connecting"
         else:
