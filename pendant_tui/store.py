@@ -174,7 +174,8 @@ class Store:
         self._msg_listeners: list[MessageListener] = []
         self._dirty: set[str] = set()
         self._interest: dict[str, set[int]] = {k: set() for k in POLL_KINDS}
-        self._interest_changed = asyncio.Event()
+        # One event per poller: a shared one cleared by one poller lost a want() meant for another.
+        self._interest_changed = {k: asyncio.Event() for k in (*POLL_KINDS, "state")}
         self._retry = asyncio.Event()
         self._lost: asyncio.Event | None = None
         self._answered = asyncio.Event()  # this connection got a frame other than a heartbeat echo
@@ -199,12 +200,12 @@ class Store:
     def want(self, kind: str, owner: object) -> None:
         """A page shows ``kind`` ("positions", "motor", "counters"): poll it at the fast rate."""
         self._interest[kind].add(id(owner))
-        self._interest_changed.set()
+        self._interest_changed[kind].set()
 
     def unwant(self, kind: str | None, owner: object) -> None:
         for k in [kind] if kind else POLL_KINDS:
             self._interest[k].discard(id(owner))
-        self._interest_changed.set()
+            self._interest_changed[k].set()
 
     def _set(self, name: str, value: Any) -> None:
         if getattr(self.state, name) != value:
@@ -461,11 +462,14 @@ class Store:
         return None
 
     async def _poller(self, kind: str) -> None:
+        changed = self._interest_changed[kind]
         while True:
+            # Cleared before the poll, not after it: a want() during a poll cuts the wait short
+            # (clearing after the poll lost it, and a shown page polled at the background rate).
+            changed.clear()
             period = self._period(kind)
             if period is None:
-                self._interest_changed.clear()
-                await self._interest_changed.wait()
+                await changed.wait()
                 continue
             t0 = time.monotonic()
             if kind == "positions":
@@ -484,9 +488,8 @@ class Store:
             self._flush()
             # The next poll is scheduled only now, after the answer: polls never pile up.
             wait = max(0.0, period - (time.monotonic() - t0))
-            self._interest_changed.clear()
             try:
-                await asyncio.wait_for(self._interest_changed.wait(), wait if wait > 0 else 0.001)
+                await asyncio.wait_for(changed.wait(), wait if wait > 0 else 0.001)
             except asyncio.TimeoutError:
                 pass
 
