@@ -92,6 +92,7 @@ class StoreState:
     motor_speed_max: list[float] | None = None
     torque: list[float] | None = None  # 0x2A07 torq
     torque_max: list[float] | None = None
+    motor_load: list[float] | None = None  # 0x2A0B motorOverload: load % per robot axis
     cycle_count: int | None = None
     cycle_total: int | None = None
     run_time: float | None = None
@@ -179,6 +180,7 @@ class Store:
         self._retry = asyncio.Event()
         self._lost: asyncio.Event | None = None
         self._answered = asyncio.Event()  # this connection got a frame other than a heartbeat echo
+        self._load_misses = 0  # unanswered motor-load queries in a row on this connection
         self._closing = False
         self._main: asyncio.Task | None = None
         self._tasks: list[asyncio.Task] = []
@@ -294,6 +296,7 @@ class Store:
             except Exception:
                 pass
             self._answered = asyncio.Event()
+            self._load_misses = 0
             connected_at = time.monotonic()
             self._set("conn", Conn.SYNCING)
             self._set("conn_detail", "")
@@ -477,6 +480,9 @@ class Store:
             elif kind == "motor":
                 await self._ask("CURRENTVEL_INQUIRE", {"robot": self.state.robot}, timeout=1.0)
                 await self._ask("CURRENTTORQ_INQUIR", {"robot": self.state.robot}, timeout=1.0)
+                if self._load_misses < 2:  # a controller that never answers it must not slow the motor poll
+                    ans = await self._ask("MOTOR_LOAD_", {"robot": self.state.robot}, timeout=1.0)
+                    self._load_misses = 0 if ans is not None else self._load_misses + 1
             elif kind == "counters":
                 await self._ask("CYCLE_COUNT_INQUIRE", {"robot": self.state.robot}, timeout=1.0)
                 await self._ask("RUNNING_TIME_INQUIRE", {"robot": self.state.robot}, timeout=1.0)
@@ -649,6 +655,12 @@ class Store:
             self._set("torque_max", _floats(p.get("maxTorq")))
 
         h[C("CURRENTTORQ_RESPON")] = torq
+
+        def load(p, _c, _r):
+            if not self._for_other_robot(p):
+                self._set("motor_load", _floats(_first(p, "motorOverload", "load")))
+
+        h[C("MOTOR_LOAD__2A0B")] = load
 
         def cycle(p, _c, _r):
             if self._for_other_robot(p):

@@ -135,3 +135,109 @@ async def test_the_pendant_screen_says_connected_no_answer_in_words(tmp_path):
             await wait_for(pilot, lambda: "no answer from the controller in 2.5 s" in screen_text(app), 2.0, what="loss reason")
     finally:
         server.close()
+
+
+# ---------------------------------------------------------------------------------------------- motor load
+
+
+def _load_cell(text: str, axis: str) -> str:
+    """The load % figure of one axis row: the third motor number (speed, torque, load)."""
+    import re
+
+    for line in text.splitlines():
+        cells = line.split()
+        if axis in cells:
+            nums = [c for c in cells[cells.index(axis) + 1:] if re.fullmatch(r"-?\d+(\.\d+)?", c)]
+            # joint value, Cartesian value, then speed, torque, load
+            return nums[4] if len(nums) >= 5 else ""
+    return ""
+
+
+async def _fake_controller(load: list[float]):
+    """A minimal protocol speaker: every query gets its catalog reply word; the motor figures say
+    zero torque but ``load`` % (so a load derived from torque would read 0)."""
+    from protocol.catalog import CATALOG
+    from protocol.frames import FrameDecoder, encode_frame
+
+    canned = {
+        "VERSIONNUM_INQUIRE": {"version": "fake 1.0"},
+        "CURRENTPOS_INQUIRE": {"robot": 1, "pos": [0.0] * 6},
+        "CURRENTVEL_INQUIRE": {"robot": 1, "vel": [0.0] * 6, "maxVel": [3000.0] * 6},
+        "CURRENTTORQ_INQUIR": {"robot": 1, "torq": [0.0] * 6, "maxTorq": [100.0] * 6},
+        "MOTOR_LOAD_": {"robot": 1, "motorOverload": load, "motorOverloadSync": []},
+    }
+    asked: list[str] = []
+
+    async def handle(reader, writer):
+        dec = FrameDecoder()
+        try:
+            while data := await reader.read(65536):
+                for f in dec.feed(data):
+                    name = CATALOG.name(f.command)
+                    asked.append(name)
+                    if name == "HEARTBEAT_RECV":
+                        writer.write(encode_frame(CATALOG.code("HEARTBEAT_SEND"), f.json()))
+                        continue
+                    entry = CATALOG.get(f.command)
+                    reply = getattr(entry, "reply", None) if entry else None
+                    if reply:
+                        payload = dict(canned.get(name, {"robot": 1}))
+                        if name == "CURRENTPOS_INQUIRE":
+                            payload["coord"] = (f.json() or {}).get("coord", 0)
+                        writer.write(encode_frame(reply, payload))
+                await writer.drain()
+        except (ConnectionError, asyncio.CancelledError):
+            pass
+
+    server = await asyncio.start_server(handle, "127.0.0.1", 0)
+    return server, server.sockets[0].getsockname()[1], asked
+
+
+async def test_the_status_page_shows_the_controllers_reported_load_not_one_derived_from_torque(tmp_path):
+    from pendant_tui.app import PendantApp
+
+    server, port, asked = await _fake_controller([11.0, 42.0, 33.0, 4.0, 5.0, 6.0])
+    app = PendantApp(_cfg(tmp_path, link_timeout=3.0), host="127.0.0.1", port=port, start_page="status", watch_terminal=False)
+    try:
+        async with app.run_test(size=(160, 48)) as pilot:
+            await wait_for(pilot, lambda: app.store is not None and app.store.state.live, 5.0, what="live")
+            await wait_for(pilot, lambda: _load_cell(screen_text(app), "J2") == "42", 3.0,
+                           what=f"J2 load 42 on screen:\n{screen_text(app)}")
+            assert app.store.state.motor_load == [11.0, 42.0, 33.0, 4.0, 5.0, 6.0]
+            assert _load_cell(screen_text(app), "J3") == "33"
+            assert app.store.state.torque == [0.0] * 6  # a load derived from torque would show 0
+            # only while a page wants motor data: the Messages page does not
+            await app.action_page("messages")
+            await pilot.pause(0.3)
+            n = asked.count("MOTOR_LOAD_")
+            await pilot.pause(0.6)
+            assert asked.count("MOTOR_LOAD_") == n, "motor load polled with no page showing motor figures"
+    finally:
+        server.close()
+
+
+async def test_the_simulators_reported_load_reaches_the_status_page(tmp_path):
+    import json
+
+    from pendant_helpers import make_app, read_trace
+
+    app = make_app(tmp_path, start_page="status", preset="ready")
+    async with app.run_test(size=(160, 48)) as pilot:
+        await wait_for(pilot, lambda: app.store is not None and app.store.state.live, 8.0, what="live")
+        store = app.store
+        store.set_deadman(True)  # servo ready -> running: the arm holds itself against gravity
+        await wait_for(pilot, lambda: store.state.servo == 3, what="servo running")
+
+        def reported():
+            for r in reversed(read_trace(app.trace_path)):
+                if r.get("dir") == "tx" and r.get("name") == "MOTOR_LOAD__2A0B":
+                    p = r.get("payload", r.get("json", r.get("data")))
+                    return json.loads(p) if isinstance(p, str) else p
+            return None
+
+        await wait_for(pilot, lambda: (store.state.motor_load or [0, 0])[1] > 1.0, 4.0, what="J2 load from 0x2A0B")
+        rep = reported()
+        assert rep is not None and store.state.motor_load == rep["motorOverload"]
+        want = f"{rep['motorOverload'][1]:4.0f}".strip()
+        await wait_for(pilot, lambda: _load_cell(screen_text(app), "J2") == want, 3.0,
+                       what=f"J2 load {want} on screen:\n{screen_text(app)}")
