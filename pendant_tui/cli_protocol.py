@@ -687,7 +687,7 @@ def check_file_name(name: str) -> str:
     """Refuse, before connecting, names that could reach outside the controller's file area."""
     text = name.strip()
     parts = text.replace("\\", "/").split("/")
-    if not text or "\x00" in text or ".." in parts or text.startswith("/") and not text.startswith(("/job/", "/log/")):
+    if not text or "\x00" in text or ".." in parts or (text.startswith("/") and not text.startswith(("/job/", "/log/"))):
         raise CliError(f"file name {name!r} is not allowed (no '..', no absolute paths)", EXIT_INPUT)
     return text
 
