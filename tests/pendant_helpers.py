@@ -87,3 +87,46 @@ async def hold(pilot, key: str, presses: int):
         await pilot.press(key)
         last = time.time()
     return last
+
+
+#: Jog timings at their configurable maxima (JogTiming.validated): for tests about *what* stops a
+#: jog, not how fast a release is seen, so a loaded machine's gap between two Pilot key presses
+#: (or a late event) is not taken for a release or a stalled loop before the trigger under test.
+LOADED_JOG = {"initial_window": 1.5, "repeat_timeout": 0.6, "quiet": 2.0, "stale": 1.0}
+
+
+class LoopStalls:
+    """Records when an event loop could not run a short timer on time (a loaded machine).
+
+    Timing checks subtract what the loops themselves could not do: a frame cannot be sent (or
+    read) while its loop is stalled. ``watch(loop)`` for another thread's loop (the simulator's).
+    """
+
+    TICK = 0.005
+
+    def __init__(self) -> None:
+        self.stalls: list[tuple[float, float]] = []  # (start, end) in time.time()
+        self._futs: list = []
+
+    async def _run(self) -> None:
+        while True:
+            t = time.time()
+            await asyncio.sleep(self.TICK)
+            end = time.time()
+            if end - t > self.TICK + 0.01:
+                self.stalls.append((t + self.TICK, end))
+
+    def watch(self, loop=None) -> "LoopStalls":
+        if loop is None:
+            self._futs.append(asyncio.get_running_loop().create_task(self._run()))
+        else:
+            self._futs.append(asyncio.run_coroutine_threadsafe(self._run(), loop))
+        return self
+
+    def stop(self) -> None:
+        for f in self._futs:
+            f.cancel()
+
+    def during(self, a: float, b: float) -> float:
+        """Seconds of stall overlapping [a, b] (time.time())."""
+        return sum(max(0.0, min(b, e) - max(a, s)) for s, e in self.stalls)

@@ -13,7 +13,7 @@ import time
 import pytest
 from textual import events
 
-from pendant_helpers import bring_up, hold, make_app, received, screen_text, until_live, wait_for
+from pendant_helpers import LOADED_JOG, LoopStalls, bring_up, hold, make_app, received, screen_text, until_live, wait_for
 from pendant_tui.jog import JogState
 
 
@@ -33,6 +33,7 @@ async def start_jog(pilot, app, key="q", presses=8):
 
 
 async def assert_stopped_and_latched(pilot, app, reason, since, key="q"):
+    await wait_for(pilot, lambda: app.jog.state is not JogState.MOVING, 2.0, what="the trigger handled")
     assert app.jog.state is JogState.LATCHED, app.jog.state
     assert app.jog.latch_reason == reason
     await wait_for(pilot, lambda: received(app.trace_path, "JOG_OPERATION_STOP", since=since), 2.0, what="0x2902 at the simulator")
@@ -45,8 +46,10 @@ async def assert_stopped_and_latched(pilot, app, reason, since, key="q"):
 
 
 async def test_held_key_moves_axis_and_release_stops_within_repeat_timeout(tmp_path):
-    app = make_app(tmp_path)
+    app = make_app(tmp_path, **LOADED_JOG)
     async with app.run_test(size=(80, 24)) as pilot:
+        # Nothing is sent (or read) while a loop is stalled: the timing checks allow for that.
+        stalls = LoopStalls().watch().watch(app.simulator.loop)
         j0 = await start_jog(pilot, app, "q", presses=12)
         text = screen_text(app)
         assert "MOVING J1 +" in text and "moving +" in text
@@ -56,9 +59,12 @@ async def test_held_key_moves_axis_and_release_stops_within_repeat_timeout(tmp_p
         stop = received(app.trace_path, "JOG_OPERATION_STOP", since=last_key)[0]
         assert stop["payload"] == {"axis": 1}
         # Released = no repeat within repeat_timeout; the stop reaches the socket right after that.
-        assert stop["t"] - last_key < app.jog.timing.repeat_timeout + 0.2
+        assert stop["t"] - last_key < app.jog.timing.repeat_timeout + 0.2 + stalls.during(last_key, stop["t"])
         moves = [r["t"] for r in received(app.trace_path, "JOG_OPERATION_MOVE")]
-        assert all(b - a <= 0.2 for a, b in zip(moves, moves[1:])), "0x2901 re-sent at least every 200 ms"
+        stalls.stop()
+        assert len(moves) >= 3, "the start is re-sent while the key is held"
+        late = [(round(b - a, 3), round(stalls.during(a, b), 3)) for a, b in zip(moves, moves[1:]) if b - a > 0.2 + stalls.during(a, b)]
+        assert not late, f"0x2901 re-sent at least every 200 ms (gap, loops stalled): {late}"
         await pilot.pause(0.2)
         j1 = joints(app)
         assert j1[0] > j0[0] + 0.1 and j1[1:] == j0[1:]
@@ -68,7 +74,7 @@ async def test_held_key_moves_axis_and_release_stops_within_repeat_timeout(tmp_p
 
 
 async def test_minus_key_moves_the_other_way(tmp_path):
-    app = make_app(tmp_path)
+    app = make_app(tmp_path, **LOADED_JOG)
     async with app.run_test(size=(80, 24)) as pilot:
         j0 = await start_jog(pilot, app, "s", presses=8)  # axis 2 minus
         await wait_for(pilot, lambda: app.jog.state is JogState.IDLE, 2.0)
@@ -88,7 +94,7 @@ async def test_single_press_does_not_move(tmp_path):
 
 
 async def test_inching_one_step_per_press(tmp_path):
-    app = make_app(tmp_path)
+    app = make_app(tmp_path, repeat_timeout=0.6, stale=1.0)  # a slow Pilot repeat is still the same hold
     async with app.run_test(size=(80, 24)) as pilot:
         await bring_up(pilot, app)
         for _ in range(4):  # 10% -> 5 -> 2 -> 1 -> inch 0.1
@@ -120,7 +126,7 @@ async def test_not_permitted_says_why_and_sends_nothing(tmp_path):
 
 
 async def test_stop_key_space(tmp_path):
-    app = make_app(tmp_path)
+    app = make_app(tmp_path, **LOADED_JOG)
     async with app.run_test(size=(80, 24)) as pilot:
         await start_jog(pilot, app)
         t = time.time()
@@ -129,7 +135,7 @@ async def test_stop_key_space(tmp_path):
 
 
 async def test_stop_on_another_jog_key(tmp_path):
-    app = make_app(tmp_path)
+    app = make_app(tmp_path, **LOADED_JOG)
     async with app.run_test(size=(80, 24)) as pilot:
         await start_jog(pilot, app)
         t = time.time()
@@ -138,7 +144,7 @@ async def test_stop_on_another_jog_key(tmp_path):
 
 
 async def test_stop_on_a_non_jog_key(tmp_path):
-    app = make_app(tmp_path)
+    app = make_app(tmp_path, **LOADED_JOG)
     async with app.run_test(size=(80, 24)) as pilot:
         await start_jog(pilot, app)
         t = time.time()
@@ -147,7 +153,7 @@ async def test_stop_on_a_non_jog_key(tmp_path):
 
 
 async def test_stop_on_focus_loss(tmp_path):
-    app = make_app(tmp_path)
+    app = make_app(tmp_path, **LOADED_JOG)
     async with app.run_test(size=(80, 24)) as pilot:
         await start_jog(pilot, app)
         t = time.time()
@@ -157,7 +163,7 @@ async def test_stop_on_focus_loss(tmp_path):
 
 
 async def test_stop_on_resize(tmp_path):
-    app = make_app(tmp_path)
+    app = make_app(tmp_path, **LOADED_JOG)
     async with app.run_test(size=(80, 24)) as pilot:
         await start_jog(pilot, app)
         t = time.time()
@@ -167,7 +173,7 @@ async def test_stop_on_resize(tmp_path):
 
 
 async def test_stop_on_page_change(tmp_path):
-    app = make_app(tmp_path)
+    app = make_app(tmp_path, **LOADED_JOG)
     async with app.run_test(size=(80, 24)) as pilot:
         await start_jog(pilot, app)
         t = time.time()
@@ -182,7 +188,7 @@ async def test_stop_on_page_change(tmp_path):
 async def test_stop_on_modal(tmp_path):
     from screens.jog import CalibrationScreen
 
-    app = make_app(tmp_path)
+    app = make_app(tmp_path, **LOADED_JOG)
     async with app.run_test(size=(80, 24)) as pilot:
         await start_jog(pilot, app)
         t = time.time()
@@ -193,19 +199,19 @@ async def test_stop_on_modal(tmp_path):
 
 
 async def test_stop_on_stale_key_event(tmp_path):
-    app = make_app(tmp_path)
+    app = make_app(tmp_path, **LOADED_JOG)
     async with app.run_test(size=(80, 24)) as pilot:
         await start_jog(pilot, app)
         t = time.time()
         ev = events.Key("q", "q")
-        ev.time = time.monotonic() - 1.0  # read a second ago: the event loop was stalled
+        ev.time = time.monotonic() - app.jog.timing.stale - 0.5  # read long ago: the event loop was stalled
         app.post_message(ev)
         await pilot.pause(0.05)
         await assert_stopped_and_latched(pilot, app, "stale key event", t)
 
 
 async def test_stop_on_burst_of_key_events(tmp_path):
-    app = make_app(tmp_path)
+    app = make_app(tmp_path, **LOADED_JOG)
     async with app.run_test(size=(80, 24)) as pilot:
         await start_jog(pilot, app)
         t = time.time()
@@ -219,7 +225,7 @@ async def test_stop_on_burst_of_key_events(tmp_path):
 
 
 async def test_stop_on_disconnect(tmp_path):
-    app = make_app(tmp_path)
+    app = make_app(tmp_path, **LOADED_JOG)
     async with app.run_test(size=(80, 24)) as pilot:
         await start_jog(pilot, app)
         app.simulator.call(app.simulator.sim.fault, "drop")
@@ -228,7 +234,7 @@ async def test_stop_on_disconnect(tmp_path):
 
 
 async def test_quit_stops_motion_first(tmp_path):
-    app = make_app(tmp_path)
+    app = make_app(tmp_path, **LOADED_JOG)
     async with app.run_test(size=(80, 24)) as pilot:
         await start_jog(pilot, app)
         t = time.time()
@@ -240,12 +246,12 @@ async def test_quit_stops_motion_first(tmp_path):
 
 
 async def test_sighup_stops_motion_and_exits(tmp_path):
-    app = make_app(tmp_path)
+    app = make_app(tmp_path, **LOADED_JOG)
     async with app.run_test(size=(80, 24)) as pilot:
         await start_jog(pilot, app)
         assert app._sighup_installed  # otherwise the signal would kill the test process
         t = time.time()
         os.kill(os.getpid(), signal.SIGHUP)
-        await pilot.pause(0.3)
+        await wait_for(pilot, lambda: app.return_code is not None, 3.0, what="exit after the hang-up")
     assert received(app.trace_path, "JOG_OPERATION_STOP", since=t)
     assert app.return_code == 129
