@@ -21,6 +21,18 @@ async def wait_for(pilot, cond, timeout: float = 5.0, step: float = 0.02, what: 
     raise AssertionError(f"timed out waiting for {what}")
 
 
+async def until(pilot, cond, timeout: float = 5.0, step: float = 0.02) -> bool:
+    """Wait (at most ``timeout``) for ``cond``; no error: the asserts that follow say what is wrong.
+
+    For a screen whose sections paint independently: wait for all of them, then assert each."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if cond():
+            return True
+        await pilot.pause(step)
+    return False
+
+
 def read_trace(path) -> list[dict]:
     """The simulator's JSONL frame trace (``dir`` rx = received by the simulator)."""
     import json

@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from pendant_helpers import hold, make_app, received, until_live, wait_for
+from pendant_helpers import LOADED_JOG, hold, make_app, received, until_live, wait_for
 from pendant_tui.app import resolve_target, run_app
 from pendant_tui.config import Config, ConfigError, load, save_values
 from pendant_tui.jog import JogState
@@ -91,7 +91,7 @@ def test_save_values_keeps_comments_and_other_sections(tmp_path):
 
 
 async def test_remapped_jog_key_jogs_and_default_key_does_not(tmp_path):
-    app = make_app(tmp_path)
+    app = make_app(tmp_path, **LOADED_JOG)  # a slow Pilot repeat on a loaded machine is not a release
     app.config.keys = {"jog.axis1.plus": "z"}
     async with app.run_test(size=(80, 24)) as pilot:
         await until_live(pilot, app)

@@ -5,14 +5,14 @@ from __future__ import annotations
 import asyncio
 import time
 
-from pendant_helpers import hold, make_app, read_trace, received, screen_text, until_live, wait_for
+from pendant_helpers import LOADED_JOG, hold, make_app, read_trace, received, screen_text, until, until_live, wait_for
 from pendant_tui.jog import JogState
 from pendant_tui.simulator.server import EmbeddedSimulator, SimConfig
 from pendant_tui.store import Conn
 
 
 async def test_simulator_restart_during_jog(tmp_path):
-    app = make_app(tmp_path)
+    app = make_app(tmp_path, **LOADED_JOG)
     async with app.run_test(size=(80, 24)) as pilot:
         await until_live(pilot, app)
         await hold(pilot, "q", 8)
@@ -20,10 +20,17 @@ async def test_simulator_restart_during_jog(tmp_path):
         port = app.port
 
         old, app.simulator = app.simulator, None
-        await asyncio.to_thread(old.stop)
+
+        async def keep_holding():  # the operator holds the key while the controller goes away
+            while app.store.state.conn is not Conn.LOST:
+                await pilot.press("q")
+
+        holding = asyncio.get_running_loop().create_task(keep_holding())
+        await asyncio.to_thread(old.stop)  # (slow on a loaded machine: longer than a release timeout)
         await wait_for(pilot, lambda: app.store.state.conn is Conn.LOST, 3.0, what="link lost")
+        await holding
         assert app.jog.state is JogState.LATCHED and app.jog.latch_reason == "disconnected"
-        await pilot.pause(0.06)
+        await until(pilot, lambda: "Jog stopped: the link was lost" in screen_text(app) and "Servo RUNNING?" in screen_text(app))
         text = " ".join(screen_text(app).split())
         assert "Link lost" in text and "(stale)" in text
         assert "Link to the controller lost" in text and "Values shown are stale" in text
@@ -43,7 +50,7 @@ async def test_simulator_restart_during_jog(tmp_path):
         assert app.store.state.live
         # Re-synced from the new controller (idle: servo stopped, deadman off), not the old values.
         assert app.store.state.servo == 0 and app.store.state.deadman == 0
-        await pilot.pause(0.1)
+        await until(pilot, lambda: "Servo STOP" in screen_text(app) and "(stale)" not in screen_text(app))
         text = screen_text(app)
         assert "Servo STOP" in text and "(stale)" not in text
         # No motion after the reconnect: the first thing sent is a stop, never a jog.

@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from pendant_helpers import make_app, screen_text, until_live, wait_for
+from pendant_helpers import make_app, screen_text, until, until_live, wait_for
 from pendant_tui.widgets.bars import History, frac, hbar, spark
 from screens.status import cycles_text, duration_text, robot_type_text, speed_words
 
@@ -18,6 +18,10 @@ def status_app(tmp_path, **kw):
     app = make_app(tmp_path, start_page="status", **kw)
     app.config.messages.log = str(tmp_path / "messages.jsonl")
     return app
+
+
+def has_row(text: str, name: str) -> bool:
+    return any(name in line.split() for line in text.splitlines())
 
 
 def axis_row(text: str, name: str) -> list[str]:
@@ -63,6 +67,9 @@ async def test_shows_the_simulators_identity_and_state_in_words(tmp_path):
         # Sections paint independently; under load the last one can land a frame later.
         await wait_for(pilot, lambda: re.search(r"Cycles\s+0 of 1", screen_text(app))
                        and re.search(r"Run time\s+0:00:00", screen_text(app)), what="cycle count and run time painted")
+        # the axis table too (positions come in their own poll): every section, then each assert
+        await until(pilot, lambda: has_row(screen_text(app), "J1") and axis_row(screen_text(app), "J1")[1:4] == ["0.000", "X", "349.000"]
+                    and re.search(r"Program\s+Stopped", screen_text(app)) and "No alarms." in screen_text(app))
         text = screen_text(app)
         assert "6-axis articulated (R_GENERAL_6S)" in text
         assert re.search(r"Mode\s+Teach", text) and re.search(r"Servo\s+Stop", text) and re.search(r"Deadman\s+Off", text)
@@ -117,10 +124,12 @@ async def test_alarm_appears_and_values_go_stale_when_the_link_drops(tmp_path):
         await wait_for(pilot, lambda: re.search(r"Servo\s+Error", screen_text(app)), what="servo error shown")
         await pilot.press("x")  # reset from this page: the controller leaves the error state
         await wait_for(pilot, lambda: app.store.state.servo == 0 and "No alarms." in screen_text(app), what="reset")
+        await until(pilot, lambda: re.search(r"Servo\s+Stop", screen_text(app)))  # its own section
         assert re.search(r"Servo\s+Stop", screen_text(app))
         await asyncio.to_thread(sim.stop)  # the controller goes away: connection refused from now on
         await wait_for(pilot, lambda: "STALE" in screen_text(app), timeout=8, what="stale marker")
         await wait_for(pilot, lambda: "LOST" in screen_text(app), timeout=8, what="link lost")
+        await until(pilot, lambda: re.search(r"Servo\s+Stop\?", screen_text(app)) and re.search(r"Mode\s+Teach\?", screen_text(app)))
         text = screen_text(app)
         assert re.search(r"Servo\s+Stop\?", text) and re.search(r"Mode\s+Teach\?", text)  # last known, marked
         assert axis_row(text, "J1")[1] == "0.000"  # still shown (dimmed), under the STALE title
