@@ -15,7 +15,9 @@ from typing import ClassVar, Iterable
 from textual.app import ComposeResult
 from textual.css.query import NoMatches
 from textual.screen import Screen
+from rich.cells import cell_len
 from textual.widgets import Footer
+from textual.widgets._footer import FooterKey
 
 from pendant_tui.i18n import t
 from pendant_tui.widgets import ConnectionBanner, StatusBar
@@ -39,10 +41,20 @@ class PendantPage(Screen):
         yield StatusBar(id="status-bar")
         yield ConnectionBanner(id="conn-banner")
         yield from self.compose_page()
-        yield Footer()
+        yield PendantFooter()
 
     def compose_page(self) -> Iterable:
         return ()
+
+    @property
+    def active_bindings(self):
+        # Display order only (Footer, key panel; key dispatch does not use this): the app's own
+        # keys (STOP, quit, the pages) first, so at 80 columns a clipped footer loses page extras,
+        # never STOP or the way to another page.
+        merged = super().active_bindings
+        first = {k: b for k, b in merged.items() if b.node is self.app}
+        first = dict(sorted(first.items(), key=lambda kb: kb[1].binding.id != "stop"))  # STOP leads
+        return {**first, **{k: b for k, b in merged.items() if k not in first}}
 
     def on_mount(self) -> None:
         if hasattr(self.app, "localize_bindings"):
@@ -51,6 +63,9 @@ class PendantPage(Screen):
 
     def on_screen_resume(self) -> None:
         app = self.app
+        if hasattr(app, "localize_bindings"):  # the language may have changed while another page was shown
+            app.localize_bindings(self)
+            self.refresh_bindings()
         if hasattr(app, "page_shown"):
             app.page_shown(self)
         store = getattr(app, "store", None)
@@ -85,6 +100,44 @@ class PendantPage(Screen):
 
     def on_store_change(self, changed: frozenset[str] | set[str]) -> None:
         """Override: update the body in place. ``"*" in changed`` means everything."""
+
+
+class PendantFooter(Footer):
+    """The footer, never clipped mid-key: page keys that do not fit the width are left out (the
+    app's STOP, quit and page keys always stay; the left-out ones are in the command palette and
+    on the page itself)."""
+
+    _width = 0
+
+    def compose(self) -> ComposeResult:
+        items = list(super().compose())
+        if not all(isinstance(w, FooterKey) for w in items):
+            yield from items  # binding groups: leave Textual's layout alone
+            return
+        app_actions = {b.binding.action for b in self.screen.active_bindings.values() if b.node is self.app}
+        width = self.size.width or self.app.size.width or 80
+        palette = [w for w in items if w.has_class("-command-palette")]
+        room = width - sum(_key_cells(w) for w in palette)  # its border takes the padding it lacks
+        for w in items:
+            if w in palette:
+                continue
+            need = _key_cells(w)
+            if w.action in app_actions or need <= room:
+                room -= need
+                yield w
+            else:
+                room = -1  # keep the order: nothing after a key that did not fit
+        yield from palette
+
+    def on_resize(self, event) -> None:
+        if event.size.width != self._width:
+            self._width = event.size.width
+            self.refresh(recompose=True)
+
+
+def _key_cells(w: FooterKey) -> int:
+    # " key " + "description " as FooterKey renders them (non-compact)
+    return cell_len(w.key_display) + cell_len(w.description) + 3
 
 
 class PlaceholderPage(PendantPage):

@@ -9,6 +9,7 @@ from __future__ import annotations
 import asyncio
 import time
 
+import pytest
 
 from pendant_tui import i18n
 from pendant_tui.config import Config
@@ -241,3 +242,36 @@ async def test_the_simulators_reported_load_reaches_the_status_page(tmp_path):
         want = f"{rep['motorOverload'][1]:4.0f}".strip()
         await wait_for(pilot, lambda: _load_cell(screen_text(app), "J2") == want, 3.0,
                        what=f"J2 load {want} on screen:\n{screen_text(app)}")
+
+
+# ---------------------------------------------------------------------------------------------- footer
+
+
+@pytest.mark.parametrize("size", [(80, 24), (160, 48)])
+async def test_every_pages_footer_shows_stop_quit_and_the_pages_unclipped(tmp_path, size):
+    from textual.widgets._footer import FooterKey
+
+    from pendant_helpers import make_app, until_live
+
+    app = make_app(tmp_path, start_page="status", preset="ready")
+    async with app.run_test(size=size) as pilot:
+        await until_live(pilot, app)
+        for page in ("status", "jog", "messages"):
+            await app.action_page(page)
+            want = ["space STOP", "^q Quit", "f1 Status", "f2 Jog", "f3 Messages", "^p palette"]
+            # the footer composes a moment after the page (once its bindings are ready)
+            await wait_for(pilot, lambda: all(w in screen_text(app).splitlines()[-1] for w in want), 3.0,
+                           what=f"{page} footer:\n{screen_text(app)}")
+            await pilot.pause(0.1)
+            footer_line = screen_text(app).splitlines()[-1]
+            assert footer_line.index("space STOP") < footer_line.index("^q Quit") < footer_line.index("f1 Status")
+            keys = list(app.screen.query(FooterKey))
+            palette = [k for k in keys if k.has_class("-command-palette")][0]
+            for k in keys:
+                if k is not palette:  # none cut off at the right or hidden under the palette key
+                    assert k.region.right <= palette.region.x and k.description in footer_line, (page, k.description, footer_line)
+            page_keys = [k for k in keys if k is not palette and not k.action.startswith(("stop", "quit", "page("))]
+            assert page_keys, f"no room for any of the {page} page's own keys: {footer_line}"
+            if size[0] >= 160:  # wide: every shown binding of the page fits
+                shown = [b for b in app.screen._bindings.key_to_bindings.values() for b in b if b.show]
+                assert len(page_keys) == len(shown), (page, footer_line)

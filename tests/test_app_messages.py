@@ -148,7 +148,8 @@ async def test_page_actions_are_in_the_command_palette(tmp_path):
         await pilot.press("enter")  # runs the page's action, as the key would
         await wait_for(pilot, lambda: list((tmp_path / "exports").glob("messages-*.csv")), what="export from the palette")
         footer = screen_text(app).splitlines()[-1]
-        assert "Filter" in footer and "Export" in footer and "Ack" in footer
+        # at 100 columns STOP, quit and the page keys come first; Export (in the palette) is left out
+        assert "Filter" in footer and "Ack" in footer and "f3 Messages" in footer
         await pilot.press("ctrl+l")  # Chinese: headers, bar and footer follow
         await wait_for(pilot, lambda: "类别" in screen_text(app) and "导出" in screen_text(app).splitlines()[-1],
                        what="Chinese labels")
