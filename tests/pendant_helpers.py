@@ -33,6 +33,13 @@ async def until(pilot, cond, timeout: float = 5.0, step: float = 0.02) -> bool:
     return False
 
 
+async def text_with(pilot, app, *needles: str, timeout: float = 5.0) -> str:
+    """The screen text once every needle is on it (the app paints store changes a frame later;
+    after ``timeout`` the text as it is, so the asserts that follow say what is missing)."""
+    await until(pilot, lambda: all(n in screen_text(app) for n in needles), timeout)
+    return screen_text(app)
+
+
 def read_trace(path) -> list[dict]:
     """The simulator's JSONL frame trace (``dir`` rx = received by the simulator)."""
     import json

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pendant_helpers import make_app, screen_text, until_live, wait_for
+from pendant_helpers import make_app, screen_text, text_with, until_live, wait_for
 
 
 def notes(app):
@@ -22,13 +22,12 @@ async def test_servo_error_alarm_notified_and_reset_through_the_ui(tmp_path):
         assert msg.source == "ERROR_CODE"
         errs = [n for n in notes(app) if n.severity == "error"]
         assert errs and "servo error" in errs[-1].message and "2001" in errs[-1].title
-        text = screen_text(app)
+        text = await text_with(pilot, app, "Servo ERROR", "1 alarm(s)", "Cannot jog: servo error.")
         assert "Servo ERROR" in text and "1 alarm(s)" in text
         assert "Cannot jog: servo error. Press x to reset faults." in text
         await pilot.press("x")
         await wait_for(pilot, lambda: app.store.state.servo == 0, 3.0, what="fault reset")
-        await pilot.pause(0.1)
-        text = screen_text(app)
+        text = await text_with(pilot, app, "No alarms", "Servo STOP")
         assert "No alarms" in text and "Servo STOP" in text
 
 

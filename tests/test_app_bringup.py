@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pendant_helpers import make_app, screen_text, until_live, wait_for
+from pendant_helpers import make_app, screen_text, text_with, until_live, wait_for
 
 
 async def test_idle_to_servo_running_through_the_ui(tmp_path):
@@ -12,26 +12,23 @@ async def test_idle_to_servo_running_through_the_ui(tmp_path):
         assert app.store.state.target == "simulator"
         await pilot.press("f2")  # direct page key
         await wait_for(pilot, lambda: app.current_mode == "jog", what="jog page")
-        await pilot.pause(0.1)
-        text = screen_text(app)
+        text = await text_with(pilot, app, "Servo STOP", "Deadman OFF", "Mode TEACH", "Cannot jog: servo is stopped.")
         assert "Servo STOP" in text and "Deadman OFF" in text and "Mode TEACH" in text
         assert "Cannot jog: servo is stopped. Press v for servo ready." in text
         # Mode switch (teach -> run -> teach) through the page key.
         await pilot.press("m")
         await wait_for(pilot, lambda: app.store.state.mode == 2, what="run mode")
-        await pilot.pause(0.1)
-        assert "Mode RUN" in screen_text(app)
-        assert "not in teach mode" in screen_text(app)
+        text = await text_with(pilot, app, "Mode RUN", "not in teach mode")
+        assert "Mode RUN" in text
+        assert "not in teach mode" in text
         await pilot.press("m")
         await wait_for(pilot, lambda: app.store.state.mode == 0, what="teach mode")
         await pilot.press("v")
         await wait_for(pilot, lambda: app.store.state.servo == 1, what="servo ready")
-        await pilot.pause(0.1)
-        assert "deadman is off. Press b" in screen_text(app)
+        assert "deadman is off. Press b" in await text_with(pilot, app, "deadman is off. Press b")
         await pilot.press("b")
         await wait_for(pilot, lambda: app.store.state.servo == 3, what="servo running")
-        await pilot.pause(0.1)
-        text = screen_text(app)
+        text = await text_with(pilot, app, "Servo RUNNING", "Deadman ON", "Ready to jog")
         assert "Servo RUNNING" in text and "Deadman ON" in text
         assert "Ready to jog" in text
         # The simulator agrees.
@@ -66,8 +63,7 @@ async def test_unreachable_controller_shows_banner_and_retries(tmp_path):
     app = PendantApp(cfg, "127.0.0.1", port, start_page="jog", watch_terminal=False)
     async with app.run_test(size=(80, 24)) as pilot:
         await wait_for(pilot, lambda: app.store is not None and app.store.state.conn.value == "lost", what="lost")
-        await pilot.pause(0.1)
-        text = screen_text(app)
+        text = await text_with(pilot, app, "Not connected", "connection refused", "(stale)", "Cannot jog: not connected")
         assert "Not connected" in text and "connection refused" in text
         assert "press ctrl+r to retry now" in text.replace("\n", " ")
         assert "(stale)" in text

@@ -122,7 +122,7 @@ async def test_not_permitted_says_why_and_sends_nothing(tmp_path):
         t0 = time.time()
         await hold(pilot, "q", 6)
         assert not received(app.trace_path, "JOG_OPERATION_MOVE", since=t0)
-        assert "Cannot jog: servo is stopped. Press v for servo ready." in screen_text(app)
+        await wait_for(pilot, lambda: "Cannot jog: servo is stopped. Press v for servo ready." in screen_text(app), 2.0, what="why not")
 
 
 async def test_stop_key_space(tmp_path):
