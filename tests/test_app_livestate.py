@@ -251,7 +251,7 @@ async def test_the_simulators_reported_load_reaches_the_status_page(tmp_path):
 async def test_every_pages_footer_shows_stop_quit_and_the_pages_unclipped(tmp_path, size):
     from textual.widgets._footer import FooterKey
 
-    from pendant_helpers import make_app, until_live
+    from pendant_helpers import make_app, until, until_live
 
     app = make_app(tmp_path, start_page="status", preset="ready")
     async with app.run_test(size=size) as pilot:
@@ -262,7 +262,13 @@ async def test_every_pages_footer_shows_stop_quit_and_the_pages_unclipped(tmp_pa
             # the footer composes a moment after the page (once its bindings are ready)
             await wait_for(pilot, lambda: all(w in screen_text(app).splitlines()[-1] for w in want), 3.0,
                            what=f"{page} footer:\n{screen_text(app)}")
-            await pilot.pause(0.1)
+            def settled():  # Textual recomposes the footer after each bindings refresh (late under load)
+                line = screen_text(app).splitlines()[-1]
+                keys = list(app.screen.query(FooterKey))
+                return (all(w in line for w in want) and any(k.has_class("-command-palette") for k in keys)
+                        and line.index("space STOP") < line.index("^q Quit") < line.index("f1 Status"))
+
+            await until(pilot, settled, 3.0)  # then every assert below, with no await in between
             footer_line = screen_text(app).splitlines()[-1]
             assert footer_line.index("space STOP") < footer_line.index("^q Quit") < footer_line.index("f1 Status")
             keys = list(app.screen.query(FooterKey))
