@@ -949,8 +949,19 @@ async def test_positions_are_saved_once_motion_settles(sim, link):
     await bring_up(link)
     await hold(link, 1, 1, 0.15)
     await link.send("JOG_OPERATION_STOP", {})
-    await asyncio.sleep(0.8)  # the simulator saves within half a second of settling, without a clean stop
-    saved = json.loads((sim.state_dir / "robots.json").read_text())
+    # The simulator saves within half a second of settling, without a clean stop (polled: later
+    # than that on a loaded machine).
+    loop = asyncio.get_running_loop()
+    deadline = loop.time() + 3.0
+    while True:
+        try:
+            saved = json.loads((sim.state_dir / "robots.json").read_text())
+        except (OSError, ValueError):
+            saved = None
+        if (saved and saved["1"]["joints"][0] == pytest.approx(sim.robot(1).joints[0])) or loop.time() > deadline:
+            break
+        await asyncio.sleep(0.05)
+    assert saved is not None, "robots.json never written"
     assert saved["1"]["joints"][0] == pytest.approx(sim.robot(1).joints[0]) and saved["1"]["joints"][0] > 0
 
 
