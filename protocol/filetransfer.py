@@ -112,6 +112,24 @@ def _interrupted(frame: Frame, name: str) -> TransferInterrupted:
     return TransferInterrupted(f"transfer of {name} interrupted by the controller" + (f": {reason}" if reason else ""))
 
 
+async def _answer(link: "_Link", reply: str, what: str, name: str, timeout: float) -> tuple[dict, str]:
+    """Wait for the controller's answer to an upload/download request: (payload, answer word).
+
+    Raises on an interrupt or a busy controller, the same for both directions.
+    """
+    while True:
+        f = await link.next(timeout, what)
+        if f.command == C(reply):
+            break
+        if f.command == C("SEND_INTERRUPT"):
+            raise _interrupted(f, name)
+    p = _json(f)
+    answer = str(p.get("answer", "")).lower()
+    if answer == "busy":
+        raise TransferBusy(f"the controller is busy with another transfer; try {name} again shortly")
+    return p, answer
+
+
 async def upload(
     host: str, file_port: int, name: str, data: bytes, *, timeout: float = 5.0, ack_wait: float = 1.0
 ) -> str:
@@ -120,16 +138,7 @@ async def upload(
     link = await _Link.open(host, file_port, timeout)
     try:
         link.send("REQUEST_UPLOAD_FILE", {"name": name, "size": len(data)})
-        while True:
-            f = await link.next(timeout, "upload request")
-            if f.command == C("REQUEST_UPLOAD_RESPOND"):
-                break
-            if f.command == C("SEND_INTERRUPT"):
-                raise _interrupted(f, name)
-        p = _json(f)
-        answer = str(p.get("answer", "")).lower()
-        if answer == "busy":
-            raise TransferBusy(f"the controller is busy with another transfer; try {name} again shortly")
+        p, answer = await _answer(link, "REQUEST_UPLOAD_RESPOND", "upload request", name, timeout)
         if answer != "yes":
             reason = p.get("reason") or f"answer {answer or 'missing'!r}"
             raise TransferRefused(f"upload of {name} refused: {reason}")
@@ -168,16 +177,7 @@ async def download(host: str, file_port: int, name: str, *, timeout: float = 5.0
     link = await _Link.open(host, file_port, timeout)
     try:
         link.send("REQUEST_DOWNLOAD_FILE", {"name": name})
-        while True:
-            f = await link.next(timeout, "download request")
-            if f.command == C("REQUEST_DOWNLOAD_RESPOND"):
-                break
-            if f.command == C("SEND_INTERRUPT"):
-                raise _interrupted(f, name)
-        p = _json(f)
-        answer = str(p.get("answer", "")).lower()
-        if answer == "busy":
-            raise TransferBusy(f"the controller is busy with another transfer; try {name} again shortly")
+        p, answer = await _answer(link, "REQUEST_DOWNLOAD_RESPOND", "download request", name, timeout)
         if answer == "nofile":
             raise NoSuchFile(f"the controller has no file {name}")
         if answer != "yes":
