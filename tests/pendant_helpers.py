@@ -5,6 +5,8 @@ from __future__ import annotations
 import asyncio
 import time
 
+import pytest
+
 
 def screen_text(app) -> str:
     """What a person would read on the screen right now (plain text, one line per row)."""
@@ -149,3 +151,34 @@ class LoopStalls:
     def during(self, a: float, b: float) -> float:
         """Seconds of stall overlapping [a, b] (time.time())."""
         return sum(max(0.0, min(b, e) - max(a, s)) for s, e in self.stalls)
+
+
+# -- protocol-level simulator tests (no Textual) ---------------------------------------------------
+
+SIM_HOST = "127.0.0.1"
+
+
+async def start_sim(state_dir, preset: str = "ready"):
+    """A real simulator on ephemeral loopback ports, its state in ``state_dir``."""
+    from pendant_tui.simulator.server import SimConfig, Simulator
+
+    sim = Simulator(SimConfig(port=0, file_port=0, control_port=None, state_dir=state_dir, preset=preset))
+    await sim.start()
+    return sim
+
+
+@pytest.fixture
+async def sim(tmp_path):
+    s = await start_sim(tmp_path)
+    yield s
+    await s.stop()
+
+
+@pytest.fixture
+async def client(sim):
+    from protocol.client import ControllerClient
+
+    c = ControllerClient(reconnect=False)
+    await c.connect(SIM_HOST, sim.port)
+    yield c
+    await c.close()

@@ -8,31 +8,10 @@ import asyncio
 import pytest
 
 from pendant_tui.simulator.crafts import layout
-from pendant_tui.simulator.server import SimConfig, Simulator
 from protocol.client import ControllerClient
 
-HOST = "127.0.0.1"
-
-
-async def start_sim(state_dir) -> Simulator:
-    sim = Simulator(SimConfig(port=0, file_port=0, control_port=None, state_dir=state_dir, preset="ready"))
-    await sim.start()
-    return sim
-
-
-@pytest.fixture
-async def sim(tmp_path):
-    s = await start_sim(tmp_path)
-    yield s
-    await s.stop()
-
-
-@pytest.fixture
-async def client(sim):
-    c = ControllerClient(reconnect=False)
-    await c.connect(HOST, sim.port)
-    yield c
-    await c.close()
+from pendant_helpers import SIM_HOST as HOST
+from pendant_helpers import client, sim, start_sim  # noqa: F401  (fixtures)
 
 
 async def ask(client, name, payload):

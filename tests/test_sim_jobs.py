@@ -13,7 +13,8 @@ from pendant_tui.simulator.server import SimConfig, Simulator
 from protocol.client import ControllerClient
 from protocol.filetransfer import download
 
-HOST = "127.0.0.1"
+from pendant_helpers import SIM_HOST as HOST
+from pendant_helpers import client, sim, start_sim  # noqa: F401  (fixtures)
 
 
 class Pushes:
@@ -50,25 +51,6 @@ class Pushes:
                 pass
 
 
-async def start_sim(state_dir, preset: str = "ready") -> Simulator:
-    sim = Simulator(SimConfig(port=0, file_port=0, control_port=None, state_dir=state_dir, preset=preset))
-    await sim.start()
-    return sim
-
-
-@pytest.fixture
-async def sim(tmp_path):
-    s = await start_sim(tmp_path)
-    yield s
-    await s.stop()
-
-
-@pytest.fixture
-async def client(sim):
-    c = ControllerClient(reconnect=False)
-    await c.connect(HOST, sim.port)
-    yield c
-    await c.close()
 
 
 @pytest.fixture
