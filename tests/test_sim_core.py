@@ -900,19 +900,31 @@ async def test_point_conversion_between_frames(sim, link):
     assert back["pos"][2:] == pytest.approx([0.0] * 6, abs=1e-4)
 
 
+async def held_until_stopped(link: Link, name: str, payload, timeout: float = 5.0) -> None:
+    """Send ``name`` as a held key does (resent every 50 ms, well within the watchdog) until the
+    move it started ends (0x3D03 status 0)."""
+    start = len(link.frames)
+    loop = asyncio.get_running_loop()
+    deadline = loop.time() + timeout
+    while loop.time() < deadline:
+        await link.send(name, payload)
+        await asyncio.sleep(0.05)
+        if any(p.get("status") == 0 for p in link.seen("PROGRAMRUN_STATUS_RESPOND", start)):
+            assert any(p.get("status") == 2 for p in link.seen("PROGRAMRUN_STATUS_RESPOND", start))
+            link.skip()
+            return
+    raise AssertionError(f"{name}: the move did not end within {timeout}s")
+
+
 async def test_go_to_position_and_job_point(sim, link):
     await bring_up(link)
-    await link.send("GO_POSITION", {"robot": 1, "cmd": {"type": 1, "ParaV": {"data": 100, "m_vUnit": 2},
-                                                        "RobotPos": {"ctype": 0, "key": "P0001", "data": [5, 6, 7, 8, 9, 10]}}})
-    await link.expect("PROGRAMRUN_STATUS_RESPOND", where=lambda p: p["status"] == 2)
-    await link.expect("PROGRAMRUN_STATUS_RESPOND", timeout=3, where=lambda p: p["status"] == 0)
+    await held_until_stopped(link, "GO_POSITION", {"robot": 1, "cmd": {"type": 1, "ParaV": {"data": 100, "m_vUnit": 2},
+                                                                     "RobotPos": {"ctype": 0, "key": "P0001", "data": [5, 6, 7, 8, 9, 10]}}})
     assert await pos(link, 0) == pytest.approx([5, 6, 7, 8, 9, 10])
     # a point of a job (jobs.py resolves it)
     await link.send("JOBFILE_CREATE", {"robot": 1, "jobName": "GOTO"})
     await link.send("JOB_INSERT_POS", {"robotpos": {"key": "P0007", "ctype": 0, "data": [1, 2, 3, 4, 5, 6]}})
-    await link.send("GO_JOB_POSITION", {"robot": 1, "jobName": "GOTO", "suffixname": ".JBR", "posName": "P0007"})
-    await link.expect("PROGRAMRUN_STATUS_RESPOND", timeout=3, where=lambda p: p["status"] == 2)
-    await link.expect("PROGRAMRUN_STATUS_RESPOND", timeout=5, where=lambda p: p["status"] == 0)
+    await held_until_stopped(link, "GO_JOB_POSITION", {"robot": 1, "jobName": "GOTO", "suffixname": ".JBR", "posName": "P0007"})
     assert await pos(link, 0) == pytest.approx([1, 2, 3, 4, 5, 6])
     await link.send("GO_JOB_POSITION", {"robot": 1, "jobName": "GOTO", "posName": "P0099"})
     assert "not found" in await warnings(link)

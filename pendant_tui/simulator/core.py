@@ -354,6 +354,7 @@ def jog_stop(sim, req: Request) -> None:
             sim.motion.jog_stop(robot)
     else:
         sim.motion.jog_stop(robot, axis)
+        sim.motion.stop_held(robot, "0x2902")  # a held go-to is one motion: any release ends it
 
 
 # --- positions and motor values ---------------------------------------------------------------------------------
@@ -850,12 +851,10 @@ def user_set(sim, req: Request) -> None:
 def _user_doc(sim, robot: int, num: int, inquire: str) -> dict:
     r = sim.robot(robot)
     if inquire in ("O", "X", "Y"):
-        calc = sim.params.find(CATALOG.code("USERCALIBRATION_CALC"), {"userNum": num}) if "USERCALIBRATION_CALC" in CATALOG else None
-        points = calc.get("cacl") if isinstance(calc, dict) else None
-        idx = "OXY".index(inquire)
-        if isinstance(points, list) and idx < len(points) and _floats(points[idx]):
-            return {"inquire": inquire, "pos": [float(x) for x in points[idx]], "status": True, "userNum": num}
-        return {"inquire": inquire, "pos": [0.0] * 6, "status": False, "userNum": num}
+        from .vars import user_calibration_point  # recorded by 0x3C03 (vars.py)
+
+        pose = user_calibration_point(sim, robot, num, inquire)
+        return {"inquire": inquire, "pos": pose or [0.0] * 6, "status": pose is not None, "userNum": num}
     return {"inquire": inquire, "pos": [float(x) for x in r.users.get(num, [0.0] * 6)], "status": num in r.users,
             "userNum": num}
 
@@ -1015,9 +1014,9 @@ def _move_ready(sim, robot: int, what: str, req: Request | None = None) -> None:
         raise MotionError(f"{what} refused: robot {robot} is already moving", f"{what}被拒绝：机器人{robot}正在运动")
 
 
-async def _run_move(sim, robot: int, what: str, start_move) -> None:
+async def _run_move(sim, robot: int, what: str, start_move) -> bool:
     """Run ``start_move(on_start)`` with 0x3D03 pushes at start and end (only once it really starts);
-    stops are reported as info, refusals propagate as MotionError."""
+    stops are reported as info (False), refusals propagate as MotionError; True when it arrived."""
     started = False
 
     def on_start() -> None:
@@ -1027,8 +1026,10 @@ async def _run_move(sim, robot: int, what: str, start_move) -> None:
 
     try:
         await start_move(on_start)
+        return True
     except MotionStopped as exc:
         sim.message("info", 4501, f"{what}: {exc.text_en}", f"{what}：{exc.text_zh}", robot=robot)
+        return False
     finally:
         if started:
             sim.set_run_status(robot, 0)
@@ -1134,8 +1135,8 @@ async def go_reset(sim, req: Request) -> None:
     await go_home(sim, req)
 
 
-def _instruction_target(sim, robot: int, payload: dict) -> tuple[str, list[float], int, float]:
-    """(kind, values, coord, speed) from an instruction JSON (both schemas of protocol-notes.md)."""
+def _instruction_target(sim, robot: int, payload: dict) -> tuple[str, list[float], int]:
+    """(kind, values, coord) from an instruction JSON (both schemas of protocol-notes.md)."""
     cmd = payload
     for key in ("cmd", "instruction", "command"):
         if isinstance(payload.get(key), dict):
@@ -1148,16 +1149,15 @@ def _instruction_target(sim, robot: int, payload: dict) -> tuple[str, list[float
         values, coord = pos, _int(cmd.get("coord"), 0)
     else:
         name = cmd.get("positionId") or cmd.get("posName")
-        resolved = _resolve_point(sim, robot, payload.get("jobName") or payload.get("jobname"), name) if name else None
+        if not name:
+            raise MotionError("no target: the instruction has neither 'positionId' nor 'RobotPos'",
+                              "指令中没有目标点（positionId 或 RobotPos）")
+        resolved = _resolve_point(sim, robot, payload.get("jobName") or payload.get("jobname"), name)
         if resolved is None:
-            raise MotionError(f"go to refused: point {name!r} not found", f"运动到点被拒绝：找不到点{name!r}")
+            raise MotionError(f"point {name} is not defined", f"点{name}未定义")
         values, coord = resolved
-    v = cmd.get("ParaV")
-    speed = _float(v.get("data") if isinstance(v, dict) else cmd.get("velocity", cmd.get("vel")), None)
     kind = "linear" if itype == 2 else "joint"
-    if speed is None:
-        speed = 50.0 if kind == "linear" else _default_speed(sim, robot)
-    return kind, _floats(values) or [], coord if coord in (0, 1, 2, 3) else 0, speed
+    return kind, _floats(values) or [], coord if coord in (0, 1, 2, 3) else 0
 
 
 def _resolve_point(sim, robot: int, job: str | None, name: str):
@@ -1175,50 +1175,105 @@ def _resolve_point(sim, robot: int, job: str | None, name: str):
     return found
 
 
+def goto_speeds(sim, robot: int) -> tuple[float, float]:
+    """Go-to speeds at the current speed %: (joint %, Cartesian mm/s). Like a jog: the Cartesian
+    speed is 0x2607 MaxSpeed x speed %, capped at 250 mm/s and 0x3B04 MaxVel; inching speeds
+    (101-103) go at 1 %."""
+    from .motion import CART_JOG_CAP
+
+    r = sim.robot(robot)
+    pct = float(r.speed) if 1 <= r.speed <= 100 else 1.0
+    return pct, max(0.1, min(r.jog_rect_speed, CART_JOG_CAP, r.cart_max_vel) * pct / 100.0)
+
+
+async def _held_go(sim, req: Request, what: str, held: Any, prepare) -> None:
+    """Go to a point, hold-to-run: the pendant resends the same word while its key is held.
+
+    The first word starts the move (``prepare()`` -> ``start(on_start, held)``, raising MotionError
+    when refused); each resend moves the jog watchdog's deadline on (``motion.hold``), so a gap
+    longer than ``jog_timeout`` stops the robot, and so does any 0x2902. A refused or finished move
+    stays latched while its resends keep coming: one warning, no restart at the target."""
+    robot = sim.robot_of(req)
+    if sim.motion.hold(robot, held):
+        return
+    try:
+        _move_ready(sim, robot, what, req)
+        try:
+            start = prepare(robot)
+        except MotionError as exc:
+            raise MotionError(f"{what} refused: {exc.text_en}", f"{what}被拒绝：{exc.text_zh}") from None
+        arrived = await _run_move(sim, robot, what, lambda cb: start(cb, held))
+    except MotionStopped:
+        raise
+    except MotionError:
+        sim.motion.latch_held(robot, held)
+        raise
+    if arrived:
+        sim.motion.latch_held(robot, held)
+
+
+def _held_key(req: Request) -> str:
+    """What identifies one held go-to: the word and its payload (a resend repeats both)."""
+    import json
+
+    payload = req.payload if isinstance(req.payload, dict) else {}
+    return req.name + json.dumps({k: v for k, v in payload.items() if k != "time"}, sort_keys=True, default=str)
+
+
+def _joint_start(sim, robot: int, joints: list[float]):
+    pct, _ = goto_speeds(sim, robot)
+    return lambda cb, held: sim.motion.move_joint(robot, joints, pct, on_start=cb, held=held)
+
+
 @_register("GO_POSITION")
 async def go_position(sim, req: Request) -> None:
-    robot = sim.robot_of(req)
-    _move_ready(sim, robot, "go to position", req)
-    if not isinstance(req.payload, dict):
-        raise MotionError("go to position refused: payload must be an instruction object", "运动到点被拒绝：数据无效")
-    kind, values, coord, speed = _instruction_target(sim, robot, req.payload)
-    if not values:
-        raise MotionError("go to position refused: no target position in the instruction", "运动到点被拒绝：指令中没有目标点")
-    if kind == "linear":
-        pose = _cart_target(sim, robot, values, coord)
-        await _run_move(sim, robot, "go to position", lambda cb: sim.motion.move_linear(robot, pose, speed, on_start=cb))
-    else:
-        joints = sim.motion.to_joints(robot, values, coord)
-        pct = min(100.0, max(1.0, speed))
-        await _run_move(sim, robot, "go to position", lambda cb: sim.motion.move_joint(robot, joints, pct, on_start=cb))
+    """0x3003: go to the instruction's target (MOVL: a straight line, else joint-interpolated) at the
+    current speed, hold-to-run."""
+
+    def prepare(robot: int):
+        if not isinstance(req.payload, dict):
+            raise MotionError("payload must be an instruction object", "数据无效")
+        kind, values, coord = _instruction_target(sim, robot, req.payload)
+        if not values:
+            raise MotionError("no target position in the instruction", "指令中没有目标点")
+        if kind == "linear":
+            pose = _cart_target(sim, robot, values, coord)
+            _, mm_s = goto_speeds(sim, robot)
+            return lambda cb, held: sim.motion.move_linear(robot, pose, mm_s, on_start=cb, held=held)
+        return _joint_start(sim, robot, sim.motion.to_joints(robot, values, coord))
+
+    await _held_go(sim, req, "go to position", _held_key(req), prepare)
 
 
 @_register("GO_JOB_POSITION")
 async def go_job_point(sim, req: Request) -> None:
-    robot = sim.robot_of(req)
-    _move_ready(sim, robot, "go to point", req)
-    job = req.get("jobName", req.get("jobname"))
-    name = req.get("posName")
-    resolved = _resolve_point(sim, robot, job, name) if name else None
-    if resolved is None:
-        raise MotionError(f"go to point refused: point {name!r} of job {job!r} not found", f"运动到点被拒绝：作业{job!r}中找不到点{name!r}")
-    values, coord = resolved
-    joints = sim.motion.to_joints(robot, [float(x) for x in values], coord)
-    await _run_move(sim, robot, "go to point", lambda cb: sim.motion.move_joint(robot, joints, _default_speed(sim, robot), on_start=cb))
+    """0x3005: go to a point of a job (or a global point), hold-to-run."""
+
+    def prepare(robot: int):
+        job = req.get("jobName", req.get("jobname"))
+        name = req.get("posName")
+        resolved = _resolve_point(sim, robot, job, name) if name else None
+        if resolved is None:
+            raise MotionError(f"point {name!r} of job {job!r} not found", f"作业{job!r}中找不到点{name!r}")
+        values, coord = resolved
+        return _joint_start(sim, robot, sim.motion.to_joints(robot, [float(x) for x in values], coord))
+
+    await _held_go(sim, req, "go to point", _held_key(req), prepare)
 
 
 @_register("GO_USER_CALIBRATION_POSITION")
 async def go_user_point(sim, req: Request) -> None:
-    robot = sim.robot_of(req)
-    _move_ready(sim, robot, "go to calibration point", req)
-    num = _int(req.get("userNum"), 1)
-    which = "OXY"[_int(req.get("posType"), 0) % 3]
-    doc = _user_doc(sim, robot, num, which)
-    if not doc["status"]:
-        raise MotionError(f"go to calibration point refused: user frame {num} has no recorded {which} point",
-                          f"运动到标定点被拒绝：用户坐标{num}没有记录{which}点")
-    joints = sim.motion.to_joints(robot, doc["pos"], COORD_CART)
-    await _run_move(sim, robot, "go to calibration point", lambda cb: sim.motion.move_joint(robot, joints, _default_speed(sim, robot), on_start=cb))
+    """0x3006: go to a recorded user frame calibration point (posType 0 O, 1 X, 2 Y), hold-to-run."""
+
+    def prepare(robot: int):
+        num = _int(req.get("userNum"), 1)
+        which = "OXY"[_int(req.get("posType"), 0) % 3]
+        doc = _user_doc(sim, robot, num, which)
+        if not doc["status"]:
+            raise MotionError(f"user frame {num} has no recorded {which} point", f"用户坐标{num}没有记录{which}点")
+        return _joint_start(sim, robot, sim.motion.to_joints(robot, doc["pos"], COORD_CART))
+
+    await _held_go(sim, req, "go to calibration point", _held_key(req), prepare)
 
 
 @_register("POS_TRANS_COORD")

@@ -511,6 +511,13 @@ def _value_var(sim, req):
         ok = False
     if not ok:
         raise JobError(f"local variable {name}: 'varValue' must be a finite number", f"局部变量 {name} 数值无效", codes.JOB_BAD_EDIT)
+    want = var_type(name)
+    if vtype != want:
+        raise JobError(f"local variable {name} is varType {want}, not {vtype}", f"局部变量 {name} 的类型为{want}，不是{vtype}", codes.JOB_BAD_EDIT)
+    if want == 2 and not float(raw).is_integer():
+        raise JobError(f"local variable {name} is an int: {raw!r} is not a whole number", f"局部变量 {name} 为整型：{raw!r} 不是整数", codes.JOB_BAD_EDIT)
+    if want == 1 and float(raw) not in (0.0, 1.0):
+        raise JobError(f"local variable {name} is a bool: {raw!r} is not 0 or 1", f"局部变量 {name} 为布尔型：{raw!r} 不是0或1", codes.JOB_BAD_EDIT)
     job.variables[name.upper()] = {
         "value": coerce_var(name, raw, vtype),
         "note": str(note) if note is not None else old.get("note", ""),
@@ -524,13 +531,9 @@ def resolve_point(sim, robot: int, job: str | None, name: str):
     if not pname:
         return None
     if pname.startswith("G"):
-        from .vars import vars_store
+        from .vars import point_target  # G001 and GP0001 are one point; a tool mismatch is refused
 
-        st = vars_store(sim)
-        p = st.point(robot, pname)
-        if p is None and pname.startswith("GP"):
-            p = st.point(robot, "G" + pname[2:].lstrip("0").zfill(3))
-        return (list(p.get("pos", [])), int(p.get("coord", 0))) if p else None
+        return point_target(sim, robot, pname)
     st = store(sim)
     try:
         if job:

@@ -94,6 +94,14 @@ class _Trajectory:
         self.end = end
         self.t0: float | None = None
         self.future: asyncio.Future = asyncio.get_running_loop().create_future()
+        #: a held move (hold-to-run): its identity and the jog watchdog's deadline (None: runs to the end)
+        self.held: object | None = None
+        self.deadline: float | None = None
+
+
+#: ``_latched`` key of a held move (jog axes are ints): a refused or finished held move stays
+#: latched while its refreshes keep coming, like a refused jog press.
+HELD = "held"
 
 
 class MotionEngine:
@@ -241,7 +249,14 @@ class MotionEngine:
             raise MotionError(f"robot {robot} is jogging", f"机器人{robot}正在点动")
         return r
 
-    async def _execute(self, tr: _Trajectory, on_start: Callable[[], None] | None = None) -> None:
+    def watchdog_deadline(self) -> float:
+        """When a jog axis or a held move refreshed now stops if no refresh follows."""
+        return asyncio.get_running_loop().time() + self.sim.config.jog_timeout
+
+    async def _execute(self, tr: _Trajectory, on_start: Callable[[], None] | None = None, held: object | None = None) -> None:
+        if held is not None:
+            # hold-to-run: the move lives only while the pendant keeps resending it (see hold())
+            tr.held, tr.deadline = held, self.watchdog_deadline()
         if on_start is not None:
             on_start()
         if tr.duration <= 0:
@@ -257,7 +272,7 @@ class MotionEngine:
                 self.stop(tr.robot, "cancelled")
             raise
 
-    async def move_joint(self, robot: int, joints: list[float], speed_pct: float = 10.0, acc_pct: float = 100.0, *, on_start: Callable[[], None] | None = None) -> None:
+    async def move_joint(self, robot: int, joints: list[float], speed_pct: float = 10.0, acc_pct: float = 100.0, *, on_start: Callable[[], None] | None = None, held: object | None = None) -> None:
         """Joint-interpolated move to ``joints`` (degrees); all axes start and arrive together."""
         r = self._ready_for_move(robot)
         target = self.to_joints(robot, joints, COORD_JOINT)
@@ -272,7 +287,7 @@ class MotionEngine:
         def at(s: float) -> list[float]:
             return [a + (b - a) * s for a, b in zip(start, target)]
 
-        await self._execute(_Trajectory(robot, "joint", duration, at, target), on_start)
+        await self._execute(_Trajectory(robot, "joint", duration, at, target), on_start, held)
 
     async def move_joint_to_pose(self, robot: int, pose: list[float], speed_pct: float = 10.0, acc_pct: float = 100.0, coord: int = COORD_CART, *, on_start: Callable[[], None] | None = None) -> None:
         """MOVJ to a Cartesian target: IK once, then a joint-space move."""
@@ -324,7 +339,7 @@ class MotionEngine:
 
         return _Trajectory(robot, kind, duration, at, end_joints + ext)
 
-    async def move_linear(self, robot: int, pose: list[float], speed_mm_s: float, acc_pct: float = 100.0, *, on_start: Callable[[], None] | None = None) -> None:
+    async def move_linear(self, robot: int, pose: list[float], speed_mm_s: float, acc_pct: float = 100.0, *, on_start: Callable[[], None] | None = None, held: object | None = None) -> None:
         """Straight-line TCP move to ``pose`` (base frame) at ``speed_mm_s``; orientation slerped."""
         r = self._ready_for_move(robot)
         t0 = self.tcp(robot)
@@ -345,7 +360,7 @@ class MotionEngine:
             return m
 
         tr = self._cart_path(robot, r, "linear", length, math.degrees(ang), speed_mm_s, acc_pct, pose_at)
-        await self._execute(tr, on_start)
+        await self._execute(tr, on_start, held)
 
     async def move_circular(self, robot: int, via_pose: list[float], end_pose: list[float], speed_mm_s: float, acc_pct: float = 100.0, *, on_start: Callable[[], None] | None = None) -> None:
         """Circular arc through ``via_pose`` to ``end_pose`` (base frame); orientation slerped start->end."""
@@ -427,15 +442,44 @@ class MotionEngine:
                 return MotionError("jog refused: a SCARA cannot rotate about X or Y", "点动被拒绝：SCARA不能绕X或Y旋转")
         return None
 
-    def _latch(self, robot: int, axis: int, direction: int) -> None:
-        now = asyncio.get_running_loop().time()
-        self._latched.setdefault(robot, {})[axis] = (direction, now + self.sim.config.jog_timeout)
+    def _latch(self, robot: int, axis, direction) -> None:
+        self._latched.setdefault(robot, {})[axis] = (direction, self.watchdog_deadline())
+
+    # held moves (hold-to-run: go to a point) --------------------------------------------------------------
+    def hold(self, robot: int, held: object) -> bool:
+        """A refresh of the held move ``held`` (the pendant resends it while the key is held):
+        True when that move is running (its watchdog deadline moves on) or latched (refused or
+        arrived, and refreshed within the watchdog): the refresh is then absorbed."""
+        tr = self._traj.get(robot)
+        if tr is not None and tr.held is not None:
+            if tr.held != held:
+                return False
+            tr.deadline = self.watchdog_deadline()
+            return True
+        latched = self._latched.get(robot, {})
+        hold = latched.get(HELD)
+        if hold is not None:
+            if hold[0] == held and asyncio.get_running_loop().time() <= hold[1]:
+                latched[HELD] = (held, self.watchdog_deadline())
+                return True
+            latched.pop(HELD, None)
+        return False
+
+    def latch_held(self, robot: int, held: object) -> None:
+        """Refreshes of ``held`` stay silent and motionless until it is released."""
+        self._latch(robot, HELD, held)
+
+    def stop_held(self, robot: int, reason: str = "released") -> None:
+        """Stop a held move of ``robot`` (any 0x2902 releases it) and forget its latch."""
+        self._latched.get(robot, {}).pop(HELD, None)
+        tr = self._traj.get(robot)
+        if tr is not None and tr.held is not None:
+            self.stop(robot, reason)
 
     def jog(self, robot: int, axis: int, direction: int) -> MotionError | None:
         """Start or refresh a jog (one 0x2901). Returns the refusal, or None."""
-        loop = asyncio.get_running_loop()
-        now = loop.time()
-        deadline = now + self.sim.config.jog_timeout
+        now = asyncio.get_running_loop().time()
+        deadline = self.watchdog_deadline()
         latched = self._latched.get(robot, {})
         hold = latched.get(axis)
         if hold is not None:
@@ -583,6 +627,11 @@ class MotionEngine:
         r = self.sim.robot(robot)
         prev = list(r.joints)
         tr = self._traj.get(robot)
+        if tr is not None and tr.deadline is not None and now > tr.deadline:
+            # the jog watchdog, for a held move: no refresh in time means the operator let go
+            log.info("robot %d: held %s move stopped by the watchdog (no refresh in %.2fs)", robot, tr.kind, self.sim.config.jog_timeout)
+            self.stop(robot, f"released (no refresh within {self.sim.config.jog_timeout:g} s)")
+            return
         if tr is not None:
             if tr.t0 is None:
                 tr.t0 = now - dt

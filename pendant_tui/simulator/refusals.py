@@ -35,6 +35,8 @@ RUN_BUSY = 6206  #: a job is already running on that robot
 # --- variables, global points, calibration (vars.py)
 VAR_REFUSED = 6301  #: a global point/variable/table write with invalid data
 TOOL_CALIBRATION_FAILED = 6302  #: the 7-point tool calibration could not compute a tool
+USER_CALIBRATION_FAILED = 6303  #: the 3-point user frame calibration could not compute a frame
+CALIBRATED = 6350  #: info: a tool calibrated (the text gives its TCP error)
 # --- crafts (crafts.py)
 CRAFT_REFUSED = 6401  #: a pallet request with an invalid payload
 WELD_REFUSED = 6402  #: a weld operation of an unknown type
