@@ -366,6 +366,9 @@ REPLY_OVERRIDES.update({
 #: The push that answers a SET when it is not the SET's own RESPOND word (calculation results).
 RESPOND_OVERRIDES: dict[int, int] = {
     0x3801: 0x3804, 0x4051: 0x4054, 0x7001: 0x7004, 0x7101: 0x7104, 0x7201: 0x7204,
+    # setting one global variable pushes that variable (0x560C), as 0x5604 pushes its point (0x5606);
+    # the spec names no push for 0x5607, and 0x5609 (the whole list of a type) is only the nearer word
+    0x5607: 0x560C,
 }
 #: The spec's own heading where neither the appendix nor a bookmark heading gives one.
 SECTION_OVERRIDES: dict[int, str] = {

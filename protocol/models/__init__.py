@@ -178,7 +178,7 @@ _REGISTRY: list[tuple[str, type[Payload]]] = [
     ("USERANNOTATION_INQUIRE", UserQuery),
     ("USERANNOTATION_RESPOND", UserAnnotation),
     # global and local positions / variables
-    ("GLOBAL_ALLPOSITION_INQUIRE", RobotRef),
+    ("GLOBAL_ALLPOSITION_INQUIRE", GlobalAllPositionsQuery),
     ("GLOBAL_ALLPOSITION_RESPOUND|GLOBAL_ALLPOSITION_RESPOND", GlobalAllPositions),
     ("GLOBAL_POSITION_SET", GlobalPositionSet),
     ("GLOBAL_POSITION_INQUIRE", GlobalPositionQuery),

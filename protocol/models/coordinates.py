@@ -56,7 +56,7 @@ class ToolCalibrationPointQuery(Payload):
     """0x3802 / 0x3812: calibration point ``pointNum`` (0..6) of tool ``toolNum``."""
 
     pointNum: Annotated[Int, Range(0, 6)]
-    toolNum: ToolNum
+    toolNum: Annotated[Int, Range(1, 9)]  #: tool 0 is the bare flange: nothing to calibrate
 
 
 class ToolCalibrationPoint(Payload):
@@ -67,9 +67,16 @@ class ToolCalibrationPoint(Payload):
 
 
 class CalibrationResult(Payload):
-    """0x3804 (tool) result of the calibration calculation."""
+    """0x3804 (tool) result of the calibration calculation. Extensions (the simulator's): ``toolNum``,
+    ``error`` (RMS distance of the spot poses' tips from their common spot, mm; -1 on failure),
+    ``maxError`` (the largest of those, mm), ``tool`` (the values set), ``reason`` (why it failed)."""
 
     result: Bool = False
+    toolNum: Int | None = None
+    error: Float | None = None
+    maxError: Float | None = None
+    tool: ToolFrame | None = None
+    reason: Str | None = None
 
 
 class ToolCalibrationMarks(Payload):
@@ -81,7 +88,7 @@ class ToolCalibrationMarks(Payload):
 class ToolCalibrationMarkClear(Payload):
     """0x3816: forget calibration point ``pointNum`` of tool ``toolNum``."""
 
-    toolNum: ToolNum
+    toolNum: Annotated[Int, Range(1, 9)]
     pointNum: Annotated[Int, Range(0, 6)]
 
 
@@ -126,23 +133,30 @@ class UserPosData(Payload):
 
 
 class UserCalibrationCalc(Payload):
-    """0x3C01: compute user frame ``userNum`` from three taught points (field spelled ``cacl``)."""
+    """0x3C01: compute user frame ``userNum`` from three taught points O, X, Y (field spelled ``cacl``;
+    without it, or all zeros as in the spec's example, the points recorded with 0x3C03)."""
 
-    userNum: UserNum
-    cacl: Annotated[list[Pose6], Check(lambda v: len(v) == 3, "needs 3 points (O, X, Y)")]
+    userNum: Annotated[Int, Range(1, 9)]
+    cacl: Annotated[list[Pose6], Check(lambda v: len(v) == 3, "needs 3 points (O, X, Y)")] | None = None
 
 
 class UserCalibrationResult(Payload):
-    """0x3C02: result and which points (O/X/Y) are recorded."""
+    """0x3C02: result and which points (O/X/Y) are recorded. Extensions: ``userNum``, ``pos`` (the
+    frame set), ``xyAngle`` (deg between O->X and O->Y), ``reason`` (why it failed)."""
 
     result: Bool = False
     status: dict[str, Bool] = Field(default_factory=dict)
+    userNum: Int | None = None
+    pos: FloatList | None = None
+    xyAngle: Float | None = None
+    reason: Str | None = None
 
 
 class UserCalibrationRecordQuery(Payload):
-    """0x3C03: the recorded calibration point O, X or Y."""
+    """0x3C03: record the current TCP as calibration point O, X or Y of user frame ``userNum``
+    (answered by 0x3C04 with the recorded position)."""
 
-    userNum: UserNum
+    userNum: Annotated[Int, Range(1, 9)]
     inquire: Annotated[Str, OneOf("O", "X", "Y")]
 
 
