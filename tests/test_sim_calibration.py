@@ -280,3 +280,17 @@ async def test_go_to_a_recorded_calibration_point_is_held(sim, client):
         await asyncio.sleep(0.1)
     assert status[:1] == [2] and status[-1] == 0
     assert sim.motion.position(1, 1)[:3] == pytest.approx(x, abs=0.01)
+
+
+async def test_tool_and_user_frames_keep_values_and_notes_and_select(sim, client):
+    await client.send("TOOLPARAMETER_SET", {"toolNum": 4, "tool": {"note": "gripper", "x": 1, "y": 2, "z": 90, "A": 0, "B": 0, "C": 0}})
+    tool = await client.request("TOOLPARAMETER_INQUIRE", {"toolNum": 4})
+    assert tool["tool"]["note"] == "gripper" and tool["tool"]["z"] == 90
+    await client.send("USERPARAMETER_SET", {"userNum": 6, "pos": [100, 0, 0, 0, 0, 90]})
+    await client.send("USERANNOTATION_SET", {"userNum": 6, "note": "fixture B"})
+    assert (await client.request("USERANNOTATION_INQUIRE", {"userNum": 6}))["note"] == "fixture B"
+    assert (await client.request("USERPOSDATA_INQUIRE", {"userNum": 6}))["pos"] == [100, 0, 0, 0, 0, 90]
+    await client.send("TOOLNUMBER_SWITCH", {"robot": 1, "curToolNum": 4})
+    await client.send("USERCOORDINATE_SWITCH", {"robot": 1, "userNum": 6})
+    assert (await client.request("TOOLNUMBER_INQUIRE", {"robot": 1}))["curToolNum"] == 4
+    assert (await client.request("USERCOORDINATE_INQUIRE", {"robot": 1}))["curUserNum"] == 6
