@@ -183,6 +183,22 @@ STRINGS: dict[str, tuple[str, str]] = {
     "err.config": ("Config problem: {error}", "配置问题：{error}"),
     "err.simulator": ("pendant: the embedded simulator did not start ({error}). Use --host to connect to a controller.", "pendant：内置仿真器未能启动（{error}）。请用 --host 连接控制器。"),
     "err.request": ("The controller did not answer: {error}", "控制器无应答：{error}"),
+    # parameter form (pendant_tui/widgets/form.py)
+    "form.apply": ("Apply", "应用"),
+    "form.revert": ("Drop edits", "撤销修改"),
+    "form.apply_row": ("[ Apply ] {n} change(s): ctrl+s or enter here", "[ 应用 ] {n} 处修改：ctrl+s 或在此按回车"),
+    "form.applying": ("Applying... (sent, reading back)", "应用中...（已发送，正在回读）"),
+    "form.invalid": ("Not applied: {n} field(s) to correct", "未应用：{n} 个字段需更正"),
+    "form.was": ("was {value}", "原 {value}"),
+    "form.not_taken": ("not taken: controller keeps {value}", "未被接受：控制器保持 {value}"),
+    "form.on": ("ON", "开"),
+    "form.off": ("OFF", "关"),
+    "form.err.bool": ("must be ON or OFF (1 or 0)", "须为开或关（1 或 0）"),
+    "form.err.int": ("must be a whole number", "须为整数"),
+    "form.err.float": ("must be a number", "须为数字"),
+    "form.err.finite": ("must be a finite number", "须为有限数"),
+    "form.err.floats": ("'{item}' is not a number (numbers separated by spaces)", "'{item}' 不是数字（以空格分隔的数字）"),
+    "form.err.readonly": ("cannot be edited here", "此处不可编辑"),
 }
 
 

@@ -126,18 +126,28 @@ def _check(pred, message: str):
     return AfterValidator(check)
 
 
+#: What each Range/OneOf validator allows ({"lo", "hi"} or {"choices"}), so a form can show the rule
+#: beside its field without restating it (``protocol.models.fields.describe``).
+RULES: dict[AfterValidator, dict[str, Any]] = {}
+
+
 def Range(lo: float | None = None, hi: float | None = None) -> AfterValidator:  # noqa: N802 - reads like a type
     if lo is not None and hi is not None:
         msg = f"must be {lo}..{hi}"
-        return _check(lambda v: lo <= v <= hi, msg)
-    if lo is not None:
-        return _check(lambda v: v >= lo, f"must be {lo} or more")
-    return _check(lambda v: v <= hi, f"must be {hi} or less")
+        check = _check(lambda v: lo <= v <= hi, msg)
+    elif lo is not None:
+        check = _check(lambda v: v >= lo, f"must be {lo} or more")
+    else:
+        check = _check(lambda v: v <= hi, f"must be {hi} or less")
+    RULES[check] = {"lo": lo, "hi": hi}
+    return check
 
 
 def OneOf(*allowed: Any) -> AfterValidator:  # noqa: N802
     shown = " or ".join(repr(a) if isinstance(a, str) else str(a) for a in allowed)
-    return _check(lambda v: v in allowed, f"must be {shown}")
+    check = _check(lambda v: v in allowed, f"must be {shown}")
+    RULES[check] = {"choices": tuple(allowed)}
+    return check
 
 
 def Check(pred, message: str) -> AfterValidator:  # noqa: N802
