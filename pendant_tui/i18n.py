@@ -199,6 +199,11 @@ STRINGS: dict[str, tuple[str, str]] = {
     "form.err.finite": ("must be a finite number", "须为有限数"),
     "form.err.floats": ("'{item}' is not a number (numbers separated by spaces)", "'{item}' 不是数字（以空格分隔的数字）"),
     "form.err.readonly": ("cannot be edited here", "此处不可编辑"),
+    # big tables (pendant_tui/widgets/table.py)
+    "table.filter": ("Filter", "筛选"),
+    "table.filter.hint": ("filter: type words; enter keeps it, escape clears it", "筛选：输入关键词；回车保留，Esc 清除"),
+    "table.filtered": ("{shown} of {total} rows match '{query}' (escape clears)", "{total} 行中 {shown} 行匹配 '{query}'（Esc 清除）"),
+    "table.count": ("{n} rows; / filters", "共 {n} 行；/ 筛选"),
 }
 
 
