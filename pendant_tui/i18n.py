@@ -199,6 +199,9 @@ STRINGS: dict[str, tuple[str, str]] = {
     "form.err.finite": ("must be a finite number", "须为有限数"),
     "form.err.floats": ("'{item}' is not a number (numbers separated by spaces)", "'{item}' 不是数字（以空格分隔的数字）"),
     "form.err.readonly": ("cannot be edited here", "此处不可编辑"),
+    # confirmations (pendant_tui/widgets/confirm.py)
+    "confirm.keys": ("y = yes, any other key = no", "y = 是，其他任意键 = 否"),
+    "confirm.held": ("A key is still held: release it, then press y or another key.", "仍有按键被按住：请松开，再按 y 或其他键。"),
     # big tables (pendant_tui/widgets/table.py)
     "table.filter": ("Filter", "筛选"),
     "table.filter.hint": ("filter: type words; enter keeps it, escape clears it", "筛选：输入关键词；回车保留，Esc 清除"),
