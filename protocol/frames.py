@@ -10,6 +10,8 @@ import json
 import json.encoder
 import json.scanner
 import struct
+from heapq import heappop, heappush
+
 import crcmod
 from typing import Any
 
@@ -26,6 +28,24 @@ DEFAULT_MAX_SEND_LEN = 2000
 #: crcmod as the project specifies; tests check it against zlib.crc32. It costs ~6 us more per
 #: 2000-byte frame than zlib, a few percent of decoding one (bench/bench_protocol.py).
 crc32 = crcmod.mkCrcFun(0x104C11DB7, initCrc=0, rev=True, xorOut=0xFFFFFFFF)
+
+
+def _register_fun():
+    """crcmod's C function and table behind ``crc32``: ``fun(data, 0xFFFFFFFF, table) ^ 0xFFFFFFFF``
+    is the CRC. The decoder calls it directly, skipping crc32's Python wrapper (~190 ns a check,
+    half the cost of a small frame). Checked against the standard check value, else the wrapper."""
+    d = getattr(crc32, "__defaults__", None)
+    if d and len(d) == 3 and callable(d[2]):
+        _, table, fun = d
+        try:
+            if fun(b"123456789", 0xFFFFFFFF, table) ^ 0xFFFFFFFF == 0xCBF43926:
+                return fun, table
+        except Exception:  # noqa: BLE001 - another crcmod layout: use the public function
+            pass
+    return (lambda data, reg, table: crc32(data) ^ 0xFFFFFFFF), None  # pragma: no cover
+
+
+_crc_reg, _CRC_TABLE = _register_fun()
 
 _HEAD = struct.Struct(">HH")
 _CRC = struct.Struct(">I")
@@ -199,15 +219,17 @@ def _what(command: int | None) -> str:
 
 class DecoderStats:
     """Counters: frames decoded, frames dropped for a bad CRC, bytes skipped while resynchronising,
-    and times a complete frame was found behind an incomplete (false) head."""
+    times a complete frame was found behind an incomplete (false) head, and failed frames skipped
+    whole because the decoder's work budget was spent (a flood of false sync words)."""
 
-    __slots__ = ("frames", "bad_crc", "skipped_bytes", "lookahead_recoveries")
+    __slots__ = ("frames", "bad_crc", "skipped_bytes", "lookahead_recoveries", "work_limited")
 
     def __init__(self) -> None:
         self.frames = 0
         self.bad_crc = 0
         self.skipped_bytes = 0
         self.lookahead_recoveries = 0
+        self.work_limited = 0
 
     def as_dict(self) -> dict[str, int]:
         return {k: getattr(self, k) for k in self.__slots__}
@@ -216,31 +238,73 @@ class DecoderStats:
         return f"DecoderStats({self.as_dict()})"
 
 
+#: Data words whose DATA is raw bytes (file chunks): a raw chunk may hold complete frames, so a head
+#: with one of these words is never looked past (see FrameDecoder). Catalog names, resolved on first use.
+RAW_DATA_WORDS = ("UPLOAD_FILE_DATA", "DOWNLOAD_FILE_DATA")
+_raw_codes: frozenset[int] | None = None
+
+
+def raw_data_codes() -> frozenset[int]:
+    global _raw_codes
+    if _raw_codes is None:
+        from .catalog import CATALOG
+
+        _raw_codes = frozenset(CATALOG.code(name) for name in RAW_DATA_WORDS)
+    return _raw_codes
+
+
+# Work budget against floods of false sync words (docs/framing.md). Units: one byte through the CRC.
+# Every byte fed earns WORK_PER_BYTE units (the bank holds at most WORK_BANK); work on a candidate
+# that turns out not to be a frame costs its CRC'd bytes plus WORK_PER_CANDIDATE (the Python step,
+# ~0.5 us, is worth ~200 bytes of crcmod's CRC). Valid frames cost nothing. While the bank is empty
+# the decoder skips a failed frame whole instead of byte by byte and waits for an incomplete head
+# instead of looking past it, so its cost stays O(bytes fed) on any input.
+WORK_PER_BYTE = 4
+WORK_PER_CANDIDATE = 200
+WORK_BANK = 4 * (MAX_RECV_LEN + OVERHEAD)
+
+
 class FrameDecoder:
     """Stream decoder: feed it bytes as they arrive, get whole frames back.
 
     Resynchronises byte by byte on garbage and bad CRCs. When the frame at the head is incomplete,
     it looks ahead for a later complete, CRC-valid frame, so a false sync word with a huge length
     never delays or swallows a real frame behind it: that frame comes out in the same ``feed`` that
-    completes it. ``feed`` never raises.
+    completes it. The look-ahead is safe only where frame data cannot hold a frame (JSON text):
+    ``exact=True`` (the file port) turns it off, and a head whose word carries raw bytes
+    (``RAW_DATA_WORDS``) is always awaited whole. Then a frame whose data holds frames decodes to
+    exactly itself however it is split. ``feed`` never raises.
+
+    Work per byte is bounded (``WORK_PER_BYTE``, see docs/framing.md): under a flood of false sync
+    words a failed frame is skipped whole (``stats.work_limited``) and frames inside the flood may be
+    lost; frames after it are decoded.
 
     ``max_len`` caps the LEN accepted on receive (default 65535, the field's range: real controllers
     send more than the documented 2000). The buffer never holds more than one maximal frame plus
     the last feed.
     """
 
-    def __init__(self, max_len: int = MAX_RECV_LEN, max_buffer: int = 4 * (MAX_RECV_LEN + OVERHEAD)):
+    def __init__(
+        self,
+        max_len: int = MAX_RECV_LEN,
+        max_buffer: int = 4 * (MAX_RECV_LEN + OVERHEAD),
+        *,
+        exact: bool = False,
+        raw_words: frozenset[int] | None = None,
+    ):
         self.max_len = max_len
         self.max_buffer = max_buffer
+        self.exact = exact
+        self.raw_words = raw_data_codes() if raw_words is None else frozenset(raw_words)
         self.stats = DecoderStats()
         self._buf = bytearray()
+        self._credit = WORK_BANK
         # Look-ahead state for an incomplete head kept at offset 0 between feeds: how far the
         # buffer was searched for sync words, and the candidates found there that may still
-        # complete (offsets, with the smallest end among them).
+        # complete (a heap of (end, offset)).
         self._la_valid = False
         self._la_scanned = 0
-        self._la_pending: list[int] = []
-        self._la_min_end = 0
+        self._la_pending: list[tuple[int, int]] = []
 
     @property
     def buffered(self) -> int:
@@ -250,7 +314,6 @@ class FrameDecoder:
         self._buf.clear()
         self._la_valid = False
         self._la_pending = []
-        self._la_min_end = 0
 
     def feed(self, data: bytes) -> list[Frame]:
         try:
@@ -264,6 +327,8 @@ class FrameDecoder:
         buf = self._buf
         if type(data) is not bytes:
             data = bytes(data)
+        credit = self._credit + WORK_PER_BYTE * len(data)
+        self._credit = credit if credit < WORK_BANK else WORK_BANK
         out: list[Frame] = []
         if buf:
             # Leftover from the last read: decode in the bytearray only until past the leftover,
@@ -291,12 +356,17 @@ class FrameDecoder:
         stats = self.stats
         prefix = _PREFIX.unpack_from
         crc_unpack = _CRC.unpack_from
+        crc_reg = _crc_reg
+        table = _CRC_TABLE
         max_len = self.max_len
         is_bytes = type(src) is bytes
         view = memoryview(src)
         # Literals rather than the named constants: this loop is the receive hot path.
-        # 10 = OVERHEAD, 6 = HEADER_LEN, 0x4E66 = SYNC_WORD.
+        # 10 = OVERHEAD, 6 = HEADER_LEN, 0x4E66 = SYNC_WORD, 200 = WORK_PER_CANDIDATE; a CRC
+        # register xor 0xFFFFFFFF is the CRC.
         count = len(out)
+        skipped = bad = limited = 0
+        credit = self._credit  # the work budget, kept local in this loop (self._credit at the exits)
         stop = min(limit, n - 9)  # a frame needs 10 bytes: pos < n - 9
         try:
             while pos < stop:
@@ -305,37 +375,61 @@ class FrameDecoder:
                     nxt = src.find(SYNC, pos + 1)
                     if nxt < 0:
                         break
-                    stats.skipped_bytes += nxt - pos
+                    skipped += nxt - pos
                     pos = nxt
                     continue
                 if length > max_len:
-                    stats.skipped_bytes += 1
+                    credit -= 200
+                    skipped += 1
                     pos += 1
                     continue
                 end = pos + 10 + length
                 if end > n:
-                    # Incomplete head: is there a complete valid frame further on?
+                    # Incomplete head: wait for it whole, or look for a complete valid frame further on.
+                    if self.exact or command in self.raw_words or credit <= 0:
+                        if pos:
+                            self._la_valid = False  # state of an earlier head, not this one
+                        return pos, True
+                    self._credit = credit
                     later = self._lookahead(src, view, pos, n)
+                    credit = self._credit
                     if later < 0:
-                        stats.frames += len(out) - count
                         return pos, True
                     stats.lookahead_recoveries += 1
-                    stats.skipped_bytes += later - pos
+                    skipped += later - pos
                     pos = later
                     continue
                 body_end = end - 4
-                if crc32(view[pos + 2 : body_end]) != crc_unpack(src, body_end)[0]:
-                    stats.bad_crc += 1
-                    stats.skipped_bytes += 1
-                    pos += 1
+                if crc_reg(view[pos + 2 : body_end], 0xFFFFFFFF, table) ^ 0xFFFFFFFF != crc_unpack(src, body_end)[0]:
+                    bad += 1
+                    credit -= length + 200
+                    # Resync byte by byte; once the work budget is spent, past the whole false frame.
+                    if credit > 0:
+                        nxt = src.find(SYNC, pos + 1)
+                    else:
+                        limited += 1
+                        nxt = src.find(SYNC, end)
+                    if nxt < 0:
+                        nxt = pos + 1 if credit > 0 else end
+                        skipped += nxt - pos
+                        pos = nxt
+                        break
+                    skipped += nxt - pos
+                    pos = nxt
                     continue
                 # Frames hold bytes: slice a bytes source directly, copy out of the bytearray once.
                 append(Frame(command, src[pos + 6 : body_end] if is_bytes else bytes(view[pos + 6 : body_end])))
                 pos = end
-            stats.frames += len(out) - count
             return pos, False
         finally:
             view.release()
+            self._credit = credit
+            stats.frames += len(out) - count
+            if skipped:
+                stats.skipped_bytes += skipped
+            if bad:
+                stats.bad_crc += bad
+                stats.work_limited += limited
 
     def _finish(self, src: bytes | bytearray, pos: int, kept: bool, out: list[Frame]) -> None:
         """Drop what cannot start a frame, keep the rest in the buffer, carry look-ahead state over."""
@@ -351,7 +445,7 @@ class FrameDecoder:
             pos = nxt
         if not kept:
             self._la_valid = False
-        elif pos:
+        elif pos and self._la_valid:
             self._la_shift(pos)
         buf = self._buf
         if src is buf:
@@ -367,41 +461,38 @@ class FrameDecoder:
 
     def _la_shift(self, by: int) -> None:
         self._la_scanned -= by
-        self._la_pending = [p - by for p in self._la_pending]
-        self._la_min_end -= by
+        self._la_pending = [(e - by, c - by) for e, c in self._la_pending]  # still a heap
 
     def _lookahead(self, src, view, pos: int, n: int) -> int:
         """Offset of the first complete CRC-valid frame after the head at ``pos``, or -1.
 
         Work done for the same head in earlier feeds is kept (``pos`` 0 only: a kept head is always
-        at the start of the buffer), so a large incomplete head costs O(new bytes) per feed.
+        at the start of the buffer), so a large incomplete head costs O(new bytes) per feed. Each
+        candidate checked is charged to the work budget; when it is spent the search stops where it
+        is (and resumes there when the budget allows) and the head is awaited meanwhile.
         """
         if pos == 0 and self._la_valid:
             scanned = self._la_scanned
             pending = self._la_pending
-            min_end = self._la_min_end
         else:
             scanned = pos + 1
             pending = []
-            min_end = 1 << 62
         max_len = self.max_len
         crc_unpack = _CRC.unpack_from
-        if min_end <= n:
-            # Some earlier candidate has completed since: check those first (they come first).
-            still: list[int] = []
-            min_end = 1 << 62
-            for k, cand in enumerate(pending):
-                end = cand + OVERHEAD + ((src[cand + 2] << 8) | src[cand + 3])
-                if end <= n:
-                    if crc32(view[cand + 2 : end - CRC_LEN]) == crc_unpack(src, end - CRC_LEN)[0]:
-                        return cand
-                else:
-                    still.append(cand)
-                    if end < min_end:
-                        min_end = end
-            pending = still
+        credit = self._credit
         found = -1
-        while True:
+        # Earlier candidates that have completed since, in order of their ends; all are checked
+        # (the first valid one in stream order wins), unless the budget runs out first.
+        while pending and pending[0][0] <= n:
+            end, cand = heappop(pending)
+            if _crc_reg(view[cand + 2 : end - CRC_LEN], 0xFFFFFFFF, _CRC_TABLE) ^ 0xFFFFFFFF == crc_unpack(src, end - CRC_LEN)[0]:
+                if found < 0 or cand < found:
+                    found = cand
+            else:
+                credit -= end - cand + WORK_PER_CANDIDATE
+                if credit <= 0:
+                    break
+        while found < 0 and credit > 0:
             cand = src.find(SYNC, scanned)
             if cand < 0:
                 scanned = max(scanned, n - 1)
@@ -410,22 +501,22 @@ class FrameDecoder:
                 scanned = cand  # its length is not in yet: look again next time
                 break
             scanned = cand + 1
+            credit -= WORK_PER_CANDIDATE
             length = (src[cand + 2] << 8) | src[cand + 3]
             if length > max_len:
                 continue
             end = cand + OVERHEAD + length
             if end <= n:
-                if crc32(view[cand + 2 : end - CRC_LEN]) == crc_unpack(src, end - CRC_LEN)[0]:
+                if _crc_reg(view[cand + 2 : end - CRC_LEN], 0xFFFFFFFF, _CRC_TABLE) ^ 0xFFFFFFFF == crc_unpack(src, end - CRC_LEN)[0]:
                     found = cand
                     break
+                credit -= length
             else:
-                pending.append(cand)
-                if end < min_end:
-                    min_end = end
+                heappush(pending, (end, cand))
+        self._credit = credit
         self._la_valid = found < 0
         self._la_scanned = scanned
         self._la_pending = pending
-        self._la_min_end = min_end
         return found
 
 

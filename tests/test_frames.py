@@ -1,9 +1,11 @@
-"""Frame codec: the spec's example frames, CRC, and the stream decoder under garbage and splits."""
+"""Frame codec: the spec's example frames, CRC, and the stream decoder under garbage and splits,
+frames that hold frames (exact decoding), and the decoder's work on crafted garbage."""
 
 from __future__ import annotations
 
 import math
 import random
+import sys
 import zlib
 
 import crcmod
@@ -12,11 +14,14 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from protocol import CATALOG
+import protocol.frames as frames_module
 from protocol.frames import (
     DEFAULT_MAX_SEND_LEN,
     MAX_RECV_LEN,
     OVERHEAD,
     SYNC,
+    WORK_BANK,
+    WORK_PER_BYTE,
     Frame,
     FrameDecoder,
     ProtocolError,
@@ -25,6 +30,7 @@ from protocol.frames import (
     encode_frame,
     parse_hex,
     payload_bytes,
+    raw_data_codes,
 )
 
 SERVO_SET = CATALOG.code("SERVO_STATUS_SET")
@@ -211,6 +217,7 @@ def test_corrupted_crc_dropped_and_counted():
         "bad_crc": 2,
         "skipped_bytes": 3 + len(bad) + len(bad_data),
         "lookahead_recoveries": 0,
+        "work_limited": 0,
     }
 
 
@@ -280,7 +287,8 @@ def test_garbage_only_keeps_the_buffer_bounded():
 
 frame_specs = st.tuples(st.integers(0, 0xFFFF), st.binary(max_size=300))
 garbage = st.binary(max_size=40)
-false_heads = st.tuples(st.integers(0, 0xFFFF), st.integers(0, 0xFFFF)).map(
+# A false head with a raw-data word is awaited whole, not looked past (tested on its own below).
+false_heads = st.tuples(st.integers(0, 0xFFFF), st.integers(0, 0xFFFF).filter(lambda c: c not in raw_data_codes())).map(
     lambda lc: SYNC + lc[0].to_bytes(2, "big") + lc[1].to_bytes(2, "big")
 )
 
@@ -366,3 +374,141 @@ def test_corrupted_frame_never_hides_the_next_one(specs, where, bit):
     # A flipped length bit may make the corrupted head swallow later frames only if they also
     # fail to complete a valid frame behind it; the look-ahead recovers them.
     assert [(f.command, f.data) for f in out] == expected
+
+
+# ------------------------------------------------- frames that hold frames (exact decoding)
+
+RAW_WORDS = sorted(raw_data_codes())
+UPLOAD_DATA = CATALOG.code("UPLOAD_FILE_DATA")
+small_frames = st.tuples(st.integers(0, 0xFFFF), st.binary(max_size=60)).map(
+    lambda cd: encode_frame(cd[0], cd[1], max_len=MAX_RECV_LEN)
+)
+
+
+@st.composite
+def data_holding_frames(draw):
+    """Raw data (a capture, a trace, a file of frames): complete frames, with bytes between."""
+    parts = []
+    for frame in draw(st.lists(small_frames, min_size=1, max_size=4)):
+        parts.append(draw(st.binary(max_size=6)))
+        parts.append(frame)
+    parts.append(draw(st.binary(max_size=6)))
+    return b"".join(parts)
+
+
+def _two_reads_every_offset(make, outer: bytes) -> list[list[Frame]]:
+    results = []
+    for cut in range(len(outer) + 1):
+        dec = make()
+        results.append(dec.feed(outer[:cut]) + dec.feed(outer[cut:]))
+        assert dec.buffered == 0
+    return results
+
+
+def test_raw_data_words_are_the_file_chunks():
+    assert raw_data_codes() == {CATALOG.code("UPLOAD_FILE_DATA"), CATALOG.code("DOWNLOAD_FILE_DATA")}
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 0xFFFF), data_holding_frames())
+def test_exact_decoder_a_frame_holding_frames_decodes_to_itself_split_anywhere(command, data):
+    outer = encode_frame(command, data, max_len=MAX_RECV_LEN)
+    for got in _two_reads_every_offset(lambda: FrameDecoder(exact=True), outer):
+        assert got == [Frame(command, data)]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(RAW_WORDS), data_holding_frames())
+def test_raw_data_word_holding_frames_decodes_to_itself_on_any_decoder(command, data):
+    outer = encode_frame(command, data, max_len=MAX_RECV_LEN)
+    for got in _two_reads_every_offset(FrameDecoder, outer):
+        assert got == [Frame(command, data)]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(data_holding_frames(), min_size=1, max_size=4), st.lists(st.integers(0, 10**6), max_size=12))
+def test_exact_decoder_chunks_of_a_file_of_frames_come_out_whole(chunks, cuts):
+    stream = b"".join(encode_frame(UPLOAD_DATA, c, max_len=MAX_RECV_LEN) for c in chunks)
+    dec = FrameDecoder(exact=True)
+    got = [f for part in _split(stream, cuts) for f in dec.feed(part)]
+    assert [f.data for f in got] == chunks and dec.buffered == 0
+
+
+def test_look_ahead_stays_on_json_words_and_is_off_in_exact_mode():
+    """The trade-off, pinned: a false head with a JSON word is looked past (the frame behind it comes
+    out at once); the exact decoder waits for the head's length, then finds the same frame."""
+    frame = encode_frame(SERVO_R, {"robot": 1})
+    false_head = SYNC + b"\x00\x40" + SERVO_R.to_bytes(2, "big")
+    assert FrameDecoder().feed(false_head + frame) == [Frame(SERVO_R, b'{"robot":1}')]
+    exact = FrameDecoder(exact=True)
+    assert exact.feed(false_head + frame) == []
+    assert exact.feed(b"\x00" * 0x40) == [Frame(SERVO_R, b'{"robot":1}')]
+    raw_head = SYNC + b"\x00\x40" + UPLOAD_DATA.to_bytes(2, "big")
+    dec = FrameDecoder()
+    assert dec.feed(raw_head + frame) == []  # could be a chunk holding this frame: wait for it
+    assert dec.feed(b"\x00" * 0x40) == [Frame(SERVO_R, b'{"robot":1}')]
+
+
+# ------------------------------------------------- work on crafted garbage (counted, not timed)
+
+_rnd = random.Random(11)
+GARBAGE = {
+    "4E 66": b"\x4e\x66" * 32768,
+    "4E 66 FF FF": b"\x4e\x66\xff\xff" * 65536,
+    "4E 66 00 00": b"\x4e\x66\x00\x00" * 16384,
+    "4E 66 + random length": b"".join(b"\x4e\x66" + _rnd.randbytes(2) for _ in range(16384)),
+    "10-byte frames, bad CRC": b"".join(b"\x4e\x66\x00\x00\x20\x03" + _rnd.randbytes(4) for _ in range(6554)),
+    "random": _rnd.randbytes(65536),
+}
+
+
+def _decoder_work(monkeypatch, dec: FrameDecoder, chunks) -> tuple[int, int]:
+    """(bytes put through the CRC, Python and C calls made) while ``dec`` decodes ``chunks``."""
+    crc_bytes = [0]
+    for name in ("crc32", "_crc_reg"):  # whichever the decoder calls
+        real = getattr(frames_module, name, None)
+        if real is not None:
+
+            def counting(data, *args, _real=real):
+                crc_bytes[0] += len(data)
+                return _real(data, *args)
+
+            monkeypatch.setattr(frames_module, name, counting)
+    calls = [0]
+
+    def profile(frame, event, arg):
+        if event == "call" or event == "c_call":
+            calls[0] += 1
+
+    sys.setprofile(profile)
+    try:
+        for chunk in chunks:
+            dec.feed(chunk)
+    finally:
+        sys.setprofile(None)
+    return crc_bytes[0], calls[0]
+
+
+@pytest.mark.parametrize("exact", [False, True], ids=["default", "exact"])
+@pytest.mark.parametrize("read", [65536, 1460])
+@pytest.mark.parametrize("name", list(GARBAGE))
+def test_work_on_crafted_garbage_is_linear_in_its_size(monkeypatch, name, read, exact):
+    data = GARBAGE[name]
+    chunks = [data[i : i + read] for i in range(0, len(data), read)]
+    crc_bytes, calls = _decoder_work(monkeypatch, FrameDecoder(exact=exact), chunks)
+    # The budget: a bank of WORK_BANK, WORK_PER_BYTE per byte fed, and at most each byte once more
+    # in a false frame skipped whole. Before the budget, "4E 66" cost 20,000 CRC bytes per byte.
+    assert crc_bytes <= WORK_BANK + (WORK_PER_BYTE + 1) * len(data)
+    assert calls <= len(data)  # fewer than one call per byte; a 10-byte frame takes about five
+
+
+def test_frames_after_a_flood_are_decoded(monkeypatch):
+    frames = [encode_frame(SERVO_R, {"robot": r, "status": 1}) for r in range(20)]
+    flood = GARBAGE["4E 66 FF FF"] + GARBAGE["10-byte frames, bad CRC"] * 4
+    # Every false frame in the flood ends within one maximal frame after it.
+    stream = flood + b"\x00" * (MAX_RECV_LEN + OVERHEAD) + b"".join(frames)
+    for exact in (False, True):
+        dec = FrameDecoder(exact=exact)
+        got = [f for i in range(0, len(stream), 4096) for f in dec.feed(stream[i : i + 4096])]
+        assert [f.json()["robot"] for f in got] == list(range(20))
+        assert dec.stats.work_limited > 0
