@@ -265,19 +265,22 @@ WORK_BANK = 4 * (MAX_RECV_LEN + OVERHEAD)
 
 
 class FrameDecoder:
-    """Stream decoder: feed it bytes as they arrive, get whole frames back.
+    """Stream decoder: feed it bytes as they arrive, get whole frames back. The rules, and which
+    applies where, are in docs/framing.md.
 
     Resynchronises byte by byte on garbage and bad CRCs. When the frame at the head is incomplete,
     it looks ahead for a later complete, CRC-valid frame, so a false sync word with a huge length
     never delays or swallows a real frame behind it: that frame comes out in the same ``feed`` that
-    completes it. The look-ahead is safe only where frame data cannot hold a frame (JSON text):
-    ``exact=True`` (the file port) turns it off, and a head whose word carries raw bytes
-    (``RAW_DATA_WORDS``) is always awaited whole. Then a frame whose data holds frames decodes to
-    exactly itself however it is split. ``feed`` never raises.
+    completes it. The look-ahead is safe only where frame data cannot hold a frame (JSON text), so a
+    head whose word carries raw bytes (``RAW_DATA_WORDS``, the file chunks) is awaited whole and
+    never searched past, and the look-ahead stops before such a frame still arriving: a chunk that
+    holds frames decodes to exactly itself however it is split. ``exact=True`` awaits every head
+    (no look-ahead at all): then any frame decodes to itself, and garbage with a false head delays
+    what follows until that head's length is in. ``feed`` never raises.
 
-    Work per byte is bounded (``WORK_PER_BYTE``, see docs/framing.md): under a flood of false sync
-    words a failed frame is skipped whole (``stats.work_limited``) and frames inside the flood may be
-    lost; frames after it are decoded.
+    Work per byte is bounded (``WORK_PER_BYTE``): under a flood of false sync words a failed frame
+    is skipped whole (``stats.work_limited``) and heads are awaited; frames inside the flood, or
+    less than one maximal frame after it, may be lost; frames after that are decoded.
 
     ``max_len`` caps the LEN accepted on receive (default 65535, the field's range: real controllers
     send more than the documented 2000). The buffer never holds more than one maximal frame plus
@@ -305,6 +308,7 @@ class FrameDecoder:
         self._la_valid = False
         self._la_scanned = 0
         self._la_pending: list[tuple[int, int]] = []
+        self._la_block = 0  # end of an incomplete raw-data candidate: not searched past before it
 
     @property
     def buffered(self) -> int:
@@ -461,6 +465,7 @@ class FrameDecoder:
 
     def _la_shift(self, by: int) -> None:
         self._la_scanned -= by
+        self._la_block -= by
         self._la_pending = [(e - by, c - by) for e, c in self._la_pending]  # still a heap
 
     def _lookahead(self, src, view, pos: int, n: int) -> int:
@@ -470,13 +475,19 @@ class FrameDecoder:
         at the start of the buffer), so a large incomplete head costs O(new bytes) per feed. Each
         candidate checked is charged to the work budget; when it is spent the search stops where it
         is (and resumes there when the budget allows) and the head is awaited meanwhile.
+
+        An incomplete candidate with a raw-data word stops the search until it completes: its data
+        may hold complete frames, which must not come out instead of it.
         """
         if pos == 0 and self._la_valid:
             scanned = self._la_scanned
             pending = self._la_pending
+            block = self._la_block
         else:
             scanned = pos + 1
             pending = []
+            block = 0
+        raw_words = self.raw_words
         max_len = self.max_len
         crc_unpack = _CRC.unpack_from
         credit = self._credit
@@ -492,7 +503,7 @@ class FrameDecoder:
                 credit -= end - cand + WORK_PER_CANDIDATE
                 if credit <= 0:
                     break
-        while found < 0 and credit > 0:
+        while found < 0 and credit > 0 and block <= n:
             cand = src.find(SYNC, scanned)
             if cand < 0:
                 scanned = max(scanned, n - 1)
@@ -513,7 +524,10 @@ class FrameDecoder:
                 credit -= length
             else:
                 heappush(pending, (end, cand))
+                if (src[cand + 4] << 8) | src[cand + 5] in raw_words:
+                    block = end
         self._credit = credit
+        self._la_block = block
         self._la_valid = found < 0
         self._la_scanned = scanned
         self._la_pending = pending

@@ -434,6 +434,17 @@ def test_exact_decoder_chunks_of_a_file_of_frames_come_out_whole(chunks, cuts):
     assert [f.data for f in got] == chunks and dec.buffered == 0
 
 
+@settings(max_examples=150, deadline=None)
+@given(garbage, false_heads, garbage, data_holding_frames(), st.lists(st.integers(0, 10**6), max_size=4))
+def test_a_raw_chunk_behind_garbage_is_never_looked_into(junk, head, junk2, data, cuts):
+    # The look-ahead past a false head must not hand out a frame from inside a chunk still arriving.
+    assume(_garbage_forms_no_frame([junk + head + junk2]))
+    stream = junk + head + junk2 + encode_frame(UPLOAD_DATA, data, max_len=MAX_RECV_LEN)
+    dec = FrameDecoder()
+    got = [f for part in _split(stream, cuts) for f in dec.feed(part)]
+    assert got == [Frame(UPLOAD_DATA, data)]
+
+
 def test_look_ahead_stays_on_json_words_and_is_off_in_exact_mode():
     """The trade-off, pinned: a false head with a JSON word is looked past (the frame behind it comes
     out at once); the exact decoder waits for the head's length, then finds the same frame."""
