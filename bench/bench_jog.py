@@ -3,7 +3,13 @@
 Runs the simulator in this process (ephemeral loopback port, frame trace on) and the pendant as
 a child process on a pty of the given size, talking to it over TCP exactly as to a controller.
 Keys are written to the pty like a terminal's auto-repeat; the simulator's trace says when each
-frame reached its socket. Prints figures; asserts nothing.
+frame reached its socket. Prints figures (medians and p99); asserts nothing.
+
+Stop latency is measured twice: with the default release timeout, then after the pendant's own
+key-repeat calibration (``k`` on the Jog page, a key held two seconds at this bench's repeat rate),
+which is what an operator runs; goal: calibrated stop <= 200 ms. Each is also shown over its
+release timeout (the part the pendant adds). Paint latency is measured on the Jog page and on the
+heavier Status page (live positions, motor telemetry, history), with the ratio between them.
 
     .venv/bin/python bench/bench_jog.py [--trials 20] [--size 80x24] [--hold 5]
 """
@@ -23,16 +29,20 @@ import tempfile
 import termios
 import threading
 import time
+import tomllib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from pendant_tui.jog import JogTiming  # noqa: E402
 from pendant_tui.simulator.server import EmbeddedSimulator, SimConfig  # noqa: E402
 
 REPEAT = 1 / 30  # a typical terminal auto-repeat (30 Hz)
 INITIAL_DELAY = 0.35  # and its initial delay (under the default 0.75 s window)
+F1 = b"\x1bOP"
 F2 = b"\x1bOQ"
+STOP_GOAL = 0.200  # calibrated last key event -> 0x2902
 CTRL_Q = b"\x11"
 
 
@@ -150,6 +160,73 @@ def wait_trace(path: Path, name: str, since: float, timeout: float = 2.0) -> flo
     return None
 
 
+def jog_trials(p: Pty, trace: Path, trials: int) -> tuple[list[float], list[float]]:
+    """Hold an axis key ``trials`` times: (key event -> 0x2901, last key event -> 0x2902) latencies."""
+    start_lat, stop_lat = [], []
+    for i in range(trials):
+        key = b"q" if i % 2 == 0 else b"a"  # back and forth: stay inside the soft limits
+        p.write(key)  # the press: arms
+        time.sleep(INITIAL_DELAY)
+        t_rep = p.write(key)  # the first auto-repeat: starts motion
+        t_move = wait_trace(trace, "JOG_OPERATION_MOVE", t_rep)
+        last = t_rep
+        t_end = t_rep + 0.4
+        while time.time() < t_end:
+            time.sleep(REPEAT)
+            last = p.write(key)
+        t_stop = wait_trace(trace, "JOG_OPERATION_STOP", last)
+        if t_move:
+            start_lat.append(t_move - t_rep)
+        if t_stop:
+            stop_lat.append(t_stop - last)
+        time.sleep(0.6)  # keys quiet
+    return start_lat, stop_lat
+
+
+def read_jog_timing(home: str) -> dict:
+    path = Path(home) / ".config" / "pendant" / "config.toml"
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh).get("jog", {})
+    except (OSError, tomllib.TOMLDecodeError):
+        return {}
+
+
+def calibrate(p: Pty, home: str) -> dict | None:
+    """Run the pendant's key-repeat calibration (Jog page ``k``) holding ``x`` for two seconds at
+    this bench's repeat rate; returns the [jog] table it saved, or None."""
+    t0 = p.write(b"k")
+    if p.wait_for(b"Key-repeat", t0, 5.0) is None:  # the calibration box's title
+        return None
+    time.sleep(0.3)
+    p.write(b"x")
+    time.sleep(INITIAL_DELAY)
+    t_end = time.time() + 2.0
+    while time.time() < t_end:
+        p.write(b"x")
+        time.sleep(REPEAT)
+    found = p.wait_for(b"Initial delay", t_end, 5.0)  # the result (first words of its line)
+    p.write(b"\r")
+    if found is None:
+        return None
+    jog = read_jog_timing(home)
+    return jog if {"repeat_timeout", "measured_initial_delay", "measured_repeat_interval"} <= jog.keys() else None
+
+
+def paint_trials(p: Pty, sim: EmbeddedSimulator, trials: int) -> list[float]:
+    """Simulator mode change -> its new name painted on the terminal (the status bar's RUN/TEACH)."""
+    paint = []
+    for i in range(trials):
+        mode, word = (2, b"RUN") if i % 2 == 0 else (0, b"TEACH")
+        t0 = time.time()
+        sim.call(sim.sim.set_mode, mode)
+        t = p.wait_for(word, t0, 3.0)
+        if t:
+            paint.append(t - t0)
+        time.sleep(0.15)
+    return paint
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=20)
@@ -186,37 +263,24 @@ def main() -> None:
             return
         time.sleep(0.6)
 
-        # -- key event -> 0x2901, last key event -> 0x2902 ------------------------------------
-        start_lat, stop_lat = [], []
-        key = b"q"
-        for i in range(args.trials):
-            key = b"q" if i % 2 == 0 else b"a"  # back and forth: stay inside the soft limits
-            p.write(key)  # the press: arms
-            time.sleep(INITIAL_DELAY)
-            t_rep = p.write(key)  # the first auto-repeat: starts motion
-            t_move = wait_trace(trace, "JOG_OPERATION_MOVE", t_rep)
-            last = t_rep
-            t_end = t_rep + 0.4
-            while time.time() < t_end:
-                time.sleep(REPEAT)
-                last = p.write(key)
-            t_stop = wait_trace(trace, "JOG_OPERATION_STOP", last)
-            if t_move:
-                start_lat.append(t_move - t_rep)
-            if t_stop:
-                stop_lat.append(t_stop - last)
-            time.sleep(0.6)  # keys quiet
+        # -- key event -> 0x2901, last key event -> 0x2902 (default release timeout) ----------
+        start_lat, stop_lat = jog_trials(p, trace, args.trials)
+        default_timeout = read_jog_timing(home).get("repeat_timeout", JogTiming().repeat_timeout)
 
-        # -- simulator state change -> painted on screen --------------------------------------
-        paint = []
-        for i in range(args.trials):
-            mode, word = (2, b"RUN") if i % 2 == 0 else (0, b"TEACH")
-            t0 = time.time()
-            sim.call(sim.sim.set_mode, mode)
-            t = p.wait_for(word, t0, 3.0)
-            if t:
-                paint.append(t - t0)
-            time.sleep(0.15)
+        # -- the pendant's key-repeat calibration, then the stop latency again ------------------
+        cal = calibrate(p, home)
+        cal_stop: list[float] = []
+        if cal:
+            time.sleep(0.6)
+            _, cal_stop = jog_trials(p, trace, args.trials)
+
+        # -- simulator state change -> painted on screen: Jog page, then Status page ----------
+        paint = paint_trials(p, sim, args.trials)
+        p.write(F1)
+        time.sleep(1.5)  # the Status page up, its polls and history running
+        paint_status = paint_trials(p, sim, args.trials)
+        p.write(F2)
+        time.sleep(0.3)
         # set_mode dropped the deadman; get back to a jog-ready state
         sim.call(sim.sim.set_mode, 0)
         sim.call(sim.sim.set_deadman, 1)
@@ -253,9 +317,24 @@ def main() -> None:
     if start_lat:
         print(f"key event (first repeat) -> 0x2901 at the simulator:   p50 {ms(pct(start_lat, 50))}  p99 {ms(pct(start_lat, 99))}  (n={len(start_lat)})")
     if stop_lat:
-        print(f"last key event -> 0x2902 at the simulator:            p50 {ms(pct(stop_lat, 50))}  p99 {ms(pct(stop_lat, 99))}  (n={len(stop_lat)}; includes the release timeout)")
+        print(f"last key event -> 0x2902 at the simulator, default:   p50 {ms(pct(stop_lat, 50))}  p99 {ms(pct(stop_lat, 99))}  (n={len(stop_lat)}; "
+              f"release timeout {default_timeout * 1000:.0f} ms, p50 over it {ms(pct(stop_lat, 50) - default_timeout).strip()})")
+    if cal:
+        line = f"calibration: initial delay {cal['measured_initial_delay'] * 1000:.0f} ms, repeat {cal['measured_repeat_interval'] * 1000:.1f} ms -> release timeout {cal['repeat_timeout'] * 1000:.0f} ms"
+        print(line)
+        if cal_stop:
+            p50 = pct(cal_stop, 50)
+            verdict = "meets" if pct(cal_stop, 99) <= STOP_GOAL else ("p50 meets, p99 misses" if p50 <= STOP_GOAL else "misses")
+            print(f"last key event -> 0x2902 at the simulator, calibrated: p50 {ms(p50)}  p99 {ms(pct(cal_stop, 99))}  (n={len(cal_stop)}; "
+                  f"p50 over the timeout {ms(p50 - cal['repeat_timeout']).strip()}; {verdict} the {STOP_GOAL * 1000:.0f} ms goal; "
+                  f"{p50 / pct(stop_lat, 50) if stop_lat else float('nan'):.2f}x the default)")
+    else:
+        print("calibration: no result read from the screen/config; calibrated stop latency not measured")
     if paint:
-        print(f"simulator state change -> painted on the terminal:    p50 {ms(pct(paint, 50))}  p99 {ms(pct(paint, 99))}  (n={len(paint)})")
+        print(f"simulator state change -> painted, Jog page:          p50 {ms(pct(paint, 50))}  p99 {ms(pct(paint, 99))}  (n={len(paint)})")
+    if paint_status:
+        ratio = f"; {pct(paint_status, 50) / pct(paint, 50):.2f}x the Jog page" if paint else ""
+        print(f"simulator state change -> painted, Status page:       p50 {ms(pct(paint_status, 50))}  p99 {ms(pct(paint_status, 99))}  (n={len(paint_status)}{ratio})")
     if gaps:
         print(f"0x2901 re-send interval while held:                   p50 {ms(pct(gaps, 50))}  max {ms(max(gaps))}")
     print(f"terminal output idle on the jog page:                 {idle_bytes / 1024:7.2f} KiB/s   CPU {idle_cpu * 100:5.1f} %")
