@@ -2,7 +2,8 @@
 round trip on loopback.
 
 Run: ``.venv/bin/python bench/bench_protocol.py [--quick]``. Prints figures, asserts nothing.
-Every figure is the median of several runs.
+Every figure is the median of several runs; codec and garbage figures are CPU time of this process
+(single-threaded, CPU-bound work: on a shared machine wall time mostly measures the neighbours).
 
 Codec figures compare ``protocol.frames`` (encode_frame; FrameDecoder.feed in 64 KiB reads, as the
 client reads; Frame.json) with a minimal baseline measured in the same run: struct + zlib.crc32 +
@@ -112,6 +113,18 @@ def median_of(fn, repeat: int) -> float:
     return statistics.median(times)
 
 
+def medians_alternating(fns: list, repeat: int) -> list[float]:
+    """Median CPU time of each function, run in turn ``repeat`` times (subject and baseline side by
+    side, so a change of load on a shared machine hits both alike)."""
+    times: list[list[float]] = [[] for _ in fns]
+    for _ in range(repeat):
+        for i, fn in enumerate(fns):
+            t = time.process_time()
+            fn()
+            times[i].append(time.process_time() - t)
+    return [statistics.median(ts) for ts in times]
+
+
 def bench_codec(label: str, frames: list[tuple[int, dict]], repeat: int) -> None:
     """Encode the payloads as the pendant sends them; decode them as a controller sends them."""
     n = len(frames)
@@ -128,13 +141,10 @@ def bench_codec(label: str, frames: list[tuple[int, dict]], repeat: int) -> None
         for c, p in frames:
             base_encode(c, p)
 
-    # Subject and baseline alternate, so a load change on the machine hits both alike.
-    t_enc_full = median_of(enc_full, repeat)
-    t_enc_base = median_of(enc_base, repeat)
-    t_dec_full = median_of(lambda: full_decode(stream), repeat)
-    t_dec_base = median_of(lambda: base_decode(stream), repeat)
-    t_frm_full = median_of(lambda: full_frames(stream), repeat)
-    t_frm_base = median_of(lambda: base_frames(stream), repeat)
+    t_enc_full, t_enc_base, t_dec_full, t_dec_base, t_frm_full, t_frm_base = medians_alternating(
+        [enc_full, enc_base, lambda: full_decode(stream), lambda: base_decode(stream),
+         lambda: full_frames(stream), lambda: base_frames(stream)], repeat
+    )
     t_full = t_enc_full + t_dec_full
     t_base = t_enc_base + t_dec_base
     avg = len(stream) / n
