@@ -12,8 +12,9 @@ with ``reconnect=False`` so the store can show a countdown and offer "retry now"
 connect-time queries of protocol-notes.md); until that is done, and whenever the link is down,
 ``state.stale`` is true and screens must mark values as stale.
 
-Polls: each poll schedules its next run only after the previous answer arrived (or timed
-out), so they never pile up. Pages declare what they show with ``want(kind, owner)``.
+Polls: each poll starts only after the previous one's answers arrived (or timed out), so they
+never pile up, on a fixed cadence from the previous start (10 Hz is 10 Hz when the controller
+answers within the period). Pages declare what they show with ``want(kind, owner)``.
 """
 
 from __future__ import annotations
@@ -466,15 +467,22 @@ class Store:
 
     async def _poller(self, kind: str) -> None:
         changed = self._interest_changed[kind]
+        due: float | None = None  # when the current poll was due: the cadence's anchor
         while True:
             # Cleared before the poll, not after it: a want() during a poll cuts the wait short
             # (clearing after the poll lost it, and a shown page polled at the background rate).
             changed.clear()
             period = self._period(kind)
             if period is None:
+                due = None
                 await changed.wait()
                 continue
-            t0 = time.monotonic()
+            start = time.monotonic()
+            # On a cadence from the previous *scheduled* start, so a late wake-up (a busy loop)
+            # is not added to every period (10 Hz came out as 9.9). Behind by more than a period
+            # (answers slower than the period): re-anchor, never a burst of polls to catch up.
+            if due is None or start - due > period:
+                due = start
             if kind == "positions":
                 await self._poll_positions()
             elif kind == "motor":
@@ -492,12 +500,19 @@ class Store:
                 for n, p in (("SERVO_STATUS_INQUIRE", r), ("OPERATION_MODE_INQUIRE", None), ("DEADMAN_STATUS_INQUIRE", None), ("PROGRAMRUN_STATUS_INQUIRE", r)):
                     await self._ask(n, p, timeout=1.0)
             self._flush()
-            # The next poll is scheduled only now, after the answer: polls never pile up.
-            wait = max(0.0, period - (time.monotonic() - t0))
+            # The next poll starts only after this one's answers (never two in flight), at the
+            # next cadence point; at once if the answers took longer than the period.
+            due += period
+            wait = due - time.monotonic()
+            if wait <= 0:
+                await asyncio.sleep(0)  # let the loop breathe between back-to-back polls
+                continue
             try:
-                await asyncio.wait_for(changed.wait(), wait if wait > 0 else 0.001)
+                await asyncio.wait_for(changed.wait(), wait)
             except asyncio.TimeoutError:
                 pass
+            else:
+                due = None  # interest changed: the new period starts now
 
     async def _poll_positions(self) -> None:
         robot = self.state.robot

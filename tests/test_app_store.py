@@ -86,3 +86,40 @@ async def test_intents_reach_the_controller_and_pushes_come_back(tmp_path):
         await store.close()
         await asyncio.to_thread(sim.stop)
     assert not store.set_servo_ready()  # closed: intents say no, never raise
+
+
+async def test_position_polls_keep_a_10_hz_cadence_on_a_busy_loop(tmp_path):
+    """Polls chain (never two in flight) on a cadence from the previous start: a pendant loop that
+    wakes up late (busy painting) must not stretch every period (10 Hz became 9.9 Hz)."""
+    trace = tmp_path / "trace.jsonl"
+    sim = EmbeddedSimulator(SimConfig(port=0, file_port=0, control_port=None, trace=str(trace)))
+    host, port = await asyncio.to_thread(sim.start)
+    store = Store(host, port, Config(), label="simulator")
+    running = True
+
+    async def busy_loop():
+        # 9 ms of every 10 the loop is busy: every timer fires up to 9 ms late
+        while running:
+            time.sleep(0.009)
+            await asyncio.sleep(0.001)
+
+    hog = None
+    try:
+        await store.start()
+        await _live(store)
+        store.want("positions", object())
+        hog = asyncio.create_task(busy_loop())
+        await asyncio.sleep(0.5)
+        t0 = time.time()
+        await asyncio.sleep(4.2)
+        starts = [r["t"] for r in received(trace, "CURRENTPOS_INQUIRE", since=t0) if r["payload"].get("coord") == 0]
+        assert len(starts) >= 30, len(starts)
+        mean = (starts[-1] - starts[0]) / (len(starts) - 1)
+        # on the cadence: 100 ms on average (late wake-ups added ~4 ms to each period before)
+        assert mean < 0.1015, f"mean poll period {mean * 1000:.1f} ms over {len(starts)} polls"
+    finally:
+        running = False
+        if hog is not None:
+            await hog
+        await store.close()
+        await asyncio.to_thread(sim.stop)
