@@ -12,6 +12,7 @@ Layout: one column below 120 columns (scrolls at 80x24), two columns at 120 and 
 
 from __future__ import annotations
 
+import asyncio
 import time
 from typing import Any, Iterable
 
@@ -165,20 +166,30 @@ class Section(Static):
         self.signature: Any = None
         self._last = 0.0
         self._pending: tuple[Any, Any] | None = None
-        self._timer = None
+        self._due = 0.0  # when the pending change is painted
+        self._handle: asyncio.TimerHandle | None = None
 
     def show(self, signature: Any, build, min_interval: float = 0.0) -> bool:
         """Repaint with ``build()`` if ``signature`` changed; at most every ``min_interval`` s
-        (a change inside the interval is painted when it ends, the latest one wins)."""
+        (a change inside the interval is painted when it ends, the latest one wins).
+
+        A deferred change is never lost: it is painted by an asyncio ``call_later`` (which
+        always runs; Textual's one-shot timer skips a tick that is overdue before its first
+        check, and a value that then never changed again stayed unpainted for good), or by the
+        next ``show`` once it is due, whichever comes first."""
         if signature == self.signature:
             self._pending = None
             return False
-        wait = self._last + min_interval - time.monotonic()
+        now = time.monotonic()
+        wait = self._last + min_interval - now
         if wait > 0:
             self._pending = (signature, build)
-            if self._timer is None:
-                self._timer = self.set_timer(wait, self._flush_pending)
+            self._due = now + wait
+            if self._handle is None:
+                self._handle = asyncio.get_running_loop().call_later(wait, self._flush_pending)
             return False
+        self._cancel()
+        self._pending = None
         self._apply(signature, build)
         return True
 
@@ -187,11 +198,25 @@ class Section(Static):
         self._last = time.monotonic()
         self.update(build())
 
+    def _cancel(self) -> None:
+        if self._handle is not None:
+            self._handle.cancel()
+            self._handle = None
+
     def _flush_pending(self) -> None:
-        self._timer = None
+        self._handle = None
+        if self._pending is None or not self.is_attached:
+            return
+        wait = self._due - time.monotonic()
+        if wait > 0.0005:  # the loop's clock ran ahead of ours: not due yet
+            self._handle = asyncio.get_running_loop().call_later(wait, self._flush_pending)
+            return
         pending, self._pending = self._pending, None
-        if pending is not None and pending[0] != self.signature:
+        if pending[0] != self.signature:
             self._apply(*pending)
+
+    def on_unmount(self) -> None:
+        self._cancel()
 
 
 class StatusPage(PendantPage):

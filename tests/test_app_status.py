@@ -167,3 +167,44 @@ async def _settle(pilot):
 @pytest.mark.parametrize("size", [(80, 24), (160, 48)], ids=["80x24", "160x48"])
 def test_snapshot(snap_compare, tmp_path, utc, size):
     assert snap_compare(status_app(tmp_path), terminal_size=size, run_before=_settle)
+
+
+async def test_a_deferred_repaint_is_never_lost(monkeypatch):
+    """A change inside the repaint interval is painted when the interval ends, whatever the timing.
+
+    Forced timing: the deferred repaint is due 1 ns after it is scheduled, so it is already overdue
+    when the loop first looks at it (what a GIL switch or a busy loop does). Textual's one-shot timer
+    skips a tick that is overdue before its first check: the value (a Cartesian column at start-up,
+    with an idle robot that never changes it again) stayed "?" for good."""
+    import screens.status as status_mod
+    from textual.app import App
+
+    class SectionApp(App):
+        def compose(self):
+            yield status_mod.Section(id="sec")
+
+    real = time.monotonic
+    clock = {"now": None}
+
+    class FakeTime:
+        @staticmethod
+        def monotonic():
+            return real() if clock["now"] is None else clock["now"]
+
+    app = SectionApp()
+    async with app.run_test() as pilot:
+        sec = app.query_one(status_mod.Section)
+        monkeypatch.setattr(status_mod, "time", FakeTime)
+        assert sec.show("joints only", lambda: "J1 0.000 X ?", min_interval=0.1)
+        # the Cartesian answer: 1 ns before the interval ends
+        clock["now"] = sec._last + 0.1 - 1e-9
+        assert not sec.show("with cart", lambda: "J1 0.000 X 349.000", min_interval=0.1)
+        clock["now"] = None
+        await until(pilot, lambda: sec.signature == "with cart", timeout=1.0)
+        assert sec.signature == "with cart" and "349.000" in str(sec.render())
+        # and with no timing trick at all: a burst of changes ends on the last one
+        for i in range(20):
+            sec.show(("burst", i), lambda i=i: f"value {i}", min_interval=0.05)
+            await asyncio.sleep(0.004)
+        await until(pilot, lambda: sec.signature == ("burst", 19), timeout=1.0)
+        assert sec.signature == ("burst", 19) and "value 19" in str(sec.render())
