@@ -6,7 +6,7 @@ The pendant runs as a real process in a pseudo-terminal of the given size, again
 in this process (so the bench can move the robot); bytes are what the pendant writes to the
 terminal, CPU is the pendant's own (from /proc/PID/stat).
 
-    .venv/bin/python bench/bench_status_page.py [--seconds 5] [--size 80x24]
+    .venv/bin/python bench/bench_status_page.py [--seconds 5] [--size 80x24] [--robots 4] [--external-axes 3]
 """
 
 from __future__ import annotations
@@ -91,9 +91,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seconds", type=float, default=5.0)
     ap.add_argument("--size", default="80x24")
+    ap.add_argument("--robots", type=int, default=1, help="robots on the simulated controller (default 1)")
+    ap.add_argument("--external-axes", type=int, default=0, help="external axes per robot (default 0)")
+    ap.add_argument("--robot-type", default="R_GENERAL_6S", help="R_GENERAL_6S or R_SCARA")
     a = ap.parse_args()
     cols, rows = (int(x) for x in a.size.lower().split("x"))
-    emb = EmbeddedSimulator(SimConfig(port=0, file_port=0, control_port=None, preset="ready"))
+    emb = EmbeddedSimulator(SimConfig(port=0, file_port=0, control_port=None, preset="ready", robots=a.robots,
+                                      external_axes=a.external_axes, robot_type=a.robot_type))
     host, port = emb.start()
     sim = emb.sim
     tmp = tempfile.mkdtemp(prefix="bench-status-")
@@ -102,10 +106,14 @@ def main() -> None:
     moving = threading.Event()
 
     def mover() -> None:
-        # back and forth on J1 and J2 while `moving` is set (what a running program looks like)
+        # back and forth on J1 and J2 (and E1) while `moving` is set (what a running program looks like)
         sign = 1
+        r = sim.robot(1)
         while moving.is_set():
-            target = [45.0 * sign, 20.0 * sign, 0.0, 0.0, 0.0, 0.0]
+            target = [0.0] * r.all_axes
+            target[0], target[1] = 45.0 * sign, 20.0 * sign
+            if r.external_axes:
+                target[r.axes] = 90.0 * sign
             try:
                 emb.call(sim.motion.move_joint, 1, target, 30.0, timeout=20)
             except Exception as exc:  # pragma: no cover - reported, not fatal
@@ -136,7 +144,7 @@ def main() -> None:
         emb.call(burst)
         time.sleep(1.0)
         burst_bytes = term.bytes - b0
-        print(f"terminal {cols}x{rows}, pendant pid {term.pid}")
+        print(f"terminal {cols}x{rows}, {a.robots} robot(s) {a.robot_type} + {a.external_axes} external axes, pendant pid {term.pid}")
         print(f"start-up output (3 s):               {startup_bytes / 1024:8.1f} KiB")
         print(f"status page, robot idle:             {idle[0] / 1024:8.2f} KiB/s   CPU {idle[1]:5.1f} %")
         print(f"status page, robot moving (J1+J2):   {move[0] / 1024:8.2f} KiB/s   CPU {move[1]:5.1f} %")

@@ -27,6 +27,7 @@ from typing import Any, Callable
 
 from protocol.catalog import CATALOG
 
+from .axes import state_layout
 from .config import Config
 
 C = CATALOG.code  # command words by name, never literals
@@ -76,6 +77,7 @@ class StoreState:
     multi_robot_mode: int | None = None
     robot_type: Any = None
     controller_limits: dict | None = None  # 0x2E0C as received
+    external_axes: dict[int, int] = field(default_factory=dict)  # robot -> external axes (0x2E16 syncSum)
     mode: int | None = None  # 0 teach, 1 remote, 2 run
     servo: int | None = None  # 0 stop, 1 ready, 2 error, 3 running
     deadman: int | None = None  # 0 off, 1 on
@@ -432,6 +434,7 @@ class Store:
             ("ROBOT_INQUIRE", None),
             ("ROBOT_TYPE_INQUIRE", None),
             ("CONTROLLER_LIMIT_INQUIRE", None),
+            ("ROBOTTYPE_AXISMAP_INQUIRE", None),  # the external-axis count of each robot
             ("OPERATION_MODE_INQUIRE", None),
         ]
         await asyncio.gather(*(self._ask(n, p) for n, p in first))
@@ -523,9 +526,9 @@ class Store:
             await self._ask("CURRENTPOS_INQUIRE", {"robot": robot, "coord": coord}, timeout=1.0)
 
     async def _read_limits(self) -> None:
-        # Only the robot's own axes (as many as the joint position has): asking for more is an error.
-        n = len(self.state.positions.get(0) or ()) or 6
-        for axis in range(1, min(n, 7) + 1):
+        # Only the robot's own joints (0x3B02 knows no external axis: a SCARA's "J5" was E1).
+        joints = [a.joint for a in state_layout(self.state, 0) if a.joint is not None]
+        for axis in joints:
             ans = await self._ask("JOINTPARAMETER_INQUIRE", {"AxisNum": axis, "robot": self.state.robot}, timeout=0.7)
             if ans is None:
                 break  # controller does not answer this: limits stay unknown
@@ -614,6 +617,19 @@ class Store:
                 self._set("robot_count", n)
 
         h[C("CONTROLLER_LIMIT_RESPOND")] = limits
+
+        def axis_map(p, _c, _r):
+            robots = p.get("robot")
+            if not isinstance(robots, list):
+                return
+            counts = {}
+            for i, r in enumerate(robots, start=1):
+                n = _num(r.get("syncSum")) if isinstance(r, dict) else None
+                if n is not None and n >= 0:
+                    counts[i] = n
+            self._set("external_axes", counts)
+
+        h[C("ROBOTTYPE_AXISMAP_RESPOND")] = axis_map
 
         def line(p, _c, _r):
             if self._for_other_robot(p):
@@ -787,7 +803,10 @@ class Store:
 
     # ------------------------------------------------------------------ intents
     def jog(self, axis: int, direction: int) -> bool:
-        """Start (or keep alive) a jog of one axis. The caller (the jog engine) re-sends it."""
+        """Start (or keep alive) a jog of one axis. The caller (the jog engine) re-sends it.
+        An axis the robot does not have in the current frame is never sent (False)."""
+        if all(a.wire != axis for a in state_layout(self.state)):
+            return False
         self.jog_commands_sent += 1
         return self._queue("JOG_OPERATION_MOVE", {"axis": int(axis), "direction": 1 if direction > 0 else -1})
 

@@ -20,17 +20,13 @@ from textual.containers import Horizontal, Vertical
 from textual.screen import ModalScreen
 from textual.widgets import Static
 
+from pendant_tui import i18n
+from pendant_tui.axes import MAX_ROWS, TOOL, Axis, axis_layout, key_rows, state_layout
 from pendant_tui.i18n import t, value_name
 from pendant_tui.jog import JogEngine, JogKey, JogState, jog_keymap, timing_from_calibration
 from pendant_tui.widgets.status_bar import speed_text
 from screens.base import PendantPage
 
-AXIS_NAMES = {
-    0: ("J1", "J2", "J3", "J4", "J5", "J6", "J7"),
-    1: ("X", "Y", "Z", "A", "B", "C", "PSI"),
-    2: ("TX", "TY", "TZ", "TA", "TB", "TC", "PSI"),
-    3: ("UX", "UY", "UZ", "UA", "UB", "UC", "PSI"),
-}
 BAR_WIDTH = 21
 
 
@@ -38,12 +34,6 @@ def pad(text: str, width: int, right: bool = False) -> str:
     """Pad to a width in terminal cells (Chinese characters take two)."""
     fill = " " * max(0, width - cell_len(text))
     return fill + text if right else text + fill
-
-
-def axis_unit(coord: int, axis: int) -> str:
-    if coord == 0 or axis > 3:
-        return "°"
-    return "mm"
 
 
 def limit_bar(value: float, lo: float, hi: float, width: int = BAR_WIDTH) -> tuple[str, str]:
@@ -116,6 +106,8 @@ class JogPage(PendantPage):
         Binding("x", "reset", "act.reset.short", show=False, id="jog.reset"),
         Binding("i", "home", "act.home.short", show=False, id="jog.home"),
         Binding("k", "calibrate", "act.calibrate.short", show=False, id="jog.calibrate"),
+        # the axis key pairs <-> the external axes E1..En (not motion)
+        Binding("z", "axes_bank", "jog.bank.short", show=False, id="jog.axes_bank"),
     ]
 
     DEFAULT_CSS = """
@@ -125,7 +117,7 @@ class JogPage(PendantPage):
     JogPage #jog-why.-blocked { color: $warning; text-style: bold; }
     JogPage #jog-why.-latched { background: $error; color: $text; text-style: bold; }
     JogPage #jog-table { height: auto; padding: 0 1; margin-top: 1; }
-    JogPage #jog-table-head { height: 1; color: $text-muted; }
+    JogPage #jog-table-head { height: auto; color: $text-muted; }
     JogPage #jog-legend { height: auto; padding: 0 1; margin-top: 1; color: $text-muted; }
     """
 
@@ -136,6 +128,8 @@ class JogPage(PendantPage):
         self._flash_until = 0.0
         self._flash_text = ""
         self._last_head = self._last_why = self._last_legend = None
+        self._bank = "robot"  # which axes the key pairs move: "robot" or "external"
+        self._last_table_head = None
 
     # ------------------------------------------------------------------ layout
     def compose_page(self) -> ComposeResult:
@@ -143,8 +137,8 @@ class JogPage(PendantPage):
         yield Static("", id="jog-why")
         with Vertical(id="jog-table"):
             yield Static("", id="jog-table-head")
-            for axis in range(1, 8):
-                yield AxisRow(axis, id=f"axis-{axis}")
+            for row in range(1, MAX_ROWS + 1):
+                yield AxisRow(row, id=f"axis-{row}")
         yield Static("", id="jog-legend")
 
     def on_mount(self) -> None:
@@ -157,12 +151,36 @@ class JogPage(PendantPage):
         self.relabel()
 
     def relabel(self) -> None:
-        self._last_head = self._last_why = self._last_legend = None
-        self.query_one("#jog-table-head", Static).update(self._table_head())
+        self._last_head = self._last_why = self._last_legend = self._last_table_head = None
         self.store_changed({"*"})
 
-    def _table_head(self) -> Text:
-        return Text(pad(t("jog.keys"), 7) + pad(t("jog.axis"), 5) + pad(t("jog.value"), 12, right=True) + "   " + t("jog.limits"), no_wrap=True)
+    def _table_head(self, coord: int) -> Text:
+        tool = coord == TOOL
+        value = t("jog.value.base") if tool else t("jog.value")
+        head = Text(pad(t("jog.keys"), 7) + pad(t("jog.axis"), 5) + pad(value, 15 if tool else 12, right=True) + "   " + t("jog.limits"),
+                    no_wrap=True, overflow="ellipsis")
+        if tool:  # what the keys move and what the values are differ in the tool frame: say so
+            head.append("\n" + t("jog.tool_note"), "bold yellow")
+        return head
+
+    def _update_table_head(self, coord: int) -> None:
+        key = (coord == TOOL, i18n.language())
+        if key != self._last_table_head:
+            self._last_table_head = key
+            self.query_one("#jog-table-head", Static).update(self._table_head(coord))
+
+    # ------------------------------------------------------------------ axes and keys
+    def _layout(self) -> list[Axis]:
+        store = self.store
+        if store is None:
+            return axis_layout(None, 0)
+        return state_layout(store.state)
+
+    def _key_rows(self, rows: list[Axis] | None = None) -> dict[int, Axis]:
+        rows = self._layout() if rows is None else rows
+        if self._bank == "external" and not any(r.external for r in rows):
+            self._bank = "robot"  # the controller reports no external axes (any more)
+        return key_rows(rows, self._bank)
 
     def _bar_width(self) -> int:
         width = self.size.width or 80
@@ -181,9 +199,12 @@ class JogPage(PendantPage):
         now = time.monotonic()
         reason = store.jog_block_reason() if store is not None else "why.disconnected"
         engine.inching = bool(store and store.state.inching)
-        if jk.axis > self._axis_count():
+        # A key pair moves the axis of its row; a pair with no row sends nothing (axis 0 is
+        # never permitted, and still stops a jog of another key).
+        row = self._key_rows().get(jk.axis)
+        if row is None:
             reason = reason or "why.no_axis"
-        engine.key_event(jk, now, event.time, permitted=reason is None)
+        engine.key_event(JogKey(row.wire if row else 0, jk.direction), now, event.time, permitted=reason is None)
         if reason is not None and engine.state is not JogState.LATCHED:
             self._flash(self._why_text(reason))
         self._update_rows()
@@ -213,13 +234,6 @@ class JogPage(PendantPage):
         self._update_rows()
         self._update_legend()
 
-    def _axis_count(self) -> int:
-        s = self.store.state if self.store else None
-        if s is None:
-            return 6
-        n = max((len(v) for v in s.positions.values()), default=6)
-        return min(max(n, 6), 7)
-
     def _update_head(self) -> None:
         s = self.store.state
         engine: JogEngine = self.app.jog
@@ -239,8 +253,8 @@ class JogPage(PendantPage):
     def _engine_text(self, engine: JogEngine) -> str:
         st = engine.state
         if st in (JogState.MOVING, JogState.INCHING) and engine.key:
-            names = AXIS_NAMES.get(self.store.state.coord or 0, AXIS_NAMES[0])
-            name = names[engine.key.axis - 1] if engine.key.axis <= 7 else f"E{engine.key.axis - 7}"
+            wire = engine.key.axis
+            name = next((r.name for r in self._layout() if r.wire == wire), f"E{wire - 7}" if wire >= 8 else str(wire))
             return t("jog.state." + st.value, axis=name, dir="+" if engine.key.direction > 0 else "-")
         if st is JogState.LATCHED:
             return t("jog.state.latched", reason=t("reason." + engine.latch_reason))
@@ -255,6 +269,12 @@ class JogPage(PendantPage):
             "why.deadman_off": self._key_for("jog.deadman"),
             "why.program_running": self._key_for("stop"),
         }
+        if reason == "why.no_axis":
+            rows = self._layout()
+            text = t("why.no_axis.which", axes=" ".join(r.name for r in rows))
+            if any(r.external for r in rows):
+                text += " " + t("why.no_axis.bank", key=self._key_for("jog.axes_bank"))
+            return text
         return t(reason, key=keys.get(reason, ""))
 
     def _key_for(self, binding_id: str) -> str:
@@ -295,55 +315,70 @@ class JogPage(PendantPage):
             return
         s = store.state
         engine: JogEngine = self.app.jog
-        coord = s.coord if s.coord in AXIS_NAMES else 0
-        names = AXIS_NAMES[coord]
-        values = s.positions.get(coord) or (s.positions.get(0) if coord == 0 else None)
-        n = self._axis_count()
+        coord = s.coord if s.coord in (0, 1, 2, 3) else 0
+        rows = state_layout(s, coord)
+        joint_rows = state_layout(s, 0)
+        keys = {r.wire: pair for pair, r in self._key_rows(rows).items()}
+        self._update_table_head(coord)
+        # The tool frame: the controller answers coord 2 with the base pose, and a pose cannot be
+        # given in a frame that moves with the tool. Keys move along TX..TC; the values shown are
+        # the base pose, labelled X..C (never "TZ" going down while TZ+ is held).
+        tool = coord == TOOL
+        values = s.positions.get(1 if tool else coord)
+        base_names = [r.name for r in state_layout(s, 1)] if tool else []
+        joints = s.positions.get(0)
         stale = s.stale
         bw = self._bar_width()
         wide = (self.size.width or 80) >= 120
-        for axis in range(1, 8):
-            row = self.query_one(f"#axis-{axis}", AxisRow)
-            row.display = axis <= n
-            if axis > n:
+        other = 1 if coord == 0 else 0
+        other_rows = state_layout(s, other) if wide else []
+        ov = s.positions.get(other)
+        for i in range(1, MAX_ROWS + 1):
+            row = self.query_one(f"#axis-{i}", AxisRow)
+            row.display = i <= len(rows)
+            if i > len(rows):
                 continue
-            plus = self._axis_keys.get(JogKey(axis, 1), "?")
-            minus = self._axis_keys.get(JogKey(axis, -1), "?")
+            ax = rows[i - 1]
+            pair = keys.get(ax.wire)
+            plus = self._axis_keys.get(JogKey(pair, 1), "?") if pair else ""
+            minus = self._axis_keys.get(JogKey(pair, -1), "?") if pair else ""
             line = Text(no_wrap=True, overflow="ellipsis")
-            moving = engine.moving and engine.key is not None and engine.key.axis == axis
-            armed = engine.state is JogState.ARMED and engine.key is not None and engine.key.axis == axis
-            line.append(f"{plus}/{minus}".ljust(7), "bold")
-            line.append(f"{names[axis - 1]:<5}", "bold cyan")
-            unit = axis_unit(coord, axis)
-            if values is not None and axis <= len(values):
-                v = values[axis - 1]
+            moving = engine.moving and engine.key is not None and engine.key.axis == ax.wire
+            armed = engine.state is JogState.ARMED and engine.key is not None and engine.key.axis == ax.wire
+            line.append((f"{plus}/{minus}" if pair else "").ljust(7), "bold")
+            line.append(f"{ax.name:<5}", "bold cyan" if pair else "dim cyan")
+            if tool:
+                label = base_names[i - 1] if i - 1 < len(base_names) and not ax.external else ""
+                line.append(f"{label:>3}", "dim")
+            unit = ax.unit
+            v = values[ax.index] if values is not None and ax.index < len(values) else None
+            if v is not None:
                 vtxt = f"{(v if abs(v) >= 0.0005 else 0.0):>10.3f}{unit:<2}"  # no "-0.000"
                 line.append(vtxt + ("?" if stale else " "), "dim italic" if stale else "bold")
             else:
-                v = None
                 line.append(f"{'?':>10}  " + " ", "dim")
             line.append(" ")
             cut1 = len(line.plain)
-            # Soft limits are joint limits: in other frames the bar shows the joint, named.
-            lim = s.soft_limits.get(axis)
-            jv = v if coord == 0 else (s.positions.get(0) or [None] * 7)[axis - 1] if axis <= len(s.positions.get(0) or ()) else None
+            # Soft limits are joint limits: in other frames the bar shows the joint of the row, named.
+            jrow = ax if coord == 0 else (joint_rows[i - 1] if i - 1 < len(joint_rows) else None)
+            lim = s.soft_limits.get(jrow.joint) if jrow is not None and jrow.joint is not None else None
+            jv = joints[jrow.index] if lim is not None and joints is not None and jrow.index < len(joints) else None
             if lim is not None and jv is not None:
                 lo, hi = lim
                 bar, style = limit_bar(jv, lo, hi, bw - (0 if coord == 0 else 3))
                 if coord != 0:
-                    line.append(f"J{axis} ", "dim")
+                    line.append(f"{jrow.name} ", "dim")
                 line.append(f"{lo:>6.0f} ", "dim")
                 line.append(bar, "dim" if stale else style)
                 line.append(f" {hi:<6.0f}", "dim")
             else:
                 line.append(" " * (bw + 14))
             cut2 = len(line.plain)
-            if wide:  # room for the same axis in the other frame (joint <-> Cartesian)
-                other = 1 if coord == 0 else 0
-                ov = s.positions.get(other)
-                if ov is not None and axis <= len(ov):
-                    oname = AXIS_NAMES[other][axis - 1]
-                    line.append(f"  {oname:>3} {(ov[axis - 1] if abs(ov[axis - 1]) >= 0.0005 else 0.0):>9.3f}{axis_unit(other, axis):<2}", "dim italic" if stale else "")
+            if wide:  # room for the same row in the other frame (joint <-> Cartesian)
+                orow = other_rows[i - 1] if i - 1 < len(other_rows) else None
+                if orow is not None and ov is not None and orow.index < len(ov):
+                    o = ov[orow.index]
+                    line.append(f"  {orow.name:>3} {(o if abs(o) >= 0.0005 else 0.0):>9.3f}{orow.unit:<2}", "dim italic" if stale else "")
                 else:
                     line.append(" " * 17)
             if moving:
@@ -369,6 +404,8 @@ class JogPage(PendantPage):
             (k("jog.calibrate"), t("act.calibrate.short")),
             (k("stop"), t("act.stop.short")),
         ]
+        if any(r.external for r in self._layout()):  # only a robot with external axes has the bank key
+            items.insert(0, (k("jog.axes_bank"), t("jog.bank.external" if self._bank == "robot" else "jog.bank.robot")))
         text = Text()
         for i, (key, label) in enumerate(items):
             if i:
@@ -380,6 +417,15 @@ class JogPage(PendantPage):
             self.query_one("#jog-legend", Static).update(text)
 
     # ------------------------------------------------------------------ actions
+    def action_axes_bank(self) -> None:
+        if not any(r.external for r in self._layout()):
+            self._flash(t("jog.bank.none"))
+            return
+        self._bank = "external" if self._bank == "robot" else "robot"
+        self._flash(t("jog.bank.now_external" if self._bank == "external" else "jog.bank.now_robot"))
+        self._update_rows()
+        self._update_legend()
+
     def action_frame(self) -> None:
         self.store.cycle_coord()
 
@@ -551,3 +597,21 @@ def measure_repeat(times: list[float]) -> tuple[float, float] | None:
     if interval <= 0 or delay <= 0:
         return None
     return delay, interval
+
+
+STRINGS: dict[str, tuple[str, str]] = {
+    "jog.value.base": ("Base pose", "基座位姿"),
+    "jog.tool_note": ("Tool frame: keys move along the tool's axes (TX..TC); values are the base pose (X..C).",
+                      "工具坐标系：按键沿工具轴（TX..TC）移动；数值为基座位姿（X..C）。"),
+    "why.no_axis.which": ("Cannot jog: no axis on this key (this robot: {axes}).", "无法点动：此按键没有轴（本机器人：{axes}）。"),
+    "why.no_axis.bank": ("{key} switches the keys between robot and external axes.", "{key} 在机器人轴和外部轴之间切换按键。"),
+    "jog.bank.short": ("ext. axes", "外部轴"),
+    "act.axes_bank": ("Axis keys: robot / external axes", "轴按键：机器人轴 / 外部轴"),
+    "jog.bank.external": ("keys to E-axes", "键→外部轴"),
+    "jog.bank.robot": ("keys to robot", "键→机器人"),
+    "jog.bank.none": ("This robot has no external axes.", "本机器人没有外部轴。"),
+    "jog.bank.now_external": ("Axis keys now move the external axes (E1, E2 ...).", "轴按键现在移动外部轴（E1、E2 ……）。"),
+    "jog.bank.now_robot": ("Axis keys now move the robot's axes.", "轴按键现在移动机器人轴。"),
+}
+for _k, _v in STRINGS.items():
+    i18n.STRINGS.setdefault(_k, _v)

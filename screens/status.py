@@ -19,12 +19,14 @@ from typing import Any, Iterable
 from rich.table import Table
 from rich.text import Text
 from textual.binding import Binding
-from textual.containers import Horizontal, Vertical, VerticalScroll
+from textual.containers import Vertical, VerticalScroll
 from textual.widgets import Static
 
 from pendant_tui import i18n
+from pendant_tui.axes import MAX_ROWS, robot_type_name, state_layout
 from pendant_tui.i18n import t, value_name
 from pendant_tui.store import INCH_STEP_TEXT, Conn, StoreState
+from pendant_tui.widgets.axis_table import AxisTable
 from pendant_tui.widgets.bars import History, frac, hbar, spark
 from screens.base import PendantPage
 
@@ -32,10 +34,8 @@ WIDE = 120  # columns from which the page uses two columns
 SAMPLE_S = 0.25  # load history sample period (the telemetry poll rate)
 HIST_W = 20  # samples shown (5 s)
 
-JOINT_NAMES = ("J1", "J2", "J3", "J4", "J5", "J6", "J7")
-CART_NAMES = ("X", "Y", "Z", "A", "B", "C", "ψ")
-#: 0x2E03 "type" codes the simulator uses; real controllers may send other codes or names
-ROBOT_TYPE_CODES = {1: "R_GENERAL_6S", 2: "R_SCARA", 3: "R_FOURAXIS_PALLET"}
+#: axis table cells: name, joint value, Cartesian name, Cartesian value (+ motor cells, history)
+POS_W = (4, 12, 4, 12)
 
 SERVO_STYLE = {0: "bold", 1: "bold yellow", 2: "bold white on red", 3: "bold green"}
 RUN_STYLE = {0: "bold", 1: "bold yellow", 2: "bold green"}
@@ -45,17 +45,9 @@ RECENT = 12  # log lines shown at wide sizes
 
 def robot_type_text(rt: Any, limits: dict | None = None) -> str:
     """0x2E03 type in words: "6-axis articulated (R_GENERAL_6S)"; unknown codes stay visible."""
-    name = None
-    if isinstance(rt, str) and rt.strip():
-        name = rt.strip()
-    elif isinstance(rt, (int, float)) and not isinstance(rt, bool):
-        name = ROBOT_TYPE_CODES.get(int(rt))
-        if name is None and isinstance(limits, dict):
-            flags = limits.get("robottype") or limits.get("robottypes")
-            on = [k for k, v in flags.items() if v is True] if isinstance(flags, dict) else []
-            name = on[0] if len(on) == 1 else None
-        if name is None:
-            return t("st.type.code", code=int(rt))
+    name = robot_type_name(rt, limits)
+    if name is None and isinstance(rt, (int, float)) and not isinstance(rt, bool):
+        return t("st.type.code", code=int(rt))
     if name is None:
         return t("sb.unknown")
     key = f"st.type.{name}"
@@ -242,11 +234,7 @@ class StatusPage(PendantPage):
     StatusPage #st-alarms { margin-top: 1; }
     StatusPage #st-axes-title { margin-top: 1; }
     StatusPage.-wide #st-axes-title { margin-top: 0; }
-    StatusPage #st-axes { height: auto; width: 1fr; }
-    StatusPage #st-pos { width: 29; padding: 0 0 0 1; }
-    StatusPage #st-motor { width: auto; padding: 0 0 0 1; }
-    StatusPage #st-hist { display: none; width: auto; padding: 0 0 0 2; }
-    StatusPage.-wide #st-hist { display: block; }
+    StatusPage #st-axes { height: auto; width: 1fr; padding: 0 1; }
     StatusPage.-wide #st-alarms { display: none; }
     StatusPage #status-below { display: none; height: auto; }
     StatusPage.-wide #status-below { display: block; }
@@ -268,10 +256,7 @@ class StatusPage(PendantPage):
                     yield Section(id="st-alarms")  # narrow layout
                 with Vertical(id="status-right"):
                     yield Section(id="st-axes-title")
-                    with Horizontal(id="st-axes"):
-                        yield Section(id="st-pos")
-                        yield Section(id="st-motor")
-                        yield Section(id="st-hist")
+                    yield AxisTable(8, MAX_ROWS, id="st-axes")
             with Vertical(id="status-below"):  # wide layout: full width under both columns
                 yield Section(id="st-alarms-wide")
                 yield Section(id="st-recent")
@@ -358,12 +343,14 @@ class StatusPage(PendantPage):
         sec.show(sig, lambda: _grid(items, pairs, s.stale))
 
     def _show_axes(self, s: StoreState) -> None:
-        """Three narrow sections side by side, so a moving robot repaints only what changed:
-        positions (<= 10 Hz), motor bars (telemetry rate), load history (sample rate)."""
+        """The axis table (one widget per cell: a moving robot repaints only the changed cells):
+        positions in the joint and Cartesian frames, motor speed, torque, load, load history."""
         joints = s.positions.get(0) or []
         cart = s.positions.get(1) or []
-        # axes = what the position answer has (0x2A05/0x2A07 pad a 4-axis robot to 6 values)
-        n = min(len(joints) or len(cart), 7)
+        # rows = the robot's axes (from its type) and its external axes E1..En
+        jrows = state_layout(s, 0) if (joints or cart) else []
+        crows = state_layout(s, 1)
+        n = len(jrows)
         wide = self.wide
         stale = s.stale
         lang = i18n.language()
@@ -384,66 +371,44 @@ class StatusPage(PendantPage):
 
         title.show((flag, n == 0, lang), build_title)
 
-        pos_rows = tuple((JOINT_NAMES[i], _fmt(_at(joints, i)), CART_NAMES[i], _fmt(_at(cart, i))) for i in range(n))
-
-        def build_pos():
-            out = Text(no_wrap=True)
-            if not pos_rows:
-                return out
-            out.append(f"{t('st.axes.axis'):<5}{t('st.axes.joint'):>9} {t('st.axes.cart'):>11}", style="bold")
-            for name, jv, cname, cv in pos_rows:
-                out.append("\n")
-                out.append(f"{name:<4}", style="bold")
-                out.append(f" {jv}", style=vstyle)
-                out.append(f" {cname}", style="bold")
-                out.append(f" {cv}", style=vstyle)
-            return out
-
-        self.query_one("#st-pos", Section).show((pos_rows, stale, lang), build_pos, min_interval=0.1)
-
-        motor = self.query_one("#st-motor", Section)
-        # bars take what the fixed columns leave: 28 for positions, 3 numbers (19), the history when wide
+        # bars take what the fixed columns leave: positions, 3 numbers, the history when wide
         width = self.size.width or self.app.size.width or 80
-        avail = width - (58 + 1 if wide else 0) - 4 - 28 - 19 - 6 - (HIST_W + 2 if wide else 0)  # 4: padding, scrollbar
-        bar_w = max(4, min(12, avail // 3))
+        avail = width - (58 + 1 if wide else 0) - 4 - sum(POS_W) - 25 - (HIST_W + 2 if wide else 0)  # 4: padding, scrollbar
+        bw = max(4, min(12, avail // 3))
+        table = self.query_one("#st-axes", AxisTable)
+        table.widths = (*POS_W, 8 + bw + 2, 8 + bw + 2, 5 + bw, HIST_W + 2 if wide else 0)
+        bold = "bold"
+        table.header = (Text(t("st.axes.axis"), style=bold), _right(t("st.axes.joint"), POS_W[1] - 2, bold), Text(""),
+                        _right(t("st.axes.cart"), POS_W[3] - 2, bold), Text(t("st.axes.speed"), style=bold),
+                        Text(t("st.axes.torque"), style=bold), Text(t("st.axes.load"), style=bold),
+                        Text(" " + t("st.axes.history"), style=bold) if wide else Text(""))
         loads = load_values(s)
-        m_rows = []
-        for i in range(n):
-            sp, tq = _at(s.motor_speed, i), _at(s.torque, i)
-            ld = loads[i] if i < len(loads) else None
-            m_rows.append((_fmt(sp, 7, 1), round(frac(sp, _at(s.motor_speed_max, i)) * bar_w * 8),
-                           _fmt(tq, 7, 1), round(frac(tq, _at(s.torque_max, i)) * bar_w * 8),
-                           _fmt(ld, 4, 0), round(frac(ld, 100.0) * bar_w * 8)))
-        m_rows_t = tuple(m_rows)
-
-        def build_motor():
-            out = Text(no_wrap=True)
-            if not m_rows_t:
-                return out
-            out.append(f"{t('st.axes.speed'):<{bar_w + 9}}{t('st.axes.torque'):<{bar_w + 9}}{t('st.axes.load')}", style="bold")
-            for sp, spe, tq, tqe, ld, lde in m_rows_t:
-                out.append("\n")
-                for num, eighths, gap in ((sp, spe, "  "), (tq, tqe, "  "), (ld, lde, "")):
-                    out.append(num + " ", style=vstyle)
-                    _append_bar(out, eighths / (bar_w * 8), bar_w, stale)
-                    out.append(gap)
-            return out
-
-        motor.show((m_rows_t, bar_w, stale, lang), build_motor)
-
-        if wide:
-            hist_rows = tuple(spark(self.history.get(i), HIST_W, 100.0) for i in range(n))
-
-            def build_hist():
-                out = Text(no_wrap=True)
-                if not hist_rows:
-                    return out
-                out.append(t("st.axes.history"), style="bold")
-                for h in hist_rows:
-                    out.append("\n" + h, style="dim" if stale else "cyan")
-                return out
-
-            self.query_one("#st-hist", Section).show((hist_rows, stale, lang), build_hist)
+        rows = []
+        for i, ax in enumerate(jrows):
+            ca = crows[i] if i < len(crows) and not ax.external else None  # an external axis has one value
+            cv = _at(cart, ca.index) if ca is not None else None
+            motor = []
+            if not ax.external:  # 0x2A05/0x2A07/0x2A0B: the robot's own motors
+                sp, tq = _at(s.motor_speed, i), _at(s.torque, i)
+                ld = loads[i] if i < len(loads) else None
+                for num, f, w in ((_fmt(sp, 7, 1), frac(sp, _at(s.motor_speed_max, i)), 7),
+                                  (_fmt(tq, 7, 1), frac(tq, _at(s.torque_max, i)), 7),
+                                  (_fmt(ld, 4, 0), frac(ld, 100.0), 4)):
+                    cell = Text(num + " ", style=vstyle, no_wrap=True)
+                    _append_bar(cell, round(f * bw * 8) / (bw * 8), bw, stale)
+                    motor.append(cell)
+            else:
+                motor = [Text(""), Text(""), Text("")]
+            hist = Text(" " + spark(self.history.get(i), HIST_W, 100.0), style="dim" if stale else "cyan") if wide and not ax.external else Text("")
+            rows.append((
+                Text(ax.name, style="bold"),
+                Text(_value(_at(joints, ax.index), ax.unit), style=vstyle),
+                Text(f" {ca.name}" if ca is not None else "", style="bold"),
+                Text(_value(cv, ca.unit) if ca is not None else "", style=vstyle),
+                *motor,
+                hist,
+            ))
+        table.rows = tuple(rows)
 
     def _show_alarms(self, s: StoreState) -> None:
         sec = self.query_one("#st-alarms-wide" if self.wide else "#st-alarms", Section)
@@ -499,6 +464,18 @@ class StatusPage(PendantPage):
             return out
 
         sec.show(sig, build)
+
+
+def _value(v: float | None, unit: str) -> str:
+    """A position cell: the number right-aligned, its unit after it ("mm" for a SCARA's J3)."""
+    return f"{_fmt(v, 10)}{unit:<2}"
+
+
+def _right(text: str, width: int, style: str) -> Text:
+    """Right-aligned in terminal cells (a Chinese character takes two)."""
+    from rich.cells import cell_len
+
+    return Text(" " * max(0, width - cell_len(text)) + text, style=style)
 
 
 def _at(values: list[float] | None, i: int) -> float | None:
@@ -560,7 +537,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "st.not_updating": ("positions not updating", "位置未更新"),
     "st.axes.title": ("Axes: position, motor speed, torque, load", "各轴：位置、电机速度、扭矩、负载"),
     "st.axes.axis": ("Axis", "轴"),
-    "st.axes.joint": ("Joint °", "关节 °"),
+    "st.axes.joint": ("Joint", "关节"),
     "st.axes.cart": ("Cartesian", "直角"),
     "st.axes.speed": ("Speed rpm", "速度 rpm"),
     "st.axes.torque": ("Torque Nm", "扭矩 Nm"),

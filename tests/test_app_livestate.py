@@ -148,7 +148,7 @@ def _load_cell(text: str, axis: str) -> str:
     for line in text.splitlines():
         cells = line.split()
         if axis in cells:
-            nums = [c for c in cells[cells.index(axis) + 1:] if re.fullmatch(r"-?\d+(\.\d+)?", c)]
+            nums = [c for c in cells[cells.index(axis) + 1:] if re.fullmatch(r"-?\d+(\.\d+)?(°|mm)?", c)]
             # joint value, Cartesian value, then speed, torque, load
             return nums[4] if len(nums) >= 5 else ""
     return ""

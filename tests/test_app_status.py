@@ -24,6 +24,11 @@ def has_row(text: str, name: str) -> bool:
     return any(name in line.split() for line in text.splitlines())
 
 
+def num(cell: str) -> float:
+    """A position cell's number ("3.446°", "0.000mm")."""
+    return float(cell.rstrip("°m"))
+
+
 def axis_row(text: str, name: str) -> list[str]:
     """The cells of one axis row of the table ("J1  0.000  X  349.000 ...")."""
     for line in text.splitlines():
@@ -68,7 +73,7 @@ async def test_shows_the_simulators_identity_and_state_in_words(tmp_path):
         await wait_for(pilot, lambda: re.search(r"Cycles\s+0 of 1", screen_text(app))
                        and re.search(r"Run time\s+0:00:00", screen_text(app)), what="cycle count and run time painted")
         # the axis table too (positions come in their own poll): every section, then each assert
-        await until(pilot, lambda: has_row(screen_text(app), "J1") and axis_row(screen_text(app), "J1")[1:4] == ["0.000", "X", "349.000"]
+        await until(pilot, lambda: has_row(screen_text(app), "J1") and axis_row(screen_text(app), "J1")[1:4] == ["0.000°", "X", "349.000mm"]
                     and re.search(r"Program\s+Stopped", screen_text(app)) and "No alarms." in screen_text(app))
         text = screen_text(app)
         assert "6-axis articulated (R_GENERAL_6S)" in text
@@ -77,7 +82,7 @@ async def test_shows_the_simulators_identity_and_state_in_words(tmp_path):
         assert re.search(r"Speed\s+10 %", text) and "0 flange/0 base" in text
         assert re.search(r"Cycles\s+0 of 1", text) and re.search(r"Run time\s+0:00:00", text)
         assert "No alarms." in text and "STALE" not in text
-        assert axis_row(text, "J1")[1:4] == ["0.000", "X", "349.000"]
+        assert axis_row(text, "J1")[1:4] == ["0.000°", "X", "349.000mm"]  # each value with its unit
 
 
 async def test_positions_torque_and_speed_follow_a_jog(tmp_path):
@@ -100,7 +105,7 @@ async def test_positions_torque_and_speed_follow_a_jog(tmp_path):
             await pilot.pause(0.1)
             saw_speed = saw_speed or float(axis_row(screen_text(app), "J1")[4]) > 0.0
         store.jog_stop(1)
-        await wait_for(pilot, lambda: float(axis_row(screen_text(app), "J1")[1]) > float(before[1]) + 0.5, what="J1 moved")
+        await wait_for(pilot, lambda: num(axis_row(screen_text(app), "J1")[1]) > num(before[1]) + 0.5, what="J1 moved")
         after = axis_row(screen_text(app), "J1")
         assert after[3] != before[3]  # the Cartesian X of a J1 rotation changes too
         assert saw_speed, "motor speed never showed while jogging"
@@ -132,7 +137,7 @@ async def test_alarm_appears_and_values_go_stale_when_the_link_drops(tmp_path):
         await until(pilot, lambda: re.search(r"Servo\s+Stop\?", screen_text(app)) and re.search(r"Mode\s+Teach\?", screen_text(app)))
         text = screen_text(app)
         assert re.search(r"Servo\s+Stop\?", text) and re.search(r"Mode\s+Teach\?", text)  # last known, marked
-        assert axis_row(text, "J1")[1] == "0.000"  # still shown (dimmed), under the STALE title
+        assert axis_row(text, "J1")[1] == "0.000°"  # still shown (dimmed), under the STALE title
 
 
 T0 = 1_767_225_600.0  # 2026-01-01 00:00:00 UTC
@@ -208,3 +213,51 @@ async def test_a_deferred_repaint_is_never_lost(monkeypatch):
             await asyncio.sleep(0.004)
         await until(pilot, lambda: sec.signature == ("burst", 19), timeout=1.0)
         assert sec.signature == ("burst", 19) and "value 19" in str(sec.render())
+
+
+def test_snapshot_chinese_80x24(snap_compare, tmp_path, utc):
+    from pendant_tui import i18n
+
+    app = status_app(tmp_path)
+    app.config.language = "zh"
+    i18n.set_language("zh")
+    try:
+        app.localize_bindings(app)
+        assert snap_compare(app, terminal_size=(80, 24), run_before=_settle)
+    finally:
+        i18n.set_language("en")
+
+
+@pytest.mark.parametrize("size", [(80, 24), (200, 50)], ids=["80x24", "200x50"])
+async def test_chinese_axis_rows_keep_positions_and_motor_bars_on_one_line(tmp_path, size):
+    """Each axis row: its positions and its own motor bars on the same line, in Chinese too ("直角"
+    once wrapped onto its own line: J1 showed J2's torque, J6 had no bars)."""
+    from pendant_tui import i18n
+
+    app = status_app(tmp_path, preset="ready")
+    app.config.language = "zh"
+    i18n.set_language("zh")
+    try:
+        async with app.run_test(size=size) as pilot:
+            await until_live(pilot, app)
+            app.store.set_deadman(True)  # servo running: J2, J3 and J5 hold against gravity
+            await wait_for(pilot, lambda: app.store.state.servo == 3 and app.store.state.torque is not None
+                           and app.store.state.torque[1] > 10, what="holding torque")
+            app.screen.query_one("#status-body").scroll_end(animate=False)  # the table is below the fold at 80x24
+            torque = app.store.state.torque
+
+            def rows_ok():
+                text = screen_text(app)
+                return all(has_row(text, f"J{i}") for i in range(1, 7)) and all(
+                    len(axis_row(text, f"J{i}")) >= 10 and axis_row(text, f"J{i}")[6] == f"{torque[i - 1]:.1f}" for i in range(1, 7))
+
+            await until(pilot, rows_ok)
+            text = screen_text(app)
+            head = next(line for line in text.splitlines() if "直角" in line)
+            assert "关节" in head and "扭矩" in head, f"the header is one line: {head!r}"
+            for i in range(1, 7):
+                cells = axis_row(text, f"J{i}")
+                assert len(cells) >= 10, f"J{i} has no motor bars on its line: {cells}"
+                assert cells[6] == f"{torque[i - 1]:.1f}", f"J{i} shows torque {cells[6]}, its own is {torque[i - 1]:.1f}"
+    finally:
+        i18n.set_language("en")

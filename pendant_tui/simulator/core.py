@@ -298,6 +298,21 @@ def robot_type_inquire(sim, req: Request) -> None:
     sim.reply(req, "ROBOT_TYPE_RESPOND", {"robot": robot, "robotType": rt, "type": ROBOT_TYPE_CODES.get(rt, 0)})
 
 
+@_register("ROBOTTYPE_AXISMAP_INQUIRE")
+def axismap_inquire(sim, req: Request) -> None:
+    """0x2E16: each robot's type, its servos, and its external (sync) axes: ``syncSum`` is how
+    a pendant learns the external-axis count (0x2901 axes 8 onwards)."""
+    robots, servo = [], 0
+    for _n, r in sorted(sim.robots.items()):
+        own = list(range(servo + 1, servo + r.axes + 1))
+        servo += r.axes
+        sync = list(range(servo + 1, servo + r.external_axes + 1))
+        servo += r.external_axes
+        robots.append({"robotType": r.robot_type, "servoMap": own, "syncSum": r.external_axes,
+                       "syncGroupSum": 1 if sync else 0, "syncMap": [sync] if sync else []})
+    sim.reply(req, "ROBOTTYPE_AXISMAP_RESPOND", {"servoSum": servo, "sum": len(robots), "robot": robots})
+
+
 @_register("ROBOT_SUM_INQUIRE")
 def robot_sum_inquire(sim, req: Request) -> None:
     sim.reply(req, "ROBOT_SUM_RESPOND", {"sum": len(sim.robots)})
