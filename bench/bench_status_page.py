@@ -62,6 +62,9 @@ class Terminal:
                     return
                 self.bytes += len(data)
 
+    def resize(self, cols: int, rows: int) -> None:
+        fcntl.ioctl(self.fd, termios.TIOCSWINSZ, struct.pack("HHHH", rows, cols, 0, 0))  # the kernel sends SIGWINCH
+
     def send(self, keys: bytes) -> None:
         os.write(self.fd, keys)
 
@@ -124,6 +127,13 @@ def main() -> None:
     try:
         time.sleep(3.0)  # start-up, first complete screen
         startup_bytes = term.bytes
+        # Baseline, same run: what one full repaint of this screen costs (a resize forces one).
+        term.resize(cols - 1, rows)
+        time.sleep(1.0)
+        b0 = term.bytes
+        term.resize(cols, rows)
+        time.sleep(1.0)
+        full_frame = max(1, term.bytes - b0)
         idle = measure(term, a.seconds)
         moving.set()
         th = threading.Thread(target=mover, daemon=True)
@@ -147,7 +157,9 @@ def main() -> None:
         print(f"terminal {cols}x{rows}, {a.robots} robot(s) {a.robot_type} + {a.external_axes} external axes, pendant pid {term.pid}")
         print(f"start-up output (3 s):               {startup_bytes / 1024:8.1f} KiB")
         print(f"status page, robot idle:             {idle[0] / 1024:8.2f} KiB/s   CPU {idle[1]:5.1f} %")
-        print(f"status page, robot moving (J1+J2):   {move[0] / 1024:8.2f} KiB/s   CPU {move[1]:5.1f} %")
+        print(f"one full repaint (baseline):         {full_frame / 1024:8.2f} KiB")
+        print(f"status page, robot moving (J1+J2):   {move[0] / 1024:8.2f} KiB/s   CPU {move[1]:5.1f} %"
+              f"   = {move[0] / full_frame:4.1f} full repaints/s (goal < 20 KiB/s: {move[0] / 1024 / 20:4.2f} of it)")
         print(f"messages page, idle:                 {msgs_idle[0] / 1024:8.2f} KiB/s   CPU {msgs_idle[1]:5.1f} %")
         print(f"messages page, burst of 20 alarms:   {burst_bytes / 1024:8.1f} KiB in 1 s (rows + toasts)")
     finally:

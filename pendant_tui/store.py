@@ -520,8 +520,8 @@ class Store:
     async def _poll_positions(self) -> None:
         robot = self.state.robot
         coords = [0, 1]
-        if self.state.coord in (2, 3):
-            coords.append(self.state.coord)
+        if self.state.coord == 3:  # the tool frame (2) is answered with the base pose: nothing new
+            coords.append(3)
         for coord in coords:  # one at a time: the replies all use the same word
             await self._ask("CURRENTPOS_INQUIRE", {"robot": robot, "coord": coord}, timeout=1.0)
 

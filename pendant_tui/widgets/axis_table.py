@@ -60,9 +60,11 @@ class AxisTable(Vertical):
     AxisTable > Horizontal { height: 1; width: 1fr; }
     """
 
-    widths: reactive[tuple[int, ...]] = reactive((), always_update=False, layout=True)
-    header: reactive[tuple[Text, ...]] = reactive((), always_update=False)
-    rows: reactive[tuple[tuple[Text, ...], ...]] = reactive((), always_update=False)
+    # repaint=False: the watchers repaint the cells that changed; a reactive's own repaint would
+    # refresh the whole table (every cell, header included) on every change
+    widths: reactive[tuple[int, ...]] = reactive((), repaint=False)
+    header: reactive[tuple[Text, ...]] = reactive((), repaint=False)
+    rows: reactive[tuple[tuple[Text, ...], ...]] = reactive((), repaint=False)
 
     def __init__(self, columns: int, max_rows: int, **kw) -> None:
         super().__init__(**kw)
@@ -75,8 +77,11 @@ class AxisTable(Vertical):
                 for c in range(self.columns):
                     yield Cell(classes=f"c{c}")
 
-    def _lines(self) -> list[list[Cell]]:
-        return [list(line.query(Cell)) for line in self.query(Horizontal)]
+    def on_mount(self) -> None:
+        # the lines and their cells, once: DOM queries on every paint cost more than the painting
+        self._lines = list(self.query(Horizontal))
+        self._cells = [list(line.query(Cell)) for line in self._lines]
+        self._paint_all()
 
     def watch_widths(self, _old, _new) -> None:
         self._paint_all()
@@ -85,36 +90,37 @@ class AxisTable(Vertical):
         self._paint_line(0, self.header)
 
     def watch_rows(self, old, new) -> None:
-        lines = self.query(Horizontal)
-        if len(lines) < self.max_rows + 1:  # not composed yet: on_mount paints everything
+        if not self._ready():
             return
         for i in range(self.max_rows):
-            line = lines[i + 1]
-            line.display = i < len(new)
+            _show(self._lines[i + 1], i < len(new))
             if i < len(new) and (i >= len(old) or old[i] != new[i]):
                 self._paint_line(i + 1, new[i])
 
-    def on_mount(self) -> None:
-        self.call_after_refresh(self._paint_all)
+    def _ready(self) -> bool:
+        return len(getattr(self, "_cells", ())) == self.max_rows + 1
 
     def _paint_all(self) -> None:
-        lines = self.query(Horizontal)
-        if len(lines) < self.max_rows + 1:
+        if not self._ready():
             return
         for i in range(self.max_rows):
-            lines[i + 1].display = i < len(self.rows)
+            _show(self._lines[i + 1], i < len(self.rows))
         self._paint_line(0, self.header)
         for i, row in enumerate(self.rows[: self.max_rows]):
             self._paint_line(i + 1, row)
 
     def _paint_line(self, index: int, cells: tuple[Text, ...]) -> None:
-        lines = self.query(Horizontal)
-        if not self.is_mounted or index >= len(lines):
+        if not self._ready():
             return
-        line = lines[index]
         widths = self.widths
-        for c, cell in enumerate(line.query(Cell)):
+        for c, cell in enumerate(self._cells[index]):
             w = widths[c] if c < len(widths) else 0
-            cell.display = w > 0
+            _show(cell, w > 0)
             if w > 0:
                 cell.put(cells[c] if c < len(cells) else Text(""), w)
+
+
+def _show(widget, visible: bool) -> None:
+    # only on a change: setting ``display`` refreshes the widget's whole region (the row)
+    if widget.display != visible:
+        widget.display = visible
