@@ -111,7 +111,7 @@ async def test_the_tool_frame_shows_the_base_pose_under_base_labels(tmp_path):
         tz = next(line.split() for line in text.splitlines() if "TZ" in line.split())
         base_z = app.store.state.positions[1][2]
         assert tz[2] == "Z" and float(tz[3].rstrip("m")) == round(base_z, 3), tz
-        # holding TZ+ raises the tool (its z points down from the flange): the shown Z and the key agree
+        # while TZ+ is held the base pose changes; what is shown is labelled and valued as the base pose
         await pilot.pause(0.7)
         t0 = time.time()
         await hold(pilot, "e", 10)

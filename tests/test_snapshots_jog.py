@@ -39,3 +39,19 @@ def test_jog_page_chinese_80x24(snap_compare, tmp_path):
         assert snap_compare(app, terminal_size=(80, 24), run_before=_before(None))
     finally:
         i18n.set_language("en")
+
+
+def test_jog_page_scara_external_axis_chinese_80x24(snap_compare, tmp_path):
+    """A SCARA with one external axis: J1-J4 (J3 in mm) and E1 on its own key pair."""
+    app = make_app(tmp_path, preset="idle")
+    app.sim_config.robot_type = "R_SCARA"
+    app.sim_config.external_axes = 1
+    app.config.language = "zh"
+    from pendant_tui import i18n
+
+    i18n.set_language("zh")
+    try:
+        app.localize_bindings(app)
+        assert snap_compare(app, terminal_size=(80, 24), run_before=_before(None))
+    finally:
+        i18n.set_language("en")
