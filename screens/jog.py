@@ -601,8 +601,8 @@ def measure_repeat(times: list[float]) -> tuple[float, float] | None:
 
 STRINGS: dict[str, tuple[str, str]] = {
     "jog.value.base": ("Base pose", "基座位姿"),
-    "jog.tool_note": ("Tool frame: keys move along the tool's axes (TX..TC); values are the base pose (X..C).",
-                      "工具坐标系：按键沿工具轴（TX..TC）移动；数值为基座位姿（X..C）。"),
+    "jog.tool_note": ("Tool frame: keys move along TX..TC; values are the base pose (X..C).",
+                      "工具坐标系：按键沿 TX..TC 移动；数值为基座位姿（X..C）。"),
     "why.no_axis.which": ("Cannot jog: no axis on this key (this robot: {axes}).", "无法点动：此按键没有轴（本机器人：{axes}）。"),
     "why.no_axis.bank": ("{key} switches the keys between robot and external axes.", "{key} 在机器人轴和外部轴之间切换按键。"),
     "jog.bank.short": ("ext. axes", "外部轴"),

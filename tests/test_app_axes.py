@@ -107,7 +107,7 @@ async def test_the_tool_frame_shows_the_base_pose_under_base_labels(tmp_path):
         await pilot.press("c")  # joint -> Cartesian -> tool
         await wait_for(pilot, lambda: app.store.state.coord == 2, what="tool frame")
         text = await text_with(pilot, app, "Base pose", "TZ")
-        assert "values are the base pose" in text
+        assert "values are the base pose" in text and "keys move along TX..TC" in text
         tz = next(line.split() for line in text.splitlines() if "TZ" in line.split())
         base_z = app.store.state.positions[1][2]
         assert tz[2] == "Z" and float(tz[3].rstrip("m")) == round(base_z, 3), tz
@@ -117,7 +117,16 @@ async def test_the_tool_frame_shows_the_base_pose_under_base_labels(tmp_path):
         await hold(pilot, "e", 10)
         await wait_for(pilot, lambda: 3 in moves(app, t0), 2.0, what="TZ jog")
         await wait_for(pilot, lambda: app.jog.state.value == "idle", 3.0, what="released")
-        await until(pilot, lambda: app.store.state.positions[1][2] != base_z)
-        text = screen_text(app)
-        tz = next(line.split() for line in text.splitlines() if "TZ" in line.split())
-        assert tz[2] == "Z" and abs(float(tz[3].rstrip("m")) - app.store.state.positions[1][2]) < 0.01
+        sim = app.simulator
+        await wait_for(pilot, lambda: not sim.call(lambda: sim.sim.motion.is_moving()), 3.0, what="the arm stopped")
+
+        def tz_row():
+            return next(line.split() for line in screen_text(app).splitlines() if "TZ" in line.split())
+
+        def shown_is_base():  # positions come a poll later, the screen a paint after that
+            return app.store.state.positions[1][2] != base_z and abs(float(tz_row()[3].rstrip("m")) - app.store.state.positions[1][2]) < 0.01
+
+        await until(pilot, shown_is_base)
+        tz = tz_row()
+        assert tz[2] == "Z" and app.store.state.positions[1][2] != base_z
+        assert abs(float(tz[3].rstrip("m")) - app.store.state.positions[1][2]) < 0.01, tz
