@@ -283,7 +283,11 @@ for _axis, (_plus, _minus) in enumerate(zip("qwertyu", "asdfghj"), start=1):
 
 
 def jog_keymap(overrides: dict[str, str] | None = None) -> dict[str, JogKey]:
-    """key name -> JogKey, from the defaults and the config's ``[keys]`` overrides."""
+    """key name -> JogKey(pair, direction), from the defaults and the config's ``[keys]`` overrides.
+
+    ``pair`` 1..7 is a key pair, not an axis: the Jog page moves the axis of the pair's table row
+    (``pendant_tui.axes.key_rows``: the robot's axes, then external axes, or E1.. after the bank
+    key), so a pair with no row sends nothing."""
     ids = dict(DEFAULT_JOG_KEYS)
     for k, v in (overrides or {}).items():
         if k in ids:
