@@ -6,7 +6,7 @@ The pendant runs as a real process in a pseudo-terminal of the given size, again
 in this process (so the bench can move the robot); bytes are what the pendant writes to the
 terminal, CPU is the pendant's own (from /proc/PID/stat).
 
-    .venv/bin/python bench/bench_status_page.py [--seconds 5] [--size 80x24]
+    .venv/bin/python bench/bench_status_page.py [--seconds 5] [--size 80x24] [--robots 4] [--external-axes 3]
 """
 
 from __future__ import annotations
@@ -62,6 +62,9 @@ class Terminal:
                     return
                 self.bytes += len(data)
 
+    def resize(self, cols: int, rows: int) -> None:
+        fcntl.ioctl(self.fd, termios.TIOCSWINSZ, struct.pack("HHHH", rows, cols, 0, 0))  # the kernel sends SIGWINCH
+
     def send(self, keys: bytes) -> None:
         os.write(self.fd, keys)
 
@@ -91,9 +94,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seconds", type=float, default=5.0)
     ap.add_argument("--size", default="80x24")
+    ap.add_argument("--robots", type=int, default=1, help="robots on the simulated controller (default 1)")
+    ap.add_argument("--external-axes", type=int, default=0, help="external axes per robot (default 0)")
+    ap.add_argument("--robot-type", default="R_GENERAL_6S", help="R_GENERAL_6S or R_SCARA")
     a = ap.parse_args()
     cols, rows = (int(x) for x in a.size.lower().split("x"))
-    emb = EmbeddedSimulator(SimConfig(port=0, file_port=0, control_port=None, preset="ready"))
+    emb = EmbeddedSimulator(SimConfig(port=0, file_port=0, control_port=None, preset="ready", robots=a.robots,
+                                      external_axes=a.external_axes, robot_type=a.robot_type))
     host, port = emb.start()
     sim = emb.sim
     tmp = tempfile.mkdtemp(prefix="bench-status-")
@@ -102,10 +109,14 @@ def main() -> None:
     moving = threading.Event()
 
     def mover() -> None:
-        # back and forth on J1 and J2 while `moving` is set (what a running program looks like)
+        # back and forth on J1 and J2 (and E1) while `moving` is set (what a running program looks like)
         sign = 1
+        r = sim.robot(1)
         while moving.is_set():
-            target = [45.0 * sign, 20.0 * sign, 0.0, 0.0, 0.0, 0.0]
+            target = [0.0] * r.all_axes
+            target[0], target[1] = 45.0 * sign, 20.0 * sign
+            if r.external_axes:
+                target[r.axes] = 90.0 * sign
             try:
                 emb.call(sim.motion.move_joint, 1, target, 30.0, timeout=20)
             except Exception as exc:  # pragma: no cover - reported, not fatal
@@ -116,6 +127,13 @@ def main() -> None:
     try:
         time.sleep(3.0)  # start-up, first complete screen
         startup_bytes = term.bytes
+        # Baseline, same run: what one full repaint of this screen costs (a resize forces one).
+        term.resize(cols - 1, rows)
+        time.sleep(1.0)
+        b0 = term.bytes
+        term.resize(cols, rows)
+        time.sleep(1.0)
+        full_frame = max(1, term.bytes - b0)
         idle = measure(term, a.seconds)
         moving.set()
         th = threading.Thread(target=mover, daemon=True)
@@ -136,10 +154,12 @@ def main() -> None:
         emb.call(burst)
         time.sleep(1.0)
         burst_bytes = term.bytes - b0
-        print(f"terminal {cols}x{rows}, pendant pid {term.pid}")
+        print(f"terminal {cols}x{rows}, {a.robots} robot(s) {a.robot_type} + {a.external_axes} external axes, pendant pid {term.pid}")
         print(f"start-up output (3 s):               {startup_bytes / 1024:8.1f} KiB")
         print(f"status page, robot idle:             {idle[0] / 1024:8.2f} KiB/s   CPU {idle[1]:5.1f} %")
-        print(f"status page, robot moving (J1+J2):   {move[0] / 1024:8.2f} KiB/s   CPU {move[1]:5.1f} %")
+        print(f"one full repaint (baseline):         {full_frame / 1024:8.2f} KiB")
+        print(f"status page, robot moving (J1+J2):   {move[0] / 1024:8.2f} KiB/s   CPU {move[1]:5.1f} %"
+              f"   = {move[0] / full_frame:4.1f} full repaints/s (goal < 20 KiB/s: {move[0] / 1024 / 20:4.2f} of it)")
         print(f"messages page, idle:                 {msgs_idle[0] / 1024:8.2f} KiB/s   CPU {msgs_idle[1]:5.1f} %")
         print(f"messages page, burst of 20 alarms:   {burst_bytes / 1024:8.1f} KiB in 1 s (rows + toasts)")
     finally:

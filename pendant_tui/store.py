@@ -12,8 +12,9 @@ with ``reconnect=False`` so the store can show a countdown and offer "retry now"
 connect-time queries of protocol-notes.md); until that is done, and whenever the link is down,
 ``state.stale`` is true and screens must mark values as stale.
 
-Polls: each poll schedules its next run only after the previous answer arrived (or timed
-out), so they never pile up. Pages declare what they show with ``want(kind, owner)``.
+Polls: each poll starts only after the previous one's answers arrived (or timed out), so they
+never pile up, on a fixed cadence from the previous start (10 Hz is 10 Hz when the controller
+answers within the period). Pages declare what they show with ``want(kind, owner)``.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from typing import Any, Callable
 
 from protocol.catalog import CATALOG
 
+from .axes import state_layout
 from .config import Config
 
 C = CATALOG.code  # command words by name, never literals
@@ -75,6 +77,7 @@ class StoreState:
     multi_robot_mode: int | None = None
     robot_type: Any = None
     controller_limits: dict | None = None  # 0x2E0C as received
+    external_axes: dict[int, int] = field(default_factory=dict)  # robot -> external axes (0x2E16 syncSum)
     mode: int | None = None  # 0 teach, 1 remote, 2 run
     servo: int | None = None  # 0 stop, 1 ready, 2 error, 3 running
     deadman: int | None = None  # 0 off, 1 on
@@ -431,6 +434,7 @@ class Store:
             ("ROBOT_INQUIRE", None),
             ("ROBOT_TYPE_INQUIRE", None),
             ("CONTROLLER_LIMIT_INQUIRE", None),
+            ("ROBOTTYPE_AXISMAP_INQUIRE", None),  # the external-axis count of each robot
             ("OPERATION_MODE_INQUIRE", None),
         ]
         await asyncio.gather(*(self._ask(n, p) for n, p in first))
@@ -466,15 +470,22 @@ class Store:
 
     async def _poller(self, kind: str) -> None:
         changed = self._interest_changed[kind]
+        due: float | None = None  # when the current poll was due: the cadence's anchor
         while True:
             # Cleared before the poll, not after it: a want() during a poll cuts the wait short
             # (clearing after the poll lost it, and a shown page polled at the background rate).
             changed.clear()
             period = self._period(kind)
             if period is None:
+                due = None
                 await changed.wait()
                 continue
-            t0 = time.monotonic()
+            start = time.monotonic()
+            # On a cadence from the previous *scheduled* start, so a late wake-up (a busy loop)
+            # is not added to every period (10 Hz came out as 9.9). Behind by more than a period
+            # (answers slower than the period): re-anchor, never a burst of polls to catch up.
+            if due is None or start - due > period:
+                due = start
             if kind == "positions":
                 await self._poll_positions()
             elif kind == "motor":
@@ -492,25 +503,32 @@ class Store:
                 for n, p in (("SERVO_STATUS_INQUIRE", r), ("OPERATION_MODE_INQUIRE", None), ("DEADMAN_STATUS_INQUIRE", None), ("PROGRAMRUN_STATUS_INQUIRE", r)):
                     await self._ask(n, p, timeout=1.0)
             self._flush()
-            # The next poll is scheduled only now, after the answer: polls never pile up.
-            wait = max(0.0, period - (time.monotonic() - t0))
+            # The next poll starts only after this one's answers (never two in flight), at the
+            # next cadence point; at once if the answers took longer than the period.
+            due += period
+            wait = due - time.monotonic()
+            if wait <= 0:
+                await asyncio.sleep(0)  # let the loop breathe between back-to-back polls
+                continue
             try:
-                await asyncio.wait_for(changed.wait(), wait if wait > 0 else 0.001)
+                await asyncio.wait_for(changed.wait(), wait)
             except asyncio.TimeoutError:
                 pass
+            else:
+                due = None  # interest changed: the new period starts now
 
     async def _poll_positions(self) -> None:
         robot = self.state.robot
         coords = [0, 1]
-        if self.state.coord in (2, 3):
-            coords.append(self.state.coord)
+        if self.state.coord == 3:  # the tool frame (2) is answered with the base pose: nothing new
+            coords.append(3)
         for coord in coords:  # one at a time: the replies all use the same word
             await self._ask("CURRENTPOS_INQUIRE", {"robot": robot, "coord": coord}, timeout=1.0)
 
     async def _read_limits(self) -> None:
-        # Only the robot's own axes (as many as the joint position has): asking for more is an error.
-        n = len(self.state.positions.get(0) or ()) or 6
-        for axis in range(1, min(n, 7) + 1):
+        # Only the robot's own joints (0x3B02 knows no external axis: a SCARA's "J5" was E1).
+        joints = [a.joint for a in state_layout(self.state, 0) if a.joint is not None]
+        for axis in joints:
             ans = await self._ask("JOINTPARAMETER_INQUIRE", {"AxisNum": axis, "robot": self.state.robot}, timeout=0.7)
             if ans is None:
                 break  # controller does not answer this: limits stay unknown
@@ -599,6 +617,19 @@ class Store:
                 self._set("robot_count", n)
 
         h[C("CONTROLLER_LIMIT_RESPOND")] = limits
+
+        def axis_map(p, _c, _r):
+            robots = p.get("robot")
+            if not isinstance(robots, list):
+                return
+            counts = {}
+            for i, r in enumerate(robots, start=1):
+                n = _num(r.get("syncSum")) if isinstance(r, dict) else None
+                if n is not None and n >= 0:
+                    counts[i] = n
+            self._set("external_axes", counts)
+
+        h[C("ROBOTTYPE_AXISMAP_RESPOND")] = axis_map
 
         def line(p, _c, _r):
             if self._for_other_robot(p):
@@ -772,7 +803,10 @@ class Store:
 
     # ------------------------------------------------------------------ intents
     def jog(self, axis: int, direction: int) -> bool:
-        """Start (or keep alive) a jog of one axis. The caller (the jog engine) re-sends it."""
+        """Start (or keep alive) a jog of one axis. The caller (the jog engine) re-sends it.
+        An axis the robot does not have in the current frame is never sent (False)."""
+        if all(a.wire != axis for a in state_layout(self.state)):
+            return False
         self.jog_commands_sent += 1
         return self._queue("JOG_OPERATION_MOVE", {"axis": int(axis), "direction": 1 if direction > 0 else -1})
 
