@@ -4,7 +4,7 @@
 runs embedded (its own thread, a real TCP server on an ephemeral loopback port) and the
 pendant connects to it through the same client and sockets as to a real controller.
 
-Safety hooks (design.md): every key event passes ``on_event`` first, so any key that is not the
+Safety hooks (docs/architecture.md): every key event passes ``on_event`` first, so any key that is not the
 held jog key stops a jog; focus loss, resize, page or modal change, disconnect, SIGHUP, a dead
 terminal and quitting all stop motion through the jog engine and ``Store.stop_all``.
 """

@@ -2,7 +2,7 @@
 
 Terminals report no key release. Holding a key produces one press, an initial delay, then
 auto-repeats, so "released" can only be inferred from repeats stopping. The engine (see
-design.md, "Jogging without key-release events"):
+docs/architecture.md, "Jogging without key-release events"):
 
 - continuous mode: the first press arms; a repeat of the same key within ``initial_window``
   starts motion (``start(axis, direction)``); every repeat extends the deadline by

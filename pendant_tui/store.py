@@ -9,7 +9,7 @@ are told which fields changed.
 Connection: the store runs its own connect / re-sync / reconnect loop (the client is created
 with ``reconnect=False`` so the store can show a countdown and offer "retry now"). After every
 (re)connect it first stops all motion, then re-reads the whole controller state (the
-connect-time queries of protocol-notes.md); until that is done, and whenever the link is down,
+connect-time queries in docs/protocol.md); until that is done, and whenever the link is down,
 ``state.stale`` is true and screens must mark values as stale.
 
 Polls: each poll schedules its next run only after the previous answer arrived (or timed

@@ -43,7 +43,7 @@ class Command:
     respond: int | None = None
     #: The spec's section / appendix group (Chinese), for display and search.
     section: str = ""
-    #: "spec" (protocol-spec.txt) or "notes" (only protocol-notes.md documents the word).
+    #: "spec" (the vendor's specification lists the word) or "notes" (only real traffic shows it; docs/protocol.md).
     source: str = "spec"
 
     @property

@@ -9,7 +9,7 @@ transfer), :class:`NoSuchFile`, :class:`TransferRefused` (bad name), :class:`Tra
 (0x5525, a dropped link or a short file), :class:`TransferTimeout`. Connection failures are
 ``TransferError`` too (an ``OSError`` subclass, like the client's ``ConnectError``).
 
-Protocol (protocol-notes.md): upload 0x5501 ``{name, size}`` -> 0x5502 ``{answer}``, 0x5512 raw
+Protocol (docs/protocol.md): upload 0x5501 ``{name, size}`` -> 0x5502 ``{answer}``, 0x5512 raw
 chunks of at most 2048 bytes, 0x5513 ``{finish: true}``; download 0x5504 ``{name}`` -> 0x5505
 ``{answer, name, size}``, 0x5522 chunks until ``size`` bytes, then 0x5523 ``{finish: true}``.
 After an upload's finish the simulator acknowledges with 0x5513 ``{success, MD5}``; a real

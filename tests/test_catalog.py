@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import os
 import re
 import sys
 from importlib import resources
@@ -14,26 +15,35 @@ import pytest
 from protocol.catalog import CATALOG, Catalog, Command, UnknownCommand
 
 REPO = Path(__file__).resolve().parent.parent
-#: CI lays shared/ beside the clone; a developer has it at /work/shared.
-SPEC_CANDIDATES = (REPO.parent / "shared" / "protocol-spec.txt", Path("/work/shared/protocol-spec.txt"))
-SPEC = next((p for p in SPEC_CANDIDATES if p.is_file()), None)
-needs_spec = pytest.mark.skipif(SPEC is None, reason="protocol-spec.txt not found in ../shared or /work/shared")
+#: The vendor's protocol specification is not in the repository: PENDANT_SPEC names the file.
+_SPEC_ENV = os.environ.get("PENDANT_SPEC", "")
+SPEC = Path(_SPEC_ENV).expanduser() if _SPEC_ENV and Path(_SPEC_ENV).expanduser().is_file() else None
+needs_spec = pytest.mark.skipif(
+    SPEC is None,
+    reason=f"PENDANT_SPEC names no file ({_SPEC_ENV!r}): set it to the protocol specification to check the catalog against it"
+    if _SPEC_ENV else "PENDANT_SPEC is not set: set it to the protocol specification's path to check the catalog against it",
+)
 
 #: Distinct 0xXXXX words in the spec, less the frame sync word 0x4E66.
 SPEC_WORDS = 721
-#: Words only protocol-notes.md documents: 0x3202, 0x5512, 0x5513, 0x5522, 0x5523.
+#: Words only real traffic shows (docs/protocol.md): 0x3202, 0x5512, 0x5513, 0x5522, 0x5523.
 NOTES_WORDS = 5
 UPPER_SNAKE = re.compile(r"^[A-Z][A-Z0-9_]*$")
 
 
-def _builder():
-    if "build_catalog" in sys.modules:
-        return sys.modules["build_catalog"]
-    spec = importlib.util.spec_from_file_location("build_catalog", REPO / "tools" / "build_catalog.py")
+def _tool(name: str):
+    """A script of tools/ as a module."""
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, REPO / "tools" / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
-    sys.modules["build_catalog"] = module  # dataclasses look their module up while loading
+    sys.modules[name] = module  # dataclasses look their module up while loading
     spec.loader.exec_module(module)
     return module
+
+
+def _builder():
+    return _tool("build_catalog")
 
 
 # --- completeness ---------------------------------------------------------------------------
@@ -88,6 +98,29 @@ def test_builder_check_mode_without_spec(tmp_path, capsys):
     rc = _builder().main([str(tmp_path / "missing.txt"), "--check"])
     assert rc == 2
     assert "spec not found" in capsys.readouterr().err
+
+
+def test_builders_take_the_spec_from_an_option_or_the_environment(tmp_path, capsys, monkeypatch):
+    """No built-in location: without --spec and PENDANT_SPEC both tools say what to do."""
+    gen = _tool("gen_sim_defaults")
+    monkeypatch.delenv("PENDANT_SPEC", raising=False)
+    for main in (lambda: _builder().main(["--check"]), lambda: gen.main(["--out", str(tmp_path / "d.json")])):
+        assert main() == 2
+        assert "pass" in (err := capsys.readouterr().err) and "PENDANT_SPEC" in err
+    monkeypatch.setenv("PENDANT_SPEC", str(tmp_path / "missing.txt"))
+    assert _builder().main(["--check"]) == 2
+    assert f"spec not found: {tmp_path / 'missing.txt'}" in capsys.readouterr().err
+    assert _builder().main(["--check", "--spec", str(tmp_path / "other.txt")]) == 2  # the option wins
+    assert "other.txt" in capsys.readouterr().err
+    assert not (tmp_path / "d.json").exists()
+
+
+@needs_spec
+def test_simulator_defaults_match_the_generator(tmp_path):
+    out = tmp_path / "defaults.json"
+    assert _tool("gen_sim_defaults").main(["--spec", str(SPEC), "--out", str(out)]) == 0
+    committed = resources.files("pendant_tui.simulator").joinpath("defaults.json").read_text("utf-8")
+    assert out.read_text("utf-8") == committed, "run: python tools/gen_sim_defaults.py --spec SPEC"
 
 
 # --- names ----------------------------------------------------------------------------------

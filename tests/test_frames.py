@@ -30,7 +30,7 @@ from protocol.frames import (
 SERVO_SET = CATALOG.code("SERVO_STATUS_SET")
 SERVO_R = CATALOG.code("SERVO_STATUS_RESPOND")
 
-# The two example frames at the top of protocol-spec.txt.
+# The two example frames at the top of the vendor's protocol specification.
 SPEC_WITH_NEWLINE = (
     "4e 66 00 17 20 01 7b 22 72 6f 62 6f 74 22 3a 31 2c 22 73 74 61 74 75 73 22 3a 30 7d 0a 6b 92 6d ff"
 )

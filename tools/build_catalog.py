@@ -1,27 +1,29 @@
 #!/usr/bin/env python3
 """Generate ``protocol/catalog.json`` from the protocol spec plus the hand-written tables below.
 
-Usage: ``python tools/build_catalog.py [SPEC] [--check] [--oddities] [--out PATH]``.
-SPEC defaults to ``../shared/protocol-spec.txt`` relative to the repository root.
+Usage: ``python tools/build_catalog.py [--spec SPEC | SPEC] [--check] [--oddities] [--out PATH]``.
+SPEC is the vendor's protocol specification (a text file, not part of this repository); without
+the argument it is taken from the ``PENDANT_SPEC`` environment variable.
 ``--check`` exits 1 (and writes nothing) when the committed JSON differs from what the spec gives now.
 
 What comes from the spec: every command word (the body's sections and the appendix table 附件1),
 the spec's symbolic names, the Chinese descriptions and the appendix groups (功能类型).
 What comes from this file: English text, areas, names where the spec has none (or a mixed-case or
-duplicate one), reply rules and the few words only protocol-notes.md documents.
+duplicate one), reply rules and the few words only real traffic shows (docs/protocol.md).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-DEFAULT_SPEC = REPO.parent / "shared" / "protocol-spec.txt"
+SPEC_ENV = "PENDANT_SPEC"  # where the specification is when no path is given
 DEFAULT_OUT = REPO / "protocol" / "catalog.json"
 
 #: The frame sync word: written in the spec's frame table like a command word, but it is none.
@@ -284,7 +286,7 @@ ALIASES: dict[int, tuple[str, ...]] = {
     0x7709: ("BRAKE_AVOIDCRUSHED_PARAM_RESPOND",),
 }
 
-#: Words the spec does not list but protocol-notes.md documents from real controllers.
+#: Words the spec does not list but real controllers use (docs/protocol.md).
 EXTRA: list[dict] = [
     {"code": 0x3202, "name": "FAULT_RESET_RESPOND", "kind": "respond", "direction": "to_pendant",
      "zh": "清除伺服错误：控制器回复 {robot, clearErrflag}"},
@@ -344,7 +346,7 @@ DIRECTION_OVERRIDES: dict[int, str] = {
     0x5513: "both",  # the pendant ends an upload with it; controllers answer with the same word
 }
 
-#: Replies that are not "inquiry + 1" (None: no reply at all). From protocol-notes.md.
+#: Replies that are not "inquiry + 1" (None: no reply at all); docs/protocol.md.
 REPLY_OVERRIDES: dict[int, int | None] = {
     0x3201: 0x3202,
     0x50B1: 0x50B3,
@@ -795,7 +797,7 @@ EN: dict[int, str] = {
     0x7608: "Identification finished",
     0x7609: "Identification trajectory Z maximum and minimum",
     0x760A: "Identification stopped on an error",
-    # Words only protocol-notes.md documents (no spec text).
+    # Words only real traffic shows (no spec text; docs/protocol.md).
     0x3202: "Reply to a fault reset (robot, clear-error flag)",
     0x5512: "Upload file data chunk (raw bytes, at most 2048) (file port)",
     0x5513: "Upload finished (file port)",
@@ -973,12 +975,17 @@ def render(rows: list[dict]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("spec", nargs="?", default=str(DEFAULT_SPEC), help="protocol-spec.txt")
+    ap.add_argument("spec", nargs="?", help=f"the protocol specification (text); default ${SPEC_ENV}")
+    ap.add_argument("--spec", dest="spec_opt", metavar="SPEC", help="the same, as an option")
     ap.add_argument("--out", default=str(DEFAULT_OUT))
     ap.add_argument("--check", action="store_true", help="only compare with the committed JSON")
     ap.add_argument("--oddities", action="store_true", help="list what the spec says twice or only once")
     args = ap.parse_args(argv)
-    spec = Path(args.spec)
+    given = args.spec_opt or args.spec or os.environ.get(SPEC_ENV)
+    if not given:
+        print(f"build_catalog: no spec given: pass its path (--spec PATH) or set {SPEC_ENV}", file=sys.stderr)
+        return 2
+    spec = Path(given).expanduser()
     if not spec.is_file():
         print(f"build_catalog: spec not found: {spec}", file=sys.stderr)
         return 2

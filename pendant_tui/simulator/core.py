@@ -307,7 +307,7 @@ def robot_sum_inquire(sim, req: Request) -> None:
 def controller_limit_inquire(sim, req: Request) -> None:
     types = {t: any(r.robot_type == t for r in sim.robots.values()) for t in ("R_GENERAL_6S", "R_SCARA", "R_FOURAXIS_PALLET")}
     craft = {k: True for k in ("pallet", "weld", "lasercut", "polish", "spray", "search", "pun", "vision")}
-    # both spellings of the robot-type field are in use (protocol-notes.md)
+    # both spellings of the robot-type field are in use (docs/protocol.md)
     sim.reply(req, "CONTROLLER_LIMIT_RESPOND", {"craft": craft, "robotsum": len(sim.robots), "robottype": types, "robottypes": types})
 
 
@@ -1135,7 +1135,7 @@ async def go_reset(sim, req: Request) -> None:
 
 
 def _instruction_target(sim, robot: int, payload: dict) -> tuple[str, list[float], int, float]:
-    """(kind, values, coord, speed) from an instruction JSON (both schemas of protocol-notes.md)."""
+    """(kind, values, coord, speed) from an instruction JSON (both schemas of docs/protocol.md)."""
     cmd = payload
     for key in ("cmd", "instruction", "command"):
         if isinstance(payload.get(key), dict):

@@ -1,6 +1,6 @@
 """The simulated controller's file port (5000 on a real controller): upload, download, file lists.
 
-Same framing as the command port. Exactly as protocol-notes.md:
+Same framing as the command port. Exactly as docs/protocol.md describes it:
 
 - Upload: ``0x5501 {name, size}`` -> ``0x5502 {answer: "yes"|"busy"|"no"}`` then the pendant sends
   ``0x5512`` frames of raw bytes (at most 2048 each) and ``0x5513 {finish: true}``. The simulator

@@ -32,7 +32,7 @@ A job file (``job/R1/Q1.JBR``) is UTF-8 text with ``\\n`` line ends, in three se
   ``/VAR`` its local numeric variables (``B``/``I``/``D`` prefix: bool/int/double; text after
   `` ; `` is the variable's note).
 
-The instruction JSON (protocol-notes.md) identifies an instruction by ``type``. Both schemas are
+The instruction JSON (docs/protocol.md) identifies an instruction by ``type``. Both schemas are
 accepted on input (nested ``ParaV``/``ParaACC``/``ParaDEC``/``ParaPL`` objects, or flat ``velocity``,
 ``vUnit``, ``acc``, ``dec``, ``pl``); :func:`normalize` turns either into the nested one, which is
 what the simulator stores and runs.

@@ -35,7 +35,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 log = logging.getLogger("pendant.sim.motion")
 
-#: Cartesian jog is capped around 250 mm/s on real controllers (protocol-notes.md).
+#: Cartesian jog is capped around 250 mm/s on real controllers (docs/protocol.md).
 CART_JOG_CAP = 250.0
 #: Rotational jog speed in deg/s per mm/s of Cartesian jog speed (250 mm/s ~ 90 deg/s).
 ROT_PER_MM = 0.36

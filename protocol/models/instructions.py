@@ -3,8 +3,8 @@
 ``Instruction`` is a payload model (lenient ``Instruction.inbound(d)``, strict ``Instruction(...)``)
 for the JSON that 0x3121/0x3122 (insert/modify), 0x3001 and 0x3003/0x3004 carry.
 
-* The instruction is identified by an integer ``type`` (protocol-notes.md: MOVJ 1, MOVL 2, ...).
-  Types the notes do not number (NOP, ENDIF, WAIT, SET, END) use the numbers the simulator's job
+* The instruction is identified by an integer ``type`` (docs/protocol.md: MOVJ 1, MOVL 2, ...).
+  Types without a known number (NOP, ENDIF, WAIT, SET, END) use the numbers the simulator's job
   file format uses, so both sides agree.
 * Both schemas are read: nested ``ParaV``/``ParaACC``/``ParaDEC``/``ParaPL`` objects
   (``{data, value, secondvalue, varname}``, ``ParaV.m_vUnit`` 0 cm/s, 1 mm/s, 2 %) with the target as
@@ -76,7 +76,7 @@ TYPES: dict[str, int] = {
     "JUMP": 51,
     "UNTIL": 85,
     "ENDUNTIL": 86,
-    "ARCON": 60,  # arc on (welding); numbered by the simulator, not the notes
+    "ARCON": 60,  # arc on (welding); numbered by the simulator, not by controllers we know
     "ARCOF": 61,  # arc off
     "CRAFTLINE": 87,
     "CMDNOTE": 125,
