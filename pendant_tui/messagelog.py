@@ -3,8 +3,11 @@
 The log outlives the app: on start it reads the previous sessions back (they are *history*);
 what arrives in this session and is not acknowledged is *current*. The file is bounded: when it
 would grow past ``max_bytes`` it is rotated (``messages.jsonl`` -> ``messages.jsonl.1`` -> ... up
-to ``backups`` old files). A broken line is skipped, an unwritable file is reported once in
-``error`` and the log keeps working in memory: a log problem must never take the pendant down.
+to ``backups`` old files). ``entries`` holds what the files hold, every file: the rotation
+bound is the memory bound (about four times the bytes on disk; ``keep`` entries at most, for an
+unwritable file or a huge configured one), and an entry leaves memory when its file is rotated
+away. A broken line is skipped, an unwritable file is reported once in ``error`` and the log
+keeps working in memory: a log problem must never take the pendant down.
 
 Default path: ``$XDG_DATA_HOME/pendant/messages.jsonl`` (``~/.local/share/pendant/...``);
 config ``[messages] log = "path"``, ``max_kib``, ``backups``, ``export_dir``.
@@ -74,7 +77,7 @@ def short_path(p: Path | str) -> str:
     return s
 
 
-@dataclass
+@dataclass(slots=True)  # a long log is tens of thousands of these
 class LogEntry:
     time: float  # epoch seconds
     kind: str  # one of KINDS
@@ -146,7 +149,7 @@ class MessageLog:
         *,
         max_bytes: int = 1024 * 1024,
         backups: int = 3,
-        keep: int = 5000,
+        keep: int = 100_000,
         export_dir: str | os.PathLike | None = None,
         clock: Callable[[], float] = time.time,
     ) -> None:
@@ -158,6 +161,9 @@ class MessageLog:
         self.clock = clock
         self.session = time.strftime("%Y%m%d-%H%M%S", time.localtime(clock())) + f"-{os.getpid()}"
         self.entries: list[LogEntry] = []  # oldest first: history then this session
+        # entries per file of files() (oldest first), so a rotation drops from memory exactly what
+        # it deletes from disk
+        self._in_file: list[int] = [0] * (self.backups + 1)
         self.error: str | None = None  # last problem writing/reading the file, in words
         self._listeners: list[Listener] = []
         self._seq = 0
@@ -177,23 +183,34 @@ class MessageLog:
         return [self.path.with_name(f"{self.path.name}.{i}") for i in range(self.backups, 0, -1)] + [self.path]
 
     def load(self) -> None:
-        out: list[LogEntry] = []
-        for p in self.files():
+        for i, p in enumerate(self.files()):
+            n = 0
             try:
                 with open(p, "r", encoding="utf-8", errors="replace") as fh:
                     for line in fh:
                         if line.strip():
                             e = LogEntry.from_json(line)
                             if e is not None:
-                                out.append(e)
+                                e.acked = True  # earlier sessions are history
+                                self._number(e)
+                                self.entries.append(e)
+                                n += 1
             except FileNotFoundError:
-                continue
+                pass
             except OSError as exc:
                 self.error = f"cannot read {short_path(p)}: {exc.strerror or exc}"
-        for e in out[-self.keep :]:
-            e.acked = True  # earlier sessions are history
-            self._number(e)
-            self.entries.append(e)
+            self._in_file[i] = n
+        self._drop_oldest(len(self.entries) - self.keep)
+
+    def _drop_oldest(self, n: int) -> None:
+        n = min(n, len(self.entries))
+        if n <= 0:
+            return
+        del self.entries[:n]
+        for i, k in enumerate(self._in_file):
+            take = min(k, n)
+            self._in_file[i] -= take
+            n -= take
 
     def _number(self, e: LogEntry) -> None:
         self._seq += 1
@@ -205,9 +222,9 @@ class MessageLog:
             entry.session = self.session
         self._number(entry)
         self.entries.append(entry)
-        if len(self.entries) > self.keep + self.keep // 5:
-            del self.entries[: len(self.entries) - self.keep]
-        self._write(entry.to_json() + "\n")
+        self._write(entry.to_json() + "\n")  # may rotate: then the oldest file's entries leave
+        self._in_file[-1] += 1  # (one that could not be written goes with its neighbours)
+        self._drop_oldest(len(self.entries) - self.keep)  # nothing rotates while the file is unwritable
         for cb in list(self._listeners):
             try:
                 cb(entry)
@@ -216,6 +233,7 @@ class MessageLog:
         return entry
 
     def _write(self, line: str) -> None:
+        """Append one line, rotating first when it would not fit."""
         data = line.encode("utf-8")
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -232,14 +250,14 @@ class MessageLog:
             self.error = f"cannot write {short_path(self.path)}: {exc.strerror or exc}"
 
     def _rotate(self) -> None:
-        if self.backups == 0:
-            self.path.unlink(missing_ok=True)
-            return
         names = self.files()  # [.N, ..., .1, live]
         names[0].unlink(missing_ok=True)
         for older, newer in zip(names, names[1:]):  # .N-1 -> .N, ..., live -> .1
             if newer.exists():
                 os.replace(newer, older)
+        # the oldest file is gone: so are its entries (they are the oldest in memory)
+        del self.entries[: min(self._in_file[0], len(self.entries))]
+        self._in_file = self._in_file[1:] + [0]
 
     def listen(self, callback: Listener) -> Callable[[], None]:
         self._listeners.append(callback)
@@ -263,7 +281,8 @@ class MessageLog:
         return n
 
     def export(self, entries: Iterable[LogEntry] | None = None, path: str | os.PathLike | None = None) -> Path:
-        """Write ``entries`` (default: all) as CSV; returns the path. Raises OSError on failure."""
+        """Write ``entries`` (default: all the log holds, every file) as CSV; returns the path.
+        Raises OSError on failure."""
         rows = list(self.entries if entries is None else entries)
         if path is None:
             stamp = time.strftime("%Y%m%d-%H%M%S", time.localtime(self.clock()))

@@ -156,3 +156,49 @@ async def test_link_losses_of_a_real_store_are_logged_once_per_outage(tmp_path):
     assert len(links) == 1, [e.text for e in links]
     assert links[0].text.lower().startswith("cannot connect to 127.0.0.1:") and links[0].text.count("127.0.0.1") == 1
     assert links[0].source == "pendant"
+
+
+def _file_texts(log: MessageLog) -> list[str]:
+    out = []
+    for p in log.files():
+        if p.exists():
+            out += [json.loads(x)["text"] for x in p.read_text("utf-8").splitlines() if x.strip()]
+    return out
+
+
+def test_a_long_log_is_held_whole_and_exported_whole(tmp_path):
+    """10,000 entries over the live file and its backups: all of them come back and are exported."""
+    p = tmp_path / "m.jsonl"
+    p.with_name("m.jsonl.2").write_text("".join(entry(i).to_json() + "\n" for i in range(0, 4000)), "utf-8")
+    p.with_name("m.jsonl.1").write_text("".join(entry(i).to_json() + "\n" for i in range(4000, 7000)), "utf-8")
+    p.write_text("".join(entry(i).to_json() + "\n" for i in range(7000, 10000)), "utf-8")
+    log = MessageLog(p, max_bytes=4 * 1024 * 1024, backups=2, export_dir=tmp_path / "out")
+    assert len(log.history()) == 10000
+    assert [e.text for e in log.history()[:1] + log.history()[-1:]] == ["message 0", "message 9999"]
+    rows = list(csv.reader(log.export().open(encoding="utf-8", newline="")))
+    assert len(rows) == 1 + 10000 and rows[1][6] == "message 0" and rows[-1][6] == "message 9999"
+
+
+def test_memory_follows_the_files_through_rotation(tmp_path):
+    """What a rotation deletes from disk leaves memory, nothing else: memory is the files, always."""
+    p = tmp_path / "m.jsonl"
+    log = MessageLog(p, max_bytes=4096, backups=2)
+    for i in range(500):
+        log.add(LogEntry(T0 + i, "info", f"line {i:03d} " + "x" * 40))
+        if i % 37 == 0 or i == 499:
+            assert [e.text for e in log.history()] == _file_texts(log), i
+    assert 50 < len(log.history()) < 500
+    assert [e.text for e in MessageLog(p, max_bytes=4096, backups=2).history()] == _file_texts(log)
+    none = MessageLog(tmp_path / "n.jsonl", max_bytes=2048, backups=0)  # no backups: the live file only
+    for i in range(100):
+        none.add(LogEntry(T0 + i, "info", f"line {i:03d} " + "x" * 40))
+    assert [e.text for e in none.history()] == _file_texts(none) and len(none.history()) < 100
+
+
+def test_an_unwritable_log_is_bounded_in_memory(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    log = MessageLog(blocker / "m.jsonl", keep=100)
+    for i in range(250):
+        log.add(entry(i))
+    assert log.error and [e.text for e in log.history()][::99] == ["message 150", "message 249"]
