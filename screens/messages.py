@@ -4,9 +4,11 @@
 whole persistent log, earlier sessions included (``h`` switches). ``f`` cycles the kind filter
 (``1``-``5`` pick one directly), ``x`` exports what is shown to a CSV file and says where.
 The log itself is ``app.message_log`` (pendant_tui/messagelog.py), filled from the store even
-while this page is not shown. Rows are added in place as messages arrive (oldest at the top,
-the cursor follows the newest row while it is on the last one); the table is rebuilt only on
-a filter, view, acknowledge or width change.
+while this page is not shown. The list is virtual (:class:`MessageList`, Textual's Line API): it
+renders only the rows on screen, so the history pages through the whole log, however long.
+A message that arrives is appended in place (oldest at the top; the cursor follows the newest
+row while it is on the last one) and painted in the same frame; the row list is rebuilt only on
+a filter, view or acknowledge change.
 """
 
 from __future__ import annotations
@@ -14,9 +16,16 @@ from __future__ import annotations
 import time
 from typing import Iterable
 
+from rich.segment import Segment
+from rich.style import Style
 from rich.text import Text
+from textual import events
 from textual.binding import Binding
-from textual.widgets import DataTable, Static
+from textual.geometry import Size
+from textual.message import Message
+from textual.scroll_view import ScrollView
+from textual.strip import Strip
+from textual.widgets import Static
 
 from pendant_tui import i18n
 from pendant_tui.i18n import t
@@ -27,7 +36,6 @@ FILTERS: tuple[str, ...] = ("all", *KINDS)  # "all", "error", "warning", "info",
 KIND_STYLE = {"error": "bold red", "warning": "bold yellow", "info": "bold cyan", "link": "bold magenta"}
 KIND_MARK = {"error": "✖", "warning": "▲", "info": "●", "link": "⇄"}
 WIDE = 120
-MAX_ROWS = 500  # newest rows in the table: a rebuild (a filter key) stays ~0.1 s; 5000 rows took 1.4 s
 
 
 def time_text(epoch: float, wide: bool) -> str:
@@ -36,6 +44,129 @@ def time_text(epoch: float, wide: bool) -> str:
 
 def kind_text(kind: str) -> Text:
     return Text(f"{KIND_MARK.get(kind, '?')} {t('msgs.kind.' + kind)}", style=KIND_STYLE.get(kind, "bold"))
+
+
+class MessageList(ScrollView, can_focus=True):
+    """The message rows, virtual: only the rows on screen are rendered (Line API), so a list of
+    any length costs what one screen of it costs. ``rows`` is the page's filtered entry list;
+    ``columns`` the (width, cell) pairs of a row. The cursor is a row index."""
+
+    BINDINGS = [
+        Binding("up", "cursor(-1)", show=False),
+        Binding("down", "cursor(1)", show=False),
+        Binding("pageup", "page(-1)", show=False),
+        Binding("pagedown", "page(1)", show=False),
+        Binding("home", "jump(0)", show=False),
+        Binding("end", "jump(-1)", show=False),
+    ]
+    COMPONENT_CLASSES = {"message-list--cursor", "message-list--even-row"}
+    DEFAULT_CSS = """
+    MessageList { background: $surface; overflow-x: hidden; }
+    MessageList > .message-list--even-row { background: $surface-lighten-1 50%; }
+    MessageList > .message-list--cursor { background: $block-cursor-blurred-background; color: $block-cursor-blurred-foreground; }
+    MessageList:focus > .message-list--cursor { background: $block-cursor-background; color: $block-cursor-foreground; text-style: $block-cursor-text-style; }
+    """
+
+    class Highlighted(Message):
+        def __init__(self, entry: LogEntry | None) -> None:
+            super().__init__()
+            self.entry = entry
+
+    def __init__(self, row_cells, **kw) -> None:
+        super().__init__(**kw)
+        self.rows: list[LogEntry] = []
+        self.cursor = -1
+        self._row_cells = row_cells  # entry -> list of (width, Text) cells
+        self._cache: dict[tuple, Strip] = {}
+
+    def set_rows(self, rows: list[LogEntry]) -> None:
+        """A new row list (filter, view, width): the cursor goes to the newest row."""
+        self.rows = rows
+        self._cache.clear()
+        self.virtual_size = Size(0, len(rows))
+        self._move(len(rows) - 1)
+        self.refresh()
+
+    def append(self, entry: LogEntry) -> None:
+        """One new row at the end; followed when the cursor was on the last row."""
+        follow = self.cursor >= len(self.rows) - 1
+        self.rows.append(entry)
+        self.virtual_size = Size(0, len(self.rows))
+        if follow:
+            self._move(len(self.rows) - 1)
+        self.refresh()
+
+    def restyle(self) -> None:
+        """Cells changed (width, language): render the rows again."""
+        self._cache.clear()
+        self.refresh()
+
+    @property
+    def highlighted(self) -> LogEntry | None:
+        return self.rows[self.cursor] if 0 <= self.cursor < len(self.rows) else None
+
+    def _move(self, row: int) -> None:
+        row = max(0, min(row, len(self.rows) - 1)) if self.rows else -1
+        changed = row != self.cursor
+        self.cursor = row
+        height = self.scrollable_content_region.height or self.size.height or 1
+        top = round(self.scroll_y)
+        if row >= 0 and row < top:
+            top = row
+        elif row >= top + height:
+            top = row - height + 1
+        # scrolled now, not after the next refresh: the new row is painted in this frame
+        # (forced: the scrollbar that allows it only appears with the next layout)
+        self.scroll_to(y=max(0, min(top, len(self.rows) - height)), animate=False, immediate=True, force=True)
+        self.refresh()
+        if changed:
+            self.post_message(self.Highlighted(self.highlighted))
+
+    def action_cursor(self, delta: int) -> None:
+        self._move(self.cursor + delta)
+
+    def action_page(self, direction: int) -> None:
+        self._move(self.cursor + direction * max(1, self.scrollable_content_region.height - 1))
+
+    def action_jump(self, row: int) -> None:
+        self._move(row if row >= 0 else len(self.rows) - 1)
+
+    def on_click(self, event: events.Click) -> None:
+        self._move(round(self.scroll_y) + event.y)
+
+    def on_resize(self, event) -> None:
+        self._move(self.cursor)
+
+    def render_line(self, y: int) -> Strip:
+        width = self.scrollable_content_region.width or self.size.width
+        i = round(self.scroll_y) + y
+        if not 0 <= i < len(self.rows):
+            return Strip.blank(width, self.rich_style)
+        e = self.rows[i]
+        key = (e.seq, e.acked, i == self.cursor, i % 2, width, self.has_focus)
+        strip = self._cache.get(key)
+        if strip is None:
+            if len(self._cache) > 2000:
+                self._cache.clear()
+            strip = self._cache[key] = self._render_row(e, i, width)
+        return strip
+
+    def _render_row(self, e: LogEntry, i: int, width: int) -> Strip:
+        base = self.rich_style
+        if i == self.cursor:
+            base = base + self.get_component_rich_style("message-list--cursor")
+        elif i % 2 == 0:
+            base = base + self.get_component_rich_style("message-list--even-row")
+        line = Text(no_wrap=True, overflow="ellipsis")
+        for w, cell in self._row_cells(e):
+            cell = cell.copy()
+            cell.truncate(w, overflow="ellipsis", pad=True)
+            line.append(" ")
+            line.append_text(cell)
+            line.append(" ")
+        segments = [Segment(seg.text, base + seg.style if seg.style else base)
+                    for seg in line.render(self.app.console) if seg.text != "\n"]
+        return Strip(segments).adjust_cell_length(width, base)
 
 
 class MessagesPage(PendantPage):
@@ -55,7 +186,8 @@ class MessagesPage(PendantPage):
 
     DEFAULT_CSS = """
     MessagesPage #msg-bar { height: auto; padding: 0 1; background: $boost; }
-    MessagesPage #msg-table { height: 1fr; }
+    MessagesPage #msg-head { height: 1; background: $panel; text-style: bold; }
+    MessagesPage #msg-list { height: 1fr; }
     MessagesPage #msg-detail { height: auto; max-height: 5; padding: 0 1; border-top: solid $primary 50%; }
     """
 
@@ -64,11 +196,10 @@ class MessagesPage(PendantPage):
         self.view = "current"  # "current" | "history"
         self.kind = "all"
         self._unlisten = None
-        self._row_entries: dict[str, LogEntry] = {}
         self._text_w = 40
         self._built_wide: bool | None = None
+        self._built_width = 0
         self._bar_sig = None
-        self._hidden = 0
 
     @property
     def msglog(self):
@@ -76,9 +207,13 @@ class MessagesPage(PendantPage):
 
     def compose_page(self) -> Iterable:
         yield Static("", id="msg-bar")
-        table = DataTable(id="msg-table", cursor_type="row", zebra_stripes=True, show_cursor=True)
-        yield table
+        yield Static("", id="msg-head")
+        yield MessageList(self._cells, id="msg-list")
         yield Static("", id="msg-detail")
+
+    @property
+    def msg_list(self) -> MessageList:
+        return self.query_one("#msg-list", MessageList)
 
     def on_mount(self) -> None:
         super().on_mount()
@@ -86,7 +221,7 @@ class MessagesPage(PendantPage):
         if log is not None:
             self._unlisten = log.listen(self._new_entry)
         self.rebuild()
-        self.query_one("#msg-table", DataTable).focus()
+        self.msg_list.focus()
 
     def on_unmount(self) -> None:
         if self._unlisten is not None:
@@ -94,27 +229,69 @@ class MessagesPage(PendantPage):
             self._unlisten = None
 
     def on_resize(self, event) -> None:
-        if self._wide_for(event.size.width) != self._built_wide or self._text_width(event.size.width) != self._text_w:
-            self.rebuild()
+        if event.size.width != self._built_width:
+            self._layout_columns(event.size.width)
 
     def relabel(self) -> None:
-        self.rebuild()
+        """The language changed: headers, cells and bar again; the rows and the cursor stay."""
+        self._layout_columns(self._built_width or self.size.width or 80)
+        self._bar_sig = None
+        self._show_bar()
+        try:
+            self._show_detail(self.msg_list.highlighted)
+        except Exception:
+            pass
 
     # ------------------------------------------------------------------ what is shown
     def _wide_for(self, width: int) -> bool:
         return width >= WIDE
 
     def _text_width(self, width: int) -> int:
-        # time, kind, code (+ robot, source when wide), cell padding and the scrollbar
-        fixed = (19 + 10 + 6 + 3 + 20 + 5 * 2) if self._wide_for(width) else (14 + 10 + 5 + 4 * 2)
-        return max(20, width - fixed - 3)
+        # time, kind, code (+ robot, source when wide), a space either side of each and the scrollbar
+        fixed = (19 + 10 + 5 + 3 + 20 + 5 * 2) if self._wide_for(width) else (14 + 10 + 5 + 3 * 2)
+        return max(20, width - fixed - 2 - 2)
+
+    def _widths(self) -> list[int]:
+        wide = bool(self._built_wide)
+        return ([19, 10, 5, 3, 20] if wide else [14, 10, 5]) + [self._text_w]
+
+    def _cells(self, e: LogEntry) -> list[tuple[int, Text]]:
+        wide = bool(self._built_wide)
+        cells: list[Text] = [
+            Text(time_text(e.time, wide), style="dim" if e.acked else ""),
+            kind_text(e.kind),
+            Text("" if e.code is None else str(e.code)),
+        ]
+        if wide:
+            cells += [Text("" if e.robot is None else f"R{e.robot}"), Text(e.source)]
+        cells.append(Text(e.text.replace("\n", " "), style="dim" if e.acked and self.view == "history" else ""))
+        return list(zip(self._widths(), cells))
+
+    def _layout_columns(self, width: int) -> None:
+        """Column widths for ``width`` and the header line; the rows are rendered again."""
+        self._built_width = width
+        self._built_wide = self._wide_for(width)
+        self._text_w = self._text_width(width)
+        titles = ["time", "kind", "code"] + (["robot", "source"] if self._built_wide else []) + ["text"]
+        head = Text(no_wrap=True, overflow="ellipsis")
+        for w, key in zip(self._widths(), titles):
+            cell = Text(t("msgs.col." + key))
+            cell.truncate(w, overflow="ellipsis", pad=True)
+            head.append(" ")
+            head.append_text(cell)
+            head.append(" ")
+        try:
+            self.query_one("#msg-head", Static).update(head)
+            self.msg_list.restyle()
+        except Exception:  # not composed yet
+            pass
 
     def entries(self) -> list[LogEntry]:
         """The entries the page shows now (view and filter applied), oldest first."""
         log = self.msglog
         if log is None:
             return []
-        rows = log.current() if self.view == "current" else log.history()
+        rows = log.current() if self.view == "current" else log.entries
         return [e for e in rows if self.kind == "all" or e.kind == self.kind]
 
     def _matches(self, e: LogEntry) -> bool:
@@ -125,84 +302,34 @@ class MessagesPage(PendantPage):
 
     def rebuild(self) -> None:
         try:
-            table = self.query_one("#msg-table", DataTable)
+            lst = self.msg_list
         except Exception:
             return
-        width = self.size.width or self.app.size.width or 80
-        wide = self._wide_for(width)
-        self._built_wide = wide
-        self._text_w = self._text_width(width)
-        table.clear(columns=True)
-        table.add_column(t("msgs.col.time"), key="time", width=19 if wide else 14)
-        table.add_column(t("msgs.col.kind"), key="kind", width=10)
-        table.add_column(t("msgs.col.code"), key="code", width=5)
-        if wide:
-            table.add_column(t("msgs.col.robot"), key="robot", width=3)
-            table.add_column(t("msgs.col.source"), key="source", width=20)
-        table.add_column(t("msgs.col.text"), key="text", width=self._text_w)
-        self._row_entries.clear()
-        rows = self.entries()
-        self._hidden = max(0, len(rows) - MAX_ROWS)  # older rows: in the export and the file, not the table
-        for e in rows[self._hidden:]:
-            self._add_row(table, e)
-        if table.row_count:
-            table.move_cursor(row=table.row_count - 1)
+        self._layout_columns(self.size.width or self.app.size.width or 80)
+        lst.set_rows(self.entries())
         self._show_bar()
-        self._show_detail(self._highlighted())
-
-    def _add_row(self, table: DataTable, e: LogEntry) -> None:
-        wide = bool(self._built_wide)
-        text = e.text.replace("\n", " ")
-        if len(text) > self._text_w:
-            text = text[: self._text_w - 1] + "…"
-        cells: list = [
-            Text(time_text(e.time, wide), style="dim" if e.acked else ""),
-            kind_text(e.kind),
-            "" if e.code is None else str(e.code),
-        ]
-        if wide:
-            cells += ["" if e.robot is None else f"R{e.robot}", e.source]
-        cells.append(Text(text, style="dim" if e.acked and self.view == "history" else ""))
-        key = str(e.seq)
-        self._row_entries[key] = e
-        table.add_row(*cells, key=key)
+        self._show_detail(lst.highlighted)
 
     def _new_entry(self, e: LogEntry) -> None:
-        if not self._matches(e):
-            self._show_bar()
-            return
-        try:
-            table = self.query_one("#msg-table", DataTable)
-        except Exception:
-            return
-        at_end = table.row_count == 0 or table.cursor_row >= table.row_count - 1
-        self._add_row(table, e)
-        if at_end:  # follow the newest message unless the operator is reading further up
-            table.move_cursor(row=table.row_count - 1)
+        if self._matches(e):
+            try:
+                self.msg_list.append(e)
+            except Exception:
+                return
         self._show_bar()
 
-    def _highlighted(self) -> LogEntry | None:
-        try:
-            table = self.query_one("#msg-table", DataTable)
-        except Exception:
-            return None
-        if not table.row_count:
-            return None
-        try:
-            key = table.coordinate_to_cell_key(table.cursor_coordinate).row_key.value
-        except Exception:
-            return None
-        return self._row_entries.get(key or "")
-
-    def on_data_table_row_highlighted(self, event: DataTable.RowHighlighted) -> None:
-        self._show_detail(self._row_entries.get(event.row_key.value or ""))
+    def on_message_list_highlighted(self, event: MessageList.Highlighted) -> None:
+        self._show_detail(event.entry)
 
     def _show_bar(self) -> None:
         log = self.msglog
         n_cur = len(log.current()) if log else 0
         n_all = len(log.entries) if log else 0
-        shown = len(self._row_entries)
-        sig = (self.view, self.kind, n_cur, n_all, shown, self._hidden, log.error if log else None, i18n.language())
+        try:
+            shown = len(self.msg_list.rows)
+        except Exception:
+            shown = 0
+        sig = (self.view, self.kind, n_cur, n_all, shown, log.error if log else None, i18n.language())
         if sig == self._bar_sig:
             return
         self._bar_sig = sig
@@ -213,8 +340,6 @@ class MessagesPage(PendantPage):
         out.append(t("msgs.filter", kind=t("msgs.filter." + self.kind)), style="bold")
         out.append("  ")
         out.append(t("msgs.counts", shown=shown, current=n_cur, total=n_all), style="dim")
-        if self._hidden:
-            out.append("  " + t("msgs.older", n=self._hidden), style="yellow")
         if log is not None:
             out.append("\n")
             out.append(t("msgs.logfile", path=short_path(log.path)), style="dim")
@@ -331,7 +456,6 @@ STRINGS: dict[str, tuple[str, str]] = {
     "msgs.filter.info": ("info", "信息"),
     "msgs.filter.link": ("link events", "连接事件"),
     "msgs.counts": ("{shown} shown, {current} current, {total} in the log", "显示 {shown}，当前 {current}，日志共 {total}"),
-    "msgs.older": ("({n} older not listed; x exports all)", "（另有 {n} 条更早的未列出；x 导出全部）"),
     "msgs.logfile": ("Log: {path}", "日志：{path}"),
     "msgs.nolog": ("No message log (the app has not started it).", "没有消息日志（应用未启动它）。"),
     "msgs.empty.current": ("No current messages. h shows the history, f changes the kind filter.", "没有当前消息。h 显示历史，f 更改类别筛选。"),

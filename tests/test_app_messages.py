@@ -119,20 +119,41 @@ async def test_export_writes_what_is_shown_and_says_where(tmp_path):
         assert any(r["text"] == "Collision on axis 3 (test)" and r["code"] == "3001" and r["current"] == "yes" for r in rows)
 
 
-async def test_long_history_lists_the_newest_and_exports_all(tmp_path):
+async def test_history_pages_through_the_whole_log_and_exports_all_of_it(tmp_path):
+    """10,000 entries over the live file and two backups: every one is reachable on the page (a
+    virtual list: one screen of rows rendered, not 10,000 widgets) and every one is exported."""
     log_path = tmp_path / "messages.jsonl"
-    log_path.write_text("".join(LogEntry(T0 + i, "info", f"old message {i}", session="s0").to_json() + "\n" for i in range(600)), "utf-8")
+    lines = [LogEntry(T0 + i, "info", f"old message {i}", session="s0").to_json() + "\n" for i in range(10_000)]
+    log_path.with_name("messages.jsonl.2").write_text("".join(lines[:3000]), "utf-8")
+    log_path.with_name("messages.jsonl.1").write_text("".join(lines[3000:6000]), "utf-8")
+    log_path.write_text("".join(lines[6000:]), "utf-8")
     app = messages_app(tmp_path, log_path)
+    app.config.messages.max_kib = 4096  # the files above fit: nothing rotates away during the test
     async with app.run_test(size=(80, 24)) as pilot:
         await until_live(pilot, app)
         await pilot.press("h")
-        await wait_for(pilot, lambda: re.search(r"100 older\s+not\s+listed", screen_text(app)), what="cap note")
-        n_rows = len(app.screen.query_one("#msg-table").rows)
-        assert n_rows == 500 and "old message 599" in screen_text(app)  # newest at the bottom, cursor on it
-        await pilot.press("x")
+        await wait_for(pilot, lambda: any("old message 9999" in x for x in table_lines(app)), what="newest row")
+        assert re.search(r"10\d\d\d shown", screen_text(app)), screen_text(app)  # every entry, plus this session's
+        assert len(app.screen.query("#msg-list *")) == 0  # rows are lines of one widget, not widgets
+        await pilot.press("home")  # the oldest entry of the oldest file
+        await wait_for(pilot, lambda: table_lines(app) and "old message 0" in table_lines(app)[0], what="oldest row")
+        shown = screen_text(app).splitlines()
+        rule = max(i for i, x in enumerate(shown) if x.startswith("─"))  # the detail line, under the list
+        assert "old message 0" in [x.strip() for x in shown[rule:]]  # follows the cursor
+        await pilot.click("#msg-list", offset=(20, 3))  # a click picks the row under the pointer
+        await wait_for(pilot, lambda: app.screen.query_one("#msg-list").highlighted.text == "old message 3", what="clicked row")
+        await pilot.press("home", "pagedown", "pagedown", "down")
+        rows = table_lines(app)
+        n = len(rows)
+        await wait_for(pilot, lambda: any(f"old message {2 * (n - 1) + 1}" in x for x in table_lines(app)), what="paged down")
+        await pilot.press("end")
+        await wait_for(pilot, lambda: table_lines(app) and not any("old message 0 " in x for x in table_lines(app)), what="back at the end")
+        await pilot.press("1", "x")  # all kinds: the export is the whole log
         await wait_for(pilot, lambda: list((tmp_path / "exports").glob("*.csv")), what="export")
+        await pilot.pause(0.2)
         rows = list(csv.DictReader(next((tmp_path / "exports").glob("*.csv")).open(encoding="utf-8", newline="")))
-        assert len(rows) >= 600 and rows[0]["text"] == "old message 0"
+        old = [r["text"] for r in rows if r["text"].startswith("old message ")]
+        assert old == [f"old message {i}" for i in range(10_000)]
 
 
 async def test_page_actions_are_in_the_command_palette(tmp_path):
