@@ -148,7 +148,7 @@ class PendantApp(App):
         self.store: Store | None = None
         self.jog = JogEngine(self._jog_start, self._jog_stop, self.config.jog, on_change=self._jog_changed)
         self._pending: set[str] = set()
-        self._paint_handle: asyncio.TimerHandle | None = None
+        self._paint_handle: asyncio.Handle | None = None
         self._last_paint = 0.0
         self._jog_timer = None
         self._quitting = False
@@ -336,6 +336,12 @@ class PendantApp(App):
 
     _had_link = False
 
+    def _paint_now(self, changed: set[str]) -> None:
+        self._pending |= changed
+        if self._paint_handle is not None:
+            self._paint_handle.cancel()
+        self._paint_handle = asyncio.get_running_loop().call_soon(self._paint)
+
     def _paint(self) -> None:
         self._paint_handle = None
         self._last_paint = time.monotonic()
@@ -363,7 +369,15 @@ class PendantApp(App):
         sev = {"error": "error", "warning": "warning"}.get(msg.severity, "information")
         code = f" {msg.code}" if msg.code is not None else ""
         title = f"{t('sev.' + msg.severity)}{code}"
-        self.notify(msg.text or msg.source, title=title, severity=sev, timeout=10 if sev == "error" else 5, markup=False)
+        toast = lambda: self.notify(msg.text or msg.source, title=title, severity=sev, timeout=10 if sev == "error" else 5, markup=False)  # noqa: E731
+        if msg.severity == "error":
+            # An alarm paints now, in place (alarm line, status bar, Status page), not at the next
+            # paint tick. The toast is a widget Textual mounts (two or three frames): it comes
+            # after that paint, so it does not weigh on the alarm's first frame.
+            self._paint_now({"alarms"})
+            self.call_after_refresh(toast)
+        else:
+            toast()
 
     # ---------------------------------------------------------------- jog engine glue
     def _jog_start(self, axis: int, direction: int) -> None:

@@ -20,7 +20,7 @@ from textual.widgets import Footer
 from textual.widgets._footer import FooterKey
 
 from pendant_tui.i18n import t
-from pendant_tui.widgets import ConnectionBanner, StatusBar
+from pendant_tui.widgets import AlarmLine, ConnectionBanner, StatusBar
 
 ALL: frozenset[str] = frozenset({"*"})
 
@@ -40,6 +40,7 @@ class PendantPage(Screen):
     def compose(self) -> ComposeResult:
         yield StatusBar(id="status-bar")
         yield ConnectionBanner(id="conn-banner")
+        yield AlarmLine(id="alarm-line")
         yield from self.compose_page()
         yield PendantFooter()
 
@@ -89,10 +90,12 @@ class PendantPage(Screen):
         try:
             bar = self.query_one(StatusBar)
             banner = self.query_one(ConnectionBanner)
+            alarm = self.query_one(AlarmLine)
         except NoMatches:  # not composed yet
             return
         bar.show_state(store.state)
         banner.show_state(store.state)
+        alarm.show_state(store.state)
         try:
             self.on_store_change(changed)
         except NoMatches:  # the body is still being composed; the next paint catches up

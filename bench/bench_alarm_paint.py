@@ -1,0 +1,152 @@
+#!/usr/bin/env python3
+"""Latency from a controller push to the pendant's terminal showing it: an alarm (0x2B03 error
+message) against a state change (0x2603 speed), measured in the same run.
+
+The pendant runs as a real process in a pseudo-terminal, against a simulator in this process.
+The clock starts when the simulator sends the push and stops when the pendant has written the
+pushed text to the terminal (the alarm's text, in its toast or alarm list; the new speed in the
+status bar), so it covers the socket, the client, the store, the app and Textual's paint.
+
+    .venv/bin/python bench/bench_alarm_paint.py [--count 40] [--size 80x24] [--page status]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import statistics
+import sys
+import tempfile
+import threading
+import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+
+from bench_status_page import PENDANT, Terminal  # noqa: E402
+
+from pendant_tui.simulator.server import EmbeddedSimulator, SimConfig  # noqa: E402
+
+#: CSI / OSC / two-byte escape sequences: what is left is the text the terminal shows
+ESCAPES = re.compile(rb"\x1b\[[0-9;?<>=!]*[ -/]*[@-~]|\x1b\][^\x07\x1b]*(?:\x07|\x1b\\)|\x1b[()][0-9A-Za-z]|\x1b[=>78DEHM]")
+PAGE_KEYS = {"status": b"\x1bOP", "jog": b"\x1bOQ", "messages": b"\x1bOR"}
+
+
+class Watcher(Terminal):
+    """The pendant's terminal, with a wait for text to appear after a given output offset."""
+
+    def __init__(self, *args, **kw):
+        self.out = bytearray()
+        self.cond = threading.Condition()
+        super().__init__(*args, **kw)
+
+    def _pump(self) -> None:
+        import select
+
+        while not self._stop:
+            r, _, _ = select.select([self.fd], [], [], 0.1)
+            if not r:
+                continue
+            try:
+                data = os.read(self.fd, 65536)
+            except OSError:
+                return
+            if not data:
+                return
+            with self.cond:
+                self.out += data
+                self.bytes += len(data)
+                self.cond.notify_all()
+
+    def wait_text(self, text: str, since: int, timeout: float = 3.0) -> float | None:
+        """monotonic time when ``text`` was first written after byte ``since`` (None: not within timeout)."""
+        needle = text.encode("utf-8")
+        deadline = time.monotonic() + timeout
+        with self.cond:
+            while True:
+                if needle in ESCAPES.sub(b"", bytes(self.out[since:])):
+                    return time.monotonic()
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return None
+                self.cond.wait(left)
+
+
+def pct(values: list[float], p: float) -> float:
+    s = sorted(values)
+    return s[min(len(s) - 1, max(0, round(p / 100 * (len(s) - 1))))]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--count", type=int, default=40, help="pushes of each kind")
+    ap.add_argument("--size", default="80x24")
+    ap.add_argument("--page", choices=sorted(PAGE_KEYS), default="status")
+    ap.add_argument("--gap", type=float, default=0.3, help="seconds between pushes")
+    a = ap.parse_args()
+    cols, rows = (int(x) for x in a.size.lower().split("x"))
+    emb = EmbeddedSimulator(SimConfig(port=0, file_port=0, control_port=None, preset="ready"))
+    host, port = emb.start()
+    sim = emb.sim
+    tmp = tempfile.mkdtemp(prefix="bench-alarm-")
+    env = {**os.environ, "HOME": tmp, "XDG_DATA_HOME": tmp, "XDG_CONFIG_HOME": tmp, "TERM": "xterm-256color",
+           "COLORTERM": "truecolor"}
+    term = Watcher([PENDANT, "--host", host, "--port", str(port)], cols, rows, env)
+    sent: dict[str, float] = {}
+
+    def push_alarm(i: int) -> None:
+        sent["t"] = time.monotonic()
+        sim.fault("alarm", f"bench alarm {i:03d}")
+
+    def push_speed(speed: int) -> None:
+        sent["t"] = time.monotonic()
+        sim.set_speed(sim.current_robot, speed)
+
+    alarm_ms: list[float] = []
+    state_ms: list[float] = []
+    missed = {"alarm": 0, "state": 0}
+    try:
+        if term.wait_text("Speed", 0, timeout=15.0) is None:
+            sys.exit("the pendant did not show its status bar within 15 s")
+        time.sleep(2.0)  # start-up queries answered, first complete screen
+        term.send(PAGE_KEYS[a.page])
+        time.sleep(1.0)
+        for i in range(a.count):
+            # speeds 11..89 that end in neither 0 nor 5 and differ from the last: "NN%" is new text
+            speed = 11 + (i * 7) % 79
+            since = len(term.out)
+            emb.call(push_speed, speed)
+            got = term.wait_text(f"{speed}%", since)
+            if got is None:
+                missed["state"] += 1
+            else:
+                state_ms.append((got - sent["t"]) * 1000)
+            time.sleep(a.gap)
+            since = len(term.out)
+            emb.call(push_alarm, i)
+            got = term.wait_text(f"bench alarm {i:03d}", since)
+            if got is None:
+                missed["alarm"] += 1
+            else:
+                alarm_ms.append((got - sent["t"]) * 1000)
+            time.sleep(a.gap)
+            if i % 10 == 9:
+                emb.call(sim.fault, "clear")
+    finally:
+        term.close()
+        emb.stop()
+    print(f"terminal {cols}x{rows}, {a.page} page, {a.count} pushes of each kind, {a.gap:g} s apart")
+    for name, xs in (("state change (0x2603 speed)", state_ms), ("alarm (0x2B03 error message)", alarm_ms)):
+        if xs:
+            print(f"{name:32s} p50 {pct(xs, 50):6.1f} ms   p99 {pct(xs, 99):6.1f} ms   max {max(xs):6.1f} ms"
+                  f"   ({len(xs)} painted, {missed['alarm' if 'alarm' in name else 'state']} missed)")
+        else:
+            print(f"{name:32s} nothing painted")
+    if alarm_ms and state_ms:
+        print(f"alarm / state change:            p50 x{pct(alarm_ms, 50) / pct(state_ms, 50):.2f}   "
+              f"p99 x{pct(alarm_ms, 99) / pct(state_ms, 99):.2f}   (target: alarm p99 under 20 ms)")
+        print(f"alarm mean {statistics.mean(alarm_ms):.1f} ms, state change mean {statistics.mean(state_ms):.1f} ms")
+
+
+if __name__ == "__main__":
+    main()

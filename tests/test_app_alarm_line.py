@@ -1,0 +1,69 @@
+"""An alarm reaches the screen at once: the alarm line (every page) and the status bar are painted
+when the alarm arrives, not at the next paint tick, and the toast follows. Speed is measured in
+bench/bench_alarm_paint.py; these tests pin the behaviour."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+import pendant_tui.app as app_module
+from pendant_helpers import make_app, screen_text, text_with, until_live, wait_for
+from pendant_tui import i18n
+
+
+def alarm_line(app) -> str:
+    return next((x.strip() for x in screen_text(app).splitlines() if "⚠ Alarm" in x or "⚠ 报警" in x), "")
+
+
+@pytest.mark.parametrize("page", ["jog", "messages", "status"])
+async def test_an_alarm_does_not_wait_for_the_paint_tick(tmp_path, monkeypatch, page):
+    app = make_app(tmp_path, start_page=page)
+    async with app.run_test(size=(80, 24), notifications=True) as pilot:
+        await until_live(pilot, app)
+        await text_with(pilot, app, "Speed 10%")
+        assert alarm_line(app) == "" and "No alarms" in screen_text(app)
+        # From now on a state change waits 5 s for its paint (a paint tick far away)...
+        monkeypatch.setattr(app_module, "PAINT_HZ", 0.2)
+        if app._paint_handle is not None:  # a paint already due (the Status page polls) goes to the new tick
+            app._paint_handle.cancel()
+            app._paint_handle = None
+        app._last_paint = time.monotonic()
+        sim = app.simulator
+        sim.call(sim.sim.set_speed, 1, 37)
+        await wait_for(pilot, lambda: app.store.state.speed == 37, what="speed pushed")
+        await pilot.pause(0.3)
+        assert "Speed 37%" not in screen_text(app)  # ...as this one does
+        # ...but an alarm is painted when it arrives, and with it what was waiting
+        sim.call(sim.sim.fault, "alarm", "Collision on axis 3 (test)")
+        await wait_for(pilot, lambda: "Collision on axis 3 (test)" in alarm_line(app), timeout=1.5, what="alarm line")
+        text = screen_text(app)
+        assert alarm_line(app).startswith("⚠ Alarm 3001: Collision on axis 3 (test)")
+        assert "1 alarm(s)" in text and "Speed 37%" in text
+        # the toast comes after that paint, not instead of it
+        await wait_for(pilot, lambda: any("Collision on axis 3" in n.message for n in app._notifications),
+                       timeout=1.5, what="toast")
+
+
+async def test_alarm_line_shows_the_newest_counts_the_rest_and_goes_with_a_reset(tmp_path):
+    app = make_app(tmp_path, start_page="status")
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until_live(pilot, app)
+        sim = app.simulator
+        sim.call(sim.sim.fault, "alarm", "first alarm")
+        sim.call(sim.sim.message, "warning", 2102, "a warning is no alarm")
+        sim.call(sim.sim.fault, "alarm", "second alarm")
+        await wait_for(pilot, lambda: "second alarm" in alarm_line(app), what="newest alarm")
+        assert alarm_line(app) == "⚠ Alarm 3001: second alarm  (+1 more)"
+        await pilot.press("f2")  # every page has it
+        await wait_for(pilot, lambda: "second alarm" in alarm_line(app), what="on the jog page")
+        await pilot.press("ctrl+l")
+        try:
+            await wait_for(pilot, lambda: alarm_line(app) == "⚠ 报警 3001: second alarm  （另有 1 条）", what="Chinese")
+        finally:
+            if i18n.language() != "en":
+                await pilot.press("ctrl+l")  # the language is process-wide
+        await pilot.press("f1", "x")  # fault reset on the Status page
+        await wait_for(pilot, lambda: not app.store.state.alarms, what="reset")
+        await wait_for(pilot, lambda: alarm_line(app) == "" and "No alarms" in screen_text(app), what="line gone")
