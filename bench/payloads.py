@@ -1,6 +1,6 @@
 """Realistic controller payloads for the benches (bench_protocol, bench_models).
 
-Shapes and sizes as a controller sends them (protocol-notes.md, "JSON style"): compact JSON, keys in
+Shapes and sizes as a controller sends them (docs/protocol.md, JSON): compact JSON, keys in
 sorted order, doubles with up to 12 decimals and whole ones as ``1.0``, raw UTF-8 Chinese text, a
 trailing newline. Frames of about 50 to 2000 bytes: positions and motor arrays (the 10 Hz polls),
 IO levels, messages and IO names in Chinese, job lists, global points.
