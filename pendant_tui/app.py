@@ -439,9 +439,10 @@ class PendantApp(App):
         for screen in self.screen_stack:
             self.localize_bindings(screen)
         self.refresh_bindings()
+        # The page on screen now; every other page when it is shown next (PendantPage.apply_language).
         screen = self.screen
-        if hasattr(screen, "relabel"):
-            screen.relabel()
+        if hasattr(screen, "apply_language"):
+            screen.apply_language()
         self._store_changed({"*"})
 
 

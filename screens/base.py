@@ -19,7 +19,7 @@ from rich.cells import cell_len
 from textual.widgets import Footer
 from textual.widgets._footer import FooterKey
 
-from pendant_tui.i18n import t
+from pendant_tui.i18n import language, t
 from pendant_tui.widgets import ConnectionBanner, StatusBar
 
 ALL: frozenset[str] = frozenset({"*"})
@@ -56,16 +56,35 @@ class PendantPage(Screen):
         first = dict(sorted(first.items(), key=lambda kb: kb[1].binding.id != "stop"))  # STOP leads
         return {**first, **{k: b for k, b in merged.items() if k not in first}}
 
+    #: the language the page's labels are in (None: not labelled yet)
+    _labels_language: str | None = None
+
     def on_mount(self) -> None:
         if hasattr(self.app, "localize_bindings"):
             self.app.localize_bindings(self)
         self.sub_title = t(self.TITLE_KEY) if self.TITLE_KEY else ""
+        self._labels_language = language()
+
+    def apply_language(self) -> None:
+        """Bring the page's labels to the current language, if it changed since they were made.
+
+        Called for the page on screen when the language is switched, and for every page when it
+        is shown again (a page in another mode missed the switch)."""
+        app = self.app
+        if hasattr(app, "localize_bindings"):
+            app.localize_bindings(self)
+            self.refresh_bindings()
+        if self._labels_language == language():
+            return
+        self._labels_language = language()
+        self.sub_title = t(self.TITLE_KEY) if self.TITLE_KEY else ""
+        relabel = getattr(self, "relabel", None)
+        if relabel is not None:
+            relabel()
 
     def on_screen_resume(self) -> None:
         app = self.app
-        if hasattr(app, "localize_bindings"):  # the language may have changed while another page was shown
-            app.localize_bindings(self)
-            self.refresh_bindings()
+        self.apply_language()  # the language may have changed while another page was shown
         if hasattr(app, "page_shown"):
             app.page_shown(self)
         store = getattr(app, "store", None)
