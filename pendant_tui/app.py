@@ -43,62 +43,119 @@ PAGES: dict[str, tuple[str, str, str, str]] = {
 }
 
 
+def page_class(page_id: str) -> type[Screen] | None:
+    """The page's class (None when its module is not there yet)."""
+    module, cls_name, _title, _key = PAGES[page_id]
+    try:
+        return getattr(__import__(module, fromlist=[cls_name]), cls_name)
+    except (ImportError, AttributeError):
+        return None
+
+
 def _page_factory(page_id: str):
     def make() -> Screen:
-        module, cls_name, title, _key = PAGES[page_id]
-        try:
-            mod = __import__(module, fromlist=[cls_name])
-            cls = getattr(mod, cls_name)
-        except (ImportError, AttributeError):
+        cls = page_class(page_id)
+        if cls is None:
             from screens.base import PlaceholderPage
 
-            return PlaceholderPage(page_id, title)
+            return PlaceholderPage(page_id, PAGES[page_id][2])
         return cls()
 
     return make
 
 
-class PendantCommands(Provider):
-    """Command palette: every page and every action, by a descriptive name."""
+@dataclasses.dataclass
+class PaletteCommand:
+    names: dict[str, str]  # language -> the command's name in it
+    key: str  # the key that does the same ("" = none)
+    run: Any  # callback (may be a coroutine function)
 
-    def _commands(self) -> list[tuple[str, str, Any]]:
-        app: PendantApp = self.app  # type: ignore[assignment]
-        out: list[tuple[str, str, Any]] = []
-        for page_id, (_m, _c, title, key) in PAGES.items():
-            out.append((t("page.open", page=t(title)), key, lambda p=page_id: app.action_page(p)))
-        seen = set()
-        screen = app.screen
-        # The page under a modal (the palette itself is a modal screen) owns the page actions.
-        for node in [s for s in reversed(app.screen_stack) if hasattr(s, "PAGE_ID")][:1] + [app]:
-            originals = getattr(node, "_binding_keys", {})
-            for key, bindings in node._bindings.key_to_bindings.items():
-                for i, b in enumerate(bindings):
-                    if not b.id or b.id in seen or b.action.startswith("page("):
-                        continue
-                    seen.add(b.id)
-                    desc_id = originals.get((key, i), b.description)
-                    long_id = desc_id[: -len(".short")] if desc_id.endswith(".short") else desc_id
-                    desc = t(long_id) if long_id in i18n.STRINGS else b.description
-                    if desc:
-                        out.append((desc, app.get_key_display(b), lambda n=node, a=b.action: app.run_action(a, n)))
-        del screen
-        return out
+
+def _long_id(binding_id: str | None, desc_id: str) -> str:
+    """The i18n id of a binding's palette description (the footer shows ``<id>.short``)."""
+    if binding_id in ACTION_DESCRIPTIONS:
+        return ACTION_DESCRIPTIONS[binding_id]
+    return desc_id[: -len(".short")] if desc_id.endswith(".short") else desc_id
+
+
+def palette_commands(app: "PendantApp") -> list[PaletteCommand]:
+    """Every page and every action of the app and of every page, from the bindings (data).
+
+    A page's actions come from its class's BINDINGS (with the config's key map), so a new page
+    needs no palette code; choosing one opens that page first, then runs it there."""
+    langs = i18n.LANGUAGES
+    out: list[PaletteCommand] = []
+    for page_id, (_m, _c, title, key) in PAGES.items():
+        names = {lang: i18n.t_in(lang, "page.open", page=i18n.t_in(lang, title)) for lang in langs}
+        out.append(PaletteCommand(names, key, lambda p=page_id: app.action_page(p)))
+
+    def actions(cls, page_id: str | None):
+        bindings = cls._merged_bindings.copy()
+        if app.config.keys:
+            bindings.apply_keymap(app.config.keys)
+        seen: set[str] = set()
+        for _key, bs in bindings.key_to_bindings.items():
+            for b in bs:
+                if not b.id or b.id in seen or b.action.startswith("page(") or b.action == "command_palette":
+                    continue  # no id: Textual's own (focus, copy); pages are listed above
+                seen.add(b.id)
+                long_id = _long_id(b.id, b.description)
+                names = {}
+                for lang in langs:
+                    desc = i18n.t_in(lang, long_id) if long_id in i18n.STRINGS else (b.description or b.id)
+                    if page_id is not None:
+                        page = i18n.t_in(lang, PAGES[page_id][2])
+                        if not desc.startswith((page + ":", page + "：")):
+                            desc = i18n.t_in(lang, "palette.page_action", page=page, action=desc)
+                    names[lang] = desc
+                yield PaletteCommand(names, app.get_key_display(b), _runner(app, page_id, b.action))
+
+    out.extend(actions(type(app), None))
+    for page_id in PAGES:
+        cls = page_class(page_id)
+        if cls is not None:
+            out.extend(actions(cls, page_id))
+    return out
+
+
+def _runner(app: "PendantApp", page_id: str | None, action: str):
+    async def run() -> None:
+        if page_id is None:
+            await app.run_action(action, app)
+            return
+        await app.action_page(page_id)
+        page = next((s for s in reversed(app.screen_stack) if getattr(s, "PAGE_ID", None) == page_id), None)
+        if page is not None:
+            await app.run_action(action, page)
+
+    return run
+
+
+class PendantCommands(Provider):
+    """Command palette: every page and every action (of every page), by its name in either language."""
 
     @staticmethod
-    def _label(text: str, key: str) -> Content:
-        return Content.assemble(text, ("  " + key, "dim"))
+    def _label(cmd: PaletteCommand) -> str:
+        return f"{cmd.names[i18n.language()]}  {cmd.key}" if cmd.key else cmd.names[i18n.language()]
 
     async def discover(self) -> Hits:
-        for text, key, cb in self._commands():
-            yield DiscoveryHit(self._label(text, key), cb, text=f"{text} {key}")
+        for cmd in palette_commands(self.app):  # type: ignore[arg-type]
+            label = self._label(cmd)
+            yield DiscoveryHit(Content(label).stylize("dim", len(cmd.names[i18n.language()])), cmd.run, text=label)
 
     async def search(self, query: str) -> Hits:
         matcher = self.matcher(query)
-        for text, key, cb in self._commands():
-            label = f"{text}  {key}"
+        here = i18n.language()
+        for cmd in palette_commands(self.app):  # type: ignore[arg-type]
+            label = self._label(cmd)
             score = matcher.match(label)
-            if score > 0:
-                yield Hit(score, matcher.highlight(label), cb, text=label)
+            # The name in the other language matches too; shown after the key when it matched better.
+            other = max(((matcher.match(n), n) for lang, n in cmd.names.items() if lang != here), default=(0, ""))
+            if other[0] > score:
+                display = Content.assemble(Content(label).stylize("dim", len(cmd.names[here])), "  ", matcher.highlight(other[1]))
+                yield Hit(other[0], display, cmd.run, text=f"{label}  {other[1]}")
+            elif score > 0:
+                yield Hit(score, matcher.highlight(label), cmd.run, text=label)
 
 
 #: binding id -> i18n id of the long (palette) description; footer shows ``<id>.short``
@@ -124,6 +181,8 @@ class PendantApp(App):
         Binding("ctrl+r", "retry", "act.retry.short", show=False, id="retry"),
         Binding("ctrl+l", "language", "act.language", show=False, id="language"),
         Binding("ctrl+o", "next_robot", "act.robot_next", show=False, id="robot.next"),
+        # Textual's own palette binding, with an id and a description in both languages
+        Binding("ctrl+p", "command_palette", "act.palette.short", show=False, priority=True, id="palette"),
         *[Binding(key, f"page('{pid}')", title, show=True, id=f"page.{pid}") for pid, (_m, _c, title, key) in PAGES.items()],
     ]
 

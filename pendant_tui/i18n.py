@@ -7,6 +7,7 @@ never a crash); ``{name}`` placeholders are filled from keyword arguments.
 from __future__ import annotations
 
 _LANG = "en"
+LANGUAGES = ("en", "zh")
 
 STRINGS: dict[str, tuple[str, str]] = {
     # app / pages
@@ -16,6 +17,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "page.messages": ("Messages", "消息"),
     "page.unavailable": ("This page is not available yet.", "此页面尚不可用。"),
     "page.open": ("Open the {page} page", "打开{page}页面"),
+    "palette.page_action": ("{page}: {action}", "{page}：{action}"),
     # connection
     "conn.connecting": ("Connecting", "连接中"),
     "conn.connected": ("Connected", "已连接"),
@@ -119,6 +121,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "act.calibrate.short": ("Calibrate", "校准"),
     "act.language": ("Switch language (English / Chinese)", "切换语言（英文 / 中文）"),
     "act.robot_next": ("Select next robot", "选择下一个机器人"),
+    "act.palette.short": ("palette", "命令"),
     # jog page
     "jog.title": ("Jog", "点动"),
     "jog.axis": ("Axis", "轴"),
@@ -197,8 +200,13 @@ def language() -> str:
 
 
 def t(key: str, /, **kw) -> str:
+    return t_in(_LANG, key, **kw)
+
+
+def t_in(lang: str, key: str, /, **kw) -> str:
+    """``t`` in the given language, whatever the current one (the palette finds both)."""
     pair = STRINGS.get(key)
-    text = key if pair is None else (pair[1] if _LANG == "zh" and pair[1] else pair[0])
+    text = key if pair is None else (pair[1] if lang == "zh" and pair[1] else pair[0])
     if kw:
         try:
             return text.format(**kw)

@@ -38,3 +38,56 @@ async def test_language_switch_relabels_pages_that_are_not_on_screen(tmp_path):
         await _page(pilot, app, "f2", "jog")  # its table header was made in Chinese
         text = await text_with(pilot, app, "Keys", "Axis", "Soft limits")
         assert "Keys" in text and "Soft limits" in text and "软限位" not in text and "按键" not in text
+
+
+async def _palette(pilot, app, query: str) -> None:
+    await pilot.press("ctrl+p")
+    await wait_for(pilot, lambda: type(app.screen).__name__ == "CommandPalette", what="palette")
+    for ch in query:
+        await pilot.press(ch)
+
+
+async def test_palette_lists_every_pages_actions_and_opens_the_page_first(tmp_path):
+    app = make_app(tmp_path, start_page="messages", preset="idle")
+    async with app.run_test(size=(100, 30)) as pilot:
+        await until_live(pilot, app)
+        await _palette(pilot, app, "servo")  # a Jog page action, asked for on Messages
+        text = await text_with(pilot, app, "Jog: Servo ready / servo off")
+        assert "Jog: Servo ready / servo off" in text
+        await pilot.press("enter")
+        await wait_for(pilot, lambda: app.current_mode == "jog", what="the Jog page opened")
+        await wait_for(pilot, lambda: app.store.state.servo == 1, what="servo ready, run on the Jog page")
+
+
+async def test_palette_finds_an_action_by_its_name_in_the_other_language(tmp_path):
+    app = make_app(tmp_path, start_page="status", preset="idle")
+    async with app.run_test(size=(100, 30)) as pilot:
+        await until_live(pilot, app)
+        await _palette(pilot, app, "使能")  # Chinese for the deadman, the UI in English
+        text = await text_with(pilot, app, "Jog: Deadman enable on / off")
+        assert "使能开关 接通 / 断开" in text  # the name that matched is shown too
+        await pilot.press("escape")
+        await pilot.press("ctrl+l")
+        await _palette(pilot, app, "deadman")  # and English in the Chinese UI
+        text = await text_with(pilot, app, "点动：使能开关 接通 / 断开")
+        assert "Deadman enable on / off" in text
+
+
+def test_palette_has_every_binding_of_the_app_and_every_page(tmp_path):
+    """From the bindings (data): a binding with an id is in the palette, under its page."""
+    from pendant_tui.app import PAGES, PendantApp, page_class, palette_commands
+    from pendant_tui.config import Config
+
+    app = PendantApp(Config(path=tmp_path / "c.toml"), watch_terminal=False)
+    cmds = palette_commands(app)
+    names = [c.names["en"] for c in cmds]
+    assert len(names) == len(set(names)), "two commands with one name"
+    for pid, (_m, _c, title, _k) in PAGES.items():
+        assert f"Open the {i18n.t_in('en', title)} page" in names
+        cls = page_class(pid)
+        ids = {b.id for bs in cls._merged_bindings.key_to_bindings.values() for b in bs if b.id}
+        page_cmds = [n for n in names if n.startswith(i18n.t_in("en", title) + ":")]
+        assert len(page_cmds) == len(ids), (pid, ids, page_cmds)
+    for c in cmds:
+        assert c.names["zh"] and c.names["zh"] != c.names["en"], c.names
+    assert any(c.names["en"] == "Switch language (English / Chinese)" and c.key == "^l" for c in cmds)
