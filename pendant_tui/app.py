@@ -25,13 +25,14 @@ from textual.app import App
 from textual.binding import Binding
 from textual.command import DiscoveryHit, Hit, Hits, Provider
 from textual.content import Content
+from textual.notifications import Notification, Notify
 from textual.screen import Screen
 
 from . import i18n
 from .config import Config, ConfigError, load as load_config
 from .i18n import t
 from .jog import JogEngine, JogState
-from .store import Store
+from .store import Conn, Store
 
 PAINT_HZ = 20.0  # repaint at most this often (telemetry may arrive faster)
 
@@ -213,6 +214,7 @@ class PendantApp(App):
         self._quitting = False
         self._watch_terminal = watch_terminal
         self._unsubs: list = []
+        self._toasts: dict[tuple, tuple[Notification, int]] = {}  # (message, title, severity) -> (shown, count)
         self.first_paint_at: float | None = None
         self.started_at = time.monotonic()
         if self.config.theme:
@@ -484,8 +486,38 @@ class PendantApp(App):
             self.store.select_robot(s.robot % s.robot_count + 1)
 
     def action_retry(self) -> None:
-        if self.store is not None:
+        if self.store is None:
+            return
+        s = self.store.state
+        if s.conn in (Conn.LOST, Conn.CLOSED):
             self.store.retry_now()
+            return
+        # Up or on its way up: nothing to retry; say so instead of doing nothing.
+        from .widgets.status_bar import target_text
+
+        key = "conn.retry.connected" if s.live else "conn.retry.busy"
+        self.notify(t(key, target=target_text(s)), timeout=4)
+
+    def notify(self, message: str, *, title: str = "", severity="information", timeout: float | None = None, markup: bool = True) -> None:
+        """Toasts, coalesced: the same toast again, while it is still shown, replaces it (with a
+        count in its title) instead of stacking one more copy over the screen."""
+        shown = {id(n) for n in self._notifications}  # iterating drops the expired ones
+        self._toasts = {k: v for k, v in self._toasts.items() if id(v[0]) in shown}
+        key = (message, title, severity)
+        count = 1
+        if key in self._toasts:
+            prev, count = self._toasts[key]
+            count += 1
+            self._unnotify(prev, refresh=False)
+        n = Notification(
+            message,
+            f"{title} ×{count}".strip() if count > 1 else title,
+            severity,
+            self.NOTIFICATION_TIMEOUT if timeout is None else timeout,
+            markup=markup,
+        )
+        self._toasts[key] = (n, count)
+        self.post_message(Notify(n))
 
     async def action_page(self, page_id: str) -> None:
         if page_id in PAGES and self.current_mode != page_id:

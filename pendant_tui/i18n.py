@@ -48,6 +48,8 @@ STRINGS: dict[str, tuple[str, str]] = {
     ),
     "conn.restored": ("Connection restored; controller state re-read.", "连接已恢复；已重新读取控制器状态。"),
     "conn.stale": ("stale", "过期"),
+    "conn.retry.connected": ("Already connected to {target}: nothing to reconnect.", "已连接到 {target}：无需重连。"),
+    "conn.retry.busy": ("Connecting to {target} right now.", "正在连接 {target}。"),
     # status bar labels
     "sb.robot": ("Robot", "机器人"),
     "sb.mode": ("Mode", "模式"),
@@ -60,6 +62,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "sb.user": ("User", "用户"),
     "sb.alarms": ("{n} alarm(s)", "{n} 个报警"),
     "sb.no_alarms": ("No alarms", "无报警"),
+    "sb.alarms_unknown": ("Alarms ?", "报警 ?"),
     "sb.unknown": ("?", "?"),
     # values
     "mode.0": ("Teach", "示教"),
@@ -213,6 +216,11 @@ def t_in(lang: str, key: str, /, **kw) -> str:
         except (KeyError, IndexError, ValueError):
             return text
     return text
+
+
+def stale_mark(value: str, stale: bool) -> str:
+    """A value as shown while the values are stale: one "?" after it, none after an unknown "?"."""
+    return value + "?" if stale and not value.endswith(t("sb.unknown")) else value
 
 
 def value_name(kind: str, value) -> str:

@@ -135,6 +135,7 @@ class JogPage(PendantPage):
         self._axis_keys: dict[JogKey, str] = {}
         self._flash_until = 0.0
         self._flash_text = ""
+        self._flash_reason: str | None = None
         self._last_head = self._last_why = self._last_legend = None
 
     # ------------------------------------------------------------------ layout
@@ -185,7 +186,8 @@ class JogPage(PendantPage):
             reason = reason or "why.no_axis"
         engine.key_event(jk, now, event.time, permitted=reason is None)
         if reason is not None and engine.state is not JogState.LATCHED:
-            self._flash(self._why_text(reason))
+            # "no such axis" stays true whatever the store says; the store's reasons can pass
+            self._flash(self._why_text(reason), reason=None if reason == "why.no_axis" else reason)
         self._update_rows()
         return True
 
@@ -197,8 +199,11 @@ class JogPage(PendantPage):
     def stopped(self) -> None:
         self._flash(t("jog.stopped"))
 
-    def _flash(self, text: str, secs: float = 2.0) -> None:
+    def _flash(self, text: str, secs: float = 2.0, reason: str | None = None) -> None:
+        """Show ``text`` on the why line for ``secs``; a flash that gives a block ``reason`` goes
+        as soon as that is no longer why the robot cannot jog (never a stale "cannot jog")."""
         self._flash_text = text
+        self._flash_reason = reason
         self._flash_until = time.monotonic() + secs
         self._update_why()
         self.set_timer(secs + 0.05, self._update_why)
@@ -273,6 +278,9 @@ class JogPage(PendantPage):
         engine: JogEngine = self.app.jog
         store = self.store
         widget = self.query_one("#jog-why", Static)
+        if self._flash_reason is not None and (store.jog_block_reason() if store else "why.disconnected") != self._flash_reason:
+            self._flash_until = 0.0  # what it said is no longer true
+            self._flash_reason = None
         if engine.state is JogState.LATCHED:
             text, cls = t("why.latched", reason=t("reason." + engine.latch_reason)), "-latched"
         elif time.monotonic() < self._flash_until:
@@ -419,7 +427,7 @@ class JogPage(PendantPage):
     def action_home(self) -> None:
         reason = self.store.jog_block_reason()
         if reason is not None:
-            self._flash(self._why_text(reason))
+            self._flash(self._why_text(reason), reason=reason)
             return
 
         def done(go: bool | None) -> None:

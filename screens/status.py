@@ -22,7 +22,7 @@ from textual.containers import Horizontal, Vertical, VerticalScroll
 from textual.widgets import Static
 
 from pendant_tui import i18n
-from pendant_tui.i18n import t, value_name
+from pendant_tui.i18n import stale_mark, t, value_name
 from pendant_tui.store import INCH_STEP_TEXT, Conn, StoreState
 from pendant_tui.widgets.bars import History, frac, hbar, spark
 from screens.base import PendantPage
@@ -115,10 +115,11 @@ def state_items(s: StoreState) -> list[tuple[str, str, str]]:
     """(label, value, style) of the status bar items, in full words, in display order."""
     robot = t("st.robot.of", n=s.robot, total=s.robot_count) if s.robot_count else str(s.robot)
     alarms = len(s.alarms) + (1 if s.servo == 2 and not s.alarms else 0)
-    alarm = t("st.alarm.n", n=alarms) if alarms else t("st.alarm.none")
+    known = s.synced_at is not None  # never read: "?", not "none"
+    alarm = t("st.alarm.n", n=alarms) if alarms else (t("st.alarm.none") if known else t("sb.unknown"))
     tool = t("st.tool.flange") if s.tool == 0 else ("?" if s.tool is None else str(s.tool))
     user = t("st.user.base") if s.user == 0 else ("?" if s.user is None else str(s.user))
-    job = s.job if s.job else t("st.job.none")
+    job = s.job if s.job else (t("st.job.none") if known else t("sb.unknown"))
     line = "—" if s.line is None or not s.job else str(s.line)
     return [
         (t("sb.mode"), value_name("mode", s.mode), "bold cyan"),
@@ -146,7 +147,7 @@ def _grid(items: list[tuple[str, str, str]], pairs: int, stale: bool) -> Table:
         g.add_column(ratio=1, no_wrap=True, overflow="ellipsis")
     row: list[Any] = []
     for label, value, style in items:
-        v = Text(value + ("?" if stale else ""), style="dim italic" if stale else style)
+        v = Text(stale_mark(value, stale), style="dim italic" if stale else style)
         row += [label, v]
         if len(row) == 2 * pairs:
             g.add_row(*row)
@@ -317,9 +318,8 @@ class StatusPage(PendantPage):
             g.add_column(style="dim", no_wrap=True)
             g.add_column(ratio=1, no_wrap=True, overflow="ellipsis")
             st = "dim italic" if s.stale else "bold"
-            q = "?" if s.stale else ""
-            g.add_row(t("st.controller"), Text(version + q, style=st))
-            g.add_row(t("st.robot_type"), Text(rtype + q, style=st))
+            g.add_row(t("st.controller"), Text(stale_mark(version, s.stale), style=st))
+            g.add_row(t("st.robot_type"), Text(stale_mark(rtype, s.stale), style=st))
             g.add_row(link[0], Text(link[1], style=link[2]))
             return g
 
@@ -427,7 +427,8 @@ class StatusPage(PendantPage):
         more = max(0, len(s.alarms) - limit)
         servo_error = s.servo == 2 and not s.alarms
         key = self._reset_key()
-        sig = (tuple((a.time, a.code, a.text) for a in alarms), more, servo_error, s.stale, key, i18n.language())
+        known = s.synced_at is not None
+        sig = (tuple((a.time, a.code, a.text) for a in alarms), more, servo_error, s.stale, known, key, i18n.language())
 
         def build():
             out = Text(no_wrap=False, overflow="fold")
@@ -435,7 +436,8 @@ class StatusPage(PendantPage):
             if s.stale:
                 out.append("  " + t("st.stale"), style="bold red")
             if not alarms and not servo_error:
-                out.append("\n" + t("st.alarms.none"), style="dim" if s.stale else "green")
+                none = t("st.alarms.none") if known else t("st.alarms.unknown")
+                out.append("\n" + none, style="dim" if s.stale else "green")
             if servo_error:
                 out.append("\n⚠ " + t("st.alarms.servo_error"), style="bold red")
             for a in alarms:
@@ -550,6 +552,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "msgs.kind.link": ("Link", "连接"),
     "st.alarms.title": ("Current alarms", "当前报警"),
     "st.alarms.none": ("No alarms.", "无报警。"),
+    "st.alarms.unknown": ("Not known: the controller has not been read yet.", "未知：尚未读取控制器。"),
     "st.alarms.servo_error": ("Servo error (no message from the controller)", "伺服错误（控制器未给出消息）"),
     "st.alarms.more": ("... and {n} more (Messages page)", "……还有 {n} 条（消息页面）"),
     "st.alarms.hint": ("Press {key} to reset faults; all messages are on the Messages page (f3).", "按 {key} 复位故障；全部消息见消息页面（f3）。"),

@@ -91,3 +91,65 @@ def test_palette_has_every_binding_of_the_app_and_every_page(tmp_path):
     for c in cmds:
         assert c.names["zh"] and c.names["zh"] != c.names["en"], c.names
     assert any(c.names["en"] == "Switch language (English / Chinese)" and c.key == "^l" for c in cmds)
+
+
+# ---------------------------------------------------------------------- item 13
+def toasts(app, titles: bool = False) -> list[str]:
+    """The toasts on screen (Pilot tests need ``run_test(notifications=True)`` for them)."""
+    return [(f"{w._notification.title}: " if titles else "") + w._notification.message for w in app.screen.query("Toast")]
+
+
+async def test_ctrl_r_while_connected_says_so(tmp_path):
+    app = make_app(tmp_path, start_page="status", preset="idle")
+    async with app.run_test(size=(100, 30), notifications=True) as pilot:
+        await until_live(pilot, app)
+        await pilot.press("ctrl+r")
+        await wait_for(pilot, lambda: toasts(app), what="a toast")
+        assert toasts(app) == ["Already connected to simulator: nothing to reconnect."]
+        assert app.store.state.live
+
+
+async def test_a_cannot_jog_flash_goes_when_it_is_no_longer_true(tmp_path):
+    app = make_app(tmp_path, start_page="jog", preset="idle")
+    async with app.run_test(size=(100, 30)) as pilot:
+        await until_live(pilot, app)
+        await pilot.press("q")  # a jog key with the servo stopped: the 2 s flash says why
+        assert "Cannot jog: servo is stopped" in await text_with(pilot, app, "Cannot jog: servo is stopped")
+        await pilot.press("v")
+        await wait_for(pilot, lambda: app.store.state.servo == 1, what="servo ready")
+        text = await text_with(pilot, app, "Cannot jog: deadman is off", timeout=1.5)
+        assert "Cannot jog: deadman is off" in text and "servo is stopped" not in text
+        assert app.jog.starts_sent == 0
+
+
+async def test_the_same_toast_again_is_one_toast_with_a_count(tmp_path):
+    app = make_app(tmp_path, start_page="status", preset="idle")
+    async with app.run_test(size=(100, 30), notifications=True) as pilot:
+        await until_live(pilot, app)
+        for _ in range(6):
+            await pilot.press("x")  # reset faults: one toast each
+        await wait_for(pilot, lambda: any("×6" in s for s in toasts(app, titles=True)), what="a count of 6")
+        shown = toasts(app, titles=True)
+        assert len(shown) == 1, shown
+        assert "Fault reset sent to the controller." in shown[0]
+
+
+async def test_status_while_never_connected_says_unknown_once(tmp_path):
+    import socket
+
+    from pendant_tui.app import PendantApp
+    from pendant_tui.config import Config
+
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    cfg = Config(path=tmp_path / "c.toml")
+    cfg.connection.reconnect_min = cfg.connection.reconnect_max = 3.0
+    app = PendantApp(cfg, "127.0.0.1", port, start_page="status", watch_terminal=False)
+    async with app.run_test(size=(100, 30)) as pilot:
+        text = await text_with(pilot, app, "Not connected", "Alarms ?", "Tool/User")
+        bar = "\n".join(text.splitlines()[:2])
+        assert "Alarms ?" in bar and "No alarms" not in bar, bar
+        assert "??" not in text, text
+        assert "none" not in text.split("Tool/User")[0].split("Mode")[1], text  # job and alarm: unknown, not "none"

@@ -12,7 +12,7 @@ import time
 from rich.text import Text
 from textual.widgets import Static
 
-from ..i18n import t, value_name
+from ..i18n import stale_mark, t, value_name
 from ..store import INCH_STEP_TEXT, Conn, StoreState
 
 SERVO_STYLE = {0: "bold", 1: "bold yellow", 2: "bold white on red", 3: "bold green"}
@@ -94,7 +94,6 @@ class StatusBar(Static):
     @staticmethod
     def _lines(s: StoreState, level: int, width: int) -> tuple[Text, Text]:
         stale = s.stale
-        q = "?" if stale else ""
         vstyle = (lambda st: "dim italic") if stale else (lambda st: st)
         sep = "  │  " if width >= 110 else ("  " if level < 2 else " ")
         unknown = t("sb.unknown")
@@ -104,7 +103,7 @@ class StatusBar(Static):
                 line.append(sep, "dim")
             if label:
                 line.append(label + " ", "dim" if not stale else "dim italic")
-            line.append(value + (q if value != unknown else ""), vstyle(style))
+            line.append(stale_mark(value, stale), vstyle(style))
 
         l1 = Text(no_wrap=True, overflow="ellipsis")
         conn_style = CONN_STYLE[s.conn]
@@ -139,9 +138,11 @@ class StatusBar(Static):
         alarms = len(s.alarms) + (1 if s.servo == 2 and not s.alarms else 0)
         l2.append(sep, "dim")
         if alarms:
-            l2.append(f"⚠ {t('sb.alarms', n=alarms)}", "bold white on red")
+            l2.append(stale_mark(f"⚠ {t('sb.alarms', n=alarms)}", stale), "bold white on red")
+        elif s.synced_at is None:  # never read: not known, not "none"
+            l2.append(t("sb.alarms_unknown"), "dim italic")
         else:
-            l2.append(t("sb.no_alarms"), "dim")
+            l2.append(stale_mark(t("sb.no_alarms"), stale), "dim italic" if stale else "dim")
         return l1, l2
 
 
