@@ -18,6 +18,10 @@ STRINGS: dict[str, tuple[str, str]] = {
     "page.unavailable": ("This page is not available yet.", "此页面尚不可用。"),
     "page.open": ("Open the {page} page", "打开{page}页面"),
     "palette.page_action": ("{page}: {action}", "{page}：{action}"),
+    "term.too_small": (
+        "The terminal is too small: {cols}x{rows}. The pendant needs at least {min_cols}x{min_rows}: make the window larger. Space still stops all motion.",
+        "终端太小：{cols}x{rows}。示教器至少需要 {min_cols}x{min_rows}：请放大窗口。空格键仍可停止所有运动。",
+    ),
     # connection
     "conn.connecting": ("Connecting", "连接中"),
     "conn.connected": ("Connected", "已连接"),

@@ -16,13 +16,18 @@ from textual.app import ComposeResult
 from textual.css.query import NoMatches
 from textual.screen import Screen
 from rich.cells import cell_len
-from textual.widgets import Footer
+from textual.widgets import Footer, Static
 from textual.widgets._footer import FooterKey
 
 from pendant_tui.i18n import language, t
 from pendant_tui.widgets import ConnectionBanner, StatusBar
 
 ALL: frozenset[str] = frozenset({"*"})
+
+#: The smallest terminal a page is laid out for; below it the page body is replaced by a notice.
+MIN_COLS, MIN_ROWS = 80, 24
+#: The shell's widgets: shown at any size (the status bar and the footer's STOP stay usable).
+_SHELL = ("status-bar", "conn-banner", "too-small", "textual-toastrack", "textual-tooltip")
 
 
 class PendantPage(Screen):
@@ -33,6 +38,12 @@ class PendantPage(Screen):
     #: Store poll kinds shown by this page ("positions", "motor", "counters")
     WANTS: ClassVar[tuple[str, ...]] = ()
 
+    DEFAULT_CSS = """
+    PendantPage > #too-small { display: none; height: 1fr; padding: 1 2; color: $warning; text-style: bold; }
+    PendantPage.-too-small > #too-small { display: block; }
+    PendantPage.-too-small > .-page-body { display: none !important; }
+    """
+
     @property
     def store(self):
         return self.app.store  # type: ignore[attr-defined]
@@ -40,8 +51,36 @@ class PendantPage(Screen):
     def compose(self) -> ComposeResult:
         yield StatusBar(id="status-bar")
         yield ConnectionBanner(id="conn-banner")
+        yield Static("", id="too-small")
         yield from self.compose_page()
         yield PendantFooter()
+
+    # ------------------------------------------------------------------ terminal too small
+    @property
+    def too_small(self) -> bool:
+        """The terminal is below MIN_COLS x MIN_ROWS: the body is hidden, its keys are off."""
+        return self.has_class("-too-small")
+
+    def _check_size(self) -> None:
+        size = self.app.size
+        small = size.width < MIN_COLS or size.height < MIN_ROWS
+        if small:
+            self.query_one("#too-small", Static).update(
+                t("term.too_small", cols=size.width, rows=size.height, min_cols=MIN_COLS, min_rows=MIN_ROWS)
+            )
+        if small != self.too_small:
+            for w in self.children:  # the page body: everything but the shell
+                if w.id not in _SHELL and not isinstance(w, Footer):
+                    w.add_class("-page-body")
+            self.set_class(small, "-too-small")
+            self.refresh_bindings()
+
+    def on_resize(self, event) -> None:
+        self._check_size()
+
+    def check_action(self, action: str, parameters: tuple) -> bool | None:
+        # While the body is hidden its keys do nothing (the app's STOP, quit and page keys do).
+        return not self.too_small
 
     def compose_page(self) -> Iterable:
         return ()
@@ -64,6 +103,7 @@ class PendantPage(Screen):
             self.app.localize_bindings(self)
         self.sub_title = t(self.TITLE_KEY) if self.TITLE_KEY else ""
         self._labels_language = language()
+        self._check_size()
 
     def apply_language(self) -> None:
         """Bring the page's labels to the current language, if it changed since they were made.
@@ -81,10 +121,12 @@ class PendantPage(Screen):
         relabel = getattr(self, "relabel", None)
         if relabel is not None:
             relabel()
+        self._check_size()  # the too-small notice, if shown
 
     def on_screen_resume(self) -> None:
         app = self.app
         self.apply_language()  # the language may have changed while another page was shown
+        self._check_size()  # and the terminal's size
         if hasattr(app, "page_shown"):
             app.page_shown(self)
         store = getattr(app, "store", None)
@@ -136,9 +178,12 @@ class PendantFooter(Footer):
         app_actions = {b.binding.action for b in self.screen.active_bindings.values() if b.node is self.app}
         width = self.size.width or self.app.size.width or 80
         palette = [w for w in items if w.has_class("-command-palette")]
+        app_cells = sum(_key_cells(w) for w in items if w.action in app_actions and w not in palette)
+        if app_cells + sum(_key_cells(w) for w in palette) > width:
+            palette = []  # a narrow terminal: the app's keys win (ctrl+p still opens the palette)
         room = width - sum(_key_cells(w) for w in palette)  # its border takes the padding it lacks
         for w in items:
-            if w in palette:
+            if w.has_class("-command-palette"):
                 continue
             need = _key_cells(w)
             if w.action in app_actions or need <= room:

@@ -175,8 +175,8 @@ class JogPage(PendantPage):
     def handle_jog_key(self, event: events.Key) -> bool:
         """Called by the app for every key before bindings; True = it was a jog key."""
         jk = self._keys.get(event.key)
-        if jk is None or self.app.screen is not self:
-            return False
+        if jk is None or self.app.screen is not self or self.too_small:
+            return False  # too small: the key is "another key" (it stops a jog, never starts one)
         store = self.store
         engine: JogEngine = self.app.jog
         now = time.monotonic()

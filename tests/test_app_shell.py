@@ -3,6 +3,8 @@ small terminals (issue 8 items 11-14). Pilot tests against the real embedded sim
 
 from __future__ import annotations
 
+import time
+
 import pytest
 
 from pendant_helpers import make_app, screen_text, text_with, until_live, wait_for
@@ -153,3 +155,42 @@ async def test_status_while_never_connected_says_unknown_once(tmp_path):
         assert "Alarms ?" in bar and "No alarms" not in bar, bar
         assert "??" not in text, text
         assert "none" not in text.split("Tool/User")[0].split("Mode")[1], text  # job and alarm: unknown, not "none"
+
+
+# ---------------------------------------------------------------------- item 14
+@pytest.mark.parametrize("page", ["status", "jog", "messages"])
+async def test_below_80x24_a_notice_replaces_the_page_and_stop_still_works(tmp_path, page):
+    from pendant_helpers import received
+
+    app = make_app(tmp_path, start_page=page, preset="ready")
+    async with app.run_test(size=(60, 20)) as pilot:
+        await until_live(pilot, app)
+        text = await text_with(pilot, app, "too small", "● Connected", "space STOP")
+        flat = " ".join(text.split())
+        assert "The terminal is too small: 60x20" in flat and "at least 80x24" in flat, text
+        assert "Connected" in text.splitlines()[0]  # the status bar stays
+        assert "space STOP" in text.splitlines()[-1] and "f3 Messages" in text.splitlines()[-1]  # never cut
+        for cut in ("Load", "Lo ", "Soft limits", "Message"):  # no half-drawn body
+            assert cut not in text.split("\n", 2)[2].rsplit("\n", 1)[0], (cut, text)
+        await pilot.press("q")  # a jog key does not jog with the page hidden
+        await pilot.press("x")  # nor do the page's keys
+        await pilot.pause(0.3)
+        assert app.jog.starts_sent == 0
+        assert not received(app.trace_path, "FAULT_RESET")
+        assert not list(tmp_path.glob("**/messages-*.csv"))  # x on Messages: no export either
+        t0 = time.time()
+        await pilot.press("space")  # STOP still works
+        await wait_for(pilot, lambda: received(app.trace_path, "JOG_OPERATION_STOP", since=t0 - 1), what="a stop sent")
+        await pilot.resize_terminal(80, 24)  # big enough again: the page is back
+        text = await text_with(pilot, app, {"status": "Load", "jog": "Soft limits", "messages": "Message"}[page])
+        assert "too small" not in text
+
+
+async def test_too_small_notice_in_chinese(tmp_path):
+    app = make_app(tmp_path, start_page="jog", preset="idle")
+    async with app.run_test(size=(100, 30)) as pilot:
+        await until_live(pilot, app)
+        await pilot.press("ctrl+l")
+        await pilot.resize_terminal(70, 30)
+        text = await text_with(pilot, app, "终端太小")
+        assert "终端太小：70x30" in "".join(text.split())
