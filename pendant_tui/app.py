@@ -23,12 +23,12 @@ from typing import Any, Iterable
 from textual import events
 from textual.app import App
 from textual.binding import Binding
-from textual.command import DiscoveryHit, Hit, Hits, Provider
+from textual.command import CommandPalette, DiscoveryHit, Hit, Hits, Provider, SearchIcon
 from textual.content import Content
 from textual.notifications import Notification, Notify
 from textual.screen import Screen
 
-from . import i18n
+from . import glyphs, i18n
 from .config import Config, ConfigError, load as load_config
 from .i18n import t
 from .jog import JogEngine, JogState
@@ -199,7 +199,9 @@ class PendantApp(App):
     ) -> None:
         self.config = config or Config()
         i18n.set_language(self.config.language)
+        glyphs.configure(self.config.glyphs)
         super().__init__()
+        self._use_glyphs()
         self.host = host
         self.port = port or 6000
         self.start_page = start_page if start_page in PAGES else "status"
@@ -245,6 +247,21 @@ class PendantApp(App):
                 desc_id = orig.get((key, i), b.description)
                 new.append(dataclasses.replace(b, description=t(desc_id)) if desc_id in i18n.STRINGS else b)
             k2b[key] = new
+
+    def _use_glyphs(self) -> None:
+        """Textual's own symbols follow the glyph column: borders (app.tcss, ``.-ascii``) and
+        scroll bars (a process-wide class attribute: set either way, so no app inherits another's)."""
+        from textual.scrollbar import ScrollBar, ScrollBarRender
+
+        ascii_ = glyphs.mode() == "ascii"
+        ScrollBar.renderer = _AsciiScrollBar if ascii_ else ScrollBarRender
+        self.set_class(ascii_, "-ascii")
+
+    def action_command_palette(self) -> None:
+        if glyphs.mode() == "ascii" and self.use_command_palette and not CommandPalette.is_open(self):
+            self.push_screen(_GlyphPalette(id="--command-palette"))
+        else:
+            super().action_command_palette()
 
     # ---------------------------------------------------------------- lifecycle
     async def on_mount(self) -> None:
@@ -511,7 +528,7 @@ class PendantApp(App):
             self._unnotify(prev, refresh=False)
         n = Notification(
             message,
-            f"{title} ×{count}".strip() if count > 1 else title,
+            f"{title} {glyphs.g('times')}{count}".strip() if count > 1 else title,
             severity,
             self.NOTIFICATION_TIMEOUT if timeout is None else timeout,
             markup=markup,
@@ -535,6 +552,22 @@ class PendantApp(App):
         if hasattr(screen, "apply_language"):
             screen.apply_language()
         self._store_changed({"*"})
+
+
+from textual.scrollbar import ScrollBarRender as _ScrollBarRender  # noqa: E402
+
+
+class _GlyphPalette(CommandPalette):
+    """Textual's palette with its search icon from the glyph table."""
+
+    def on_mount(self) -> None:
+        for icon in self.query(SearchIcon):
+            icon.icon = glyphs.g("search")
+
+
+class _AsciiScrollBar(_ScrollBarRender):
+    VERTICAL_BARS = [" "] * 8  # a thumb's ends in whole cells: no eighth blocks
+    HORIZONTAL_BARS = [" "] * 8
 
 
 def resolve_target(args, cfg: Config) -> tuple[str | None, int | None]:

@@ -5,6 +5,7 @@ Example (all keys shown with their defaults)::
 
     language = "en"              # "en" or "zh" (all UI text)
     theme = "textual-dark"       # any Textual theme name
+    glyphs = "auto"              # "auto" (from TERM and the locale), "unicode" or "ascii" symbols
 
     [controllers.cell1]          # named controllers: `pendant --host cell1`
     host = "192.168.1.13"
@@ -88,6 +89,7 @@ class ConnectionConfig:
 class Config:
     language: str = "en"
     theme: str = "textual-dark"
+    glyphs: str = "auto"  # "auto" (from TERM and the locale), "unicode" or "ascii" (pendant_tui/glyphs.py)
     controllers: dict[str, Controller] = field(default_factory=dict)
     keys: dict[str, str] = field(default_factory=dict)
     jog: JogTiming = field(default_factory=JogTiming)
@@ -148,6 +150,10 @@ def from_dict(data: dict[str, Any], cfg: Config | None = None) -> Config:
             if not isinstance(value, str):
                 raise ConfigError("theme must be a string")
             cfg.theme = value
+        elif key == "glyphs":
+            if value not in ("auto", "unicode", "ascii"):
+                raise ConfigError(f'glyphs must be "auto", "unicode" or "ascii", not {value!r}')
+            cfg.glyphs = value
         elif key == "controllers":
             if not isinstance(value, dict):
                 raise ConfigError("[controllers] must be a table of named controllers")

@@ -20,6 +20,7 @@ from textual.containers import Horizontal, Vertical
 from textual.screen import ModalScreen
 from textual.widgets import Static
 
+from pendant_tui.glyphs import g
 from pendant_tui.i18n import t, value_name
 from pendant_tui.jog import JogEngine, JogKey, JogState, jog_keymap, timing_from_calibration
 from pendant_tui.widgets.status_bar import speed_text
@@ -42,7 +43,7 @@ def pad(text: str, width: int, right: bool = False) -> str:
 
 def axis_unit(coord: int, axis: int) -> str:
     if coord == 0 or axis > 3:
-        return "°"
+        return g("deg")
     return "mm"
 
 
@@ -53,8 +54,8 @@ def limit_bar(value: float, lo: float, hi: float, width: int = BAR_WIDTH) -> tup
     frac = min(max(frac, 0.0), 1.0)
     pos = round(frac * (width - 1))
     near = frac < 0.05 or frac > 0.95
-    mark = "!" if near else "●"
-    bar = "".join(mark if i == pos else "─" for i in range(width))
+    mark = "!" if near else g("marker")
+    bar = "".join(mark if i == pos else g("rail") for i in range(width))
     style = "bold red" if frac <= 0.0 or frac >= 1.0 else ("bold yellow" if near else "cyan")
     return bar, style
 
@@ -235,7 +236,7 @@ class JogPage(PendantPage):
         head.append(f"  {t('sb.speed')} ", "dim")
         head.append(speed_text(s.speed), "bold magenta" if s.inching else "bold")
         head.append(f" {mode}", "dim")
-        head.append("  │ ", "dim")
+        head.append(f"  {g('sep')} ", "dim")
         head.append(self._engine_text(engine), "bold reverse" if engine.moving else "bold")
         if head.plain != self._last_head:
             self._last_head = head.plain
@@ -356,10 +357,10 @@ class JogPage(PendantPage):
                     line.append(" " * 17)
             if moving:
                 d = "+" if engine.key.direction > 0 else "-"
-                arrow = "▶" if engine.key.direction > 0 else "◀"
+                arrow = g("arrow.plus") if engine.key.direction > 0 else g("arrow.minus")
                 line.append(f" {arrow} {t('jog.moving')} {d}", "bold reverse green")
             elif armed:
-                line.append(" … " + t("jog.state.armed").split(" ")[0], "yellow")
+                line.append(f" {g('ellipsis')} " + t("jog.state.armed").split(" ")[0], "yellow")
             row.show([line[:cut1], line[cut1:cut2], line[cut2:]])
 
     def _update_legend(self) -> None:

@@ -19,13 +19,14 @@ from textual.binding import Binding
 from textual.widgets import DataTable, Static
 
 from pendant_tui import i18n
+from pendant_tui.glyphs import g
 from pendant_tui.i18n import t
 from pendant_tui.messagelog import KINDS, LogEntry, short_path
 from screens.base import PendantPage
 
 FILTERS: tuple[str, ...] = ("all", *KINDS)  # "all", "error", "warning", "info", "link"
 KIND_STYLE = {"error": "bold red", "warning": "bold yellow", "info": "bold cyan", "link": "bold magenta"}
-KIND_MARK = {"error": "✖", "warning": "▲", "info": "●", "link": "⇄"}
+KIND_MARK = {k: f"kind.{k}" for k in ("error", "warning", "info", "link")}  # glyph names
 WIDE = 120
 MAX_ROWS = 500  # newest rows in the table: a rebuild (a filter key) stays ~0.1 s; 5000 rows took 1.4 s
 
@@ -35,7 +36,7 @@ def time_text(epoch: float, wide: bool) -> str:
 
 
 def kind_text(kind: str) -> Text:
-    return Text(f"{KIND_MARK.get(kind, '?')} {t('msgs.kind.' + kind)}", style=KIND_STYLE.get(kind, "bold"))
+    return Text(f"{g(KIND_MARK[kind]) if kind in KIND_MARK else '?'} {t('msgs.kind.' + kind)}", style=KIND_STYLE.get(kind, "bold"))
 
 
 class MessagesPage(PendantPage):
@@ -154,7 +155,7 @@ class MessagesPage(PendantPage):
         wide = bool(self._built_wide)
         text = e.text.replace("\n", " ")
         if len(text) > self._text_w:
-            text = text[: self._text_w - 1] + "…"
+            text = text[: self._text_w - 1] + g("ellipsis")
         cells: list = [
             Text(time_text(e.time, wide), style="dim" if e.acked else ""),
             kind_text(e.kind),
@@ -219,7 +220,7 @@ class MessagesPage(PendantPage):
             out.append("\n")
             out.append(t("msgs.logfile", path=short_path(log.path)), style="dim")
             if log.error:
-                out.append("  ⚠ " + log.error, style="bold red")
+                out.append(f"  {g('alarm')} " + log.error, style="bold red")
         else:
             out.append("\n" + t("msgs.nolog"), style="bold red")
         try:

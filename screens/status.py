@@ -22,6 +22,7 @@ from textual.containers import Horizontal, Vertical, VerticalScroll
 from textual.widgets import Static
 
 from pendant_tui import i18n
+from pendant_tui.glyphs import g
 from pendant_tui.i18n import stale_mark, t, value_name
 from pendant_tui.store import INCH_STEP_TEXT, Conn, StoreState
 from pendant_tui.widgets.bars import History, frac, hbar, spark
@@ -120,7 +121,7 @@ def state_items(s: StoreState) -> list[tuple[str, str, str]]:
     tool = t("st.tool.flange") if s.tool == 0 else ("?" if s.tool is None else str(s.tool))
     user = t("st.user.base") if s.user == 0 else ("?" if s.user is None else str(s.user))
     job = s.job if s.job else (t("st.job.none") if known else t("sb.unknown"))
-    line = "—" if s.line is None or not s.job else str(s.line)
+    line = g("none") if s.line is None or not s.job else str(s.line)
     return [
         (t("sb.mode"), value_name("mode", s.mode), "bold cyan"),
         (t("sb.servo"), value_name("servo", s.servo), SERVO_STYLE.get(s.servo, "bold")),
@@ -365,7 +366,7 @@ class StatusPage(PendantPage):
             out = Text(no_wrap=True)
             if not pos_rows:
                 return out
-            out.append(f"{t('st.axes.axis'):<5}{t('st.axes.joint'):>9} {t('st.axes.cart'):>11}", style="bold")
+            out.append(f"{t('st.axes.axis'):<5}{t('st.axes.joint', deg=g('deg')):>9} {t('st.axes.cart'):>11}", style="bold")
             for name, jv, cname, cv in pos_rows:
                 out.append("\n")
                 out.append(f"{name:<4}", style="bold")
@@ -439,7 +440,7 @@ class StatusPage(PendantPage):
                 none = t("st.alarms.none") if known else t("st.alarms.unknown")
                 out.append("\n" + none, style="dim" if s.stale else "green")
             if servo_error:
-                out.append("\n⚠ " + t("st.alarms.servo_error"), style="bold red")
+                out.append(f"\n{g('alarm')} " + t("st.alarms.servo_error"), style="bold red")
             for a in alarms:
                 code = f" {a.code}" if a.code is not None else ""
                 out.append(f"\n{clock_text(a.time)} ", style="dim")
@@ -496,7 +497,7 @@ def load_values(s: StoreState) -> list[float | None]:
 def _append_bar(out: Text, f: float, width: int, stale: bool) -> None:
     filled = hbar(f, width).rstrip(" ")
     out.append(filled, style="dim" if stale else _bar_style(f))
-    out.append("░" * (width - len(filled)), style="dim")
+    out.append(g("bar.empty") * (width - len(filled)), style="dim")
 
 
 STRINGS: dict[str, tuple[str, str]] = {
@@ -537,7 +538,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "st.not_updating": ("positions not updating", "位置未更新"),
     "st.axes.title": ("Axes: position, motor speed, torque, load", "各轴：位置、电机速度、扭矩、负载"),
     "st.axes.axis": ("Axis", "轴"),
-    "st.axes.joint": ("Joint °", "关节 °"),
+    "st.axes.joint": ("Joint {deg}", "关节 {deg}"),
     "st.axes.cart": ("Cartesian", "直角"),
     "st.axes.speed": ("Speed rpm", "速度 rpm"),
     "st.axes.torque": ("Torque Nm", "扭矩 Nm"),

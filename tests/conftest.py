@@ -132,6 +132,16 @@ def no_writes_outside(isolated_home):
         pytest.fail("written outside the test's temporary dirs: " + _describe(found))
 
 
+@pytest.fixture(autouse=True)
+def ui_state_reset():
+    """The UI language and the glyph column are process-wide: each test starts from the defaults."""
+    yield
+    from pendant_tui import glyphs, i18n
+
+    i18n.set_language("en")
+    glyphs.configure("unicode")
+
+
 def _describe(found: list[tuple[str, str]]) -> str:
     seen = list(dict.fromkeys(found))
     return "; ".join(f"{ev} {path}" for ev, path in seen[:10]) + (f" (+{len(seen) - 10} more)" if len(seen) > 10 else "")

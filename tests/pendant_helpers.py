@@ -65,8 +65,10 @@ def received(path, name: str, since: float = 0.0) -> list[dict]:
     return [r for r in read_trace(path) if r.get("dir") == "rx" and r.get("name") == name and r.get("t", 0) >= since]
 
 
-def make_app(tmp_path, *, start_page: str = "jog", preset: str = "ready", **timing):
-    """A PendantApp on its own embedded simulator (ephemeral port) that traces every frame."""
+def make_app(tmp_path, *, start_page: str = "jog", preset: str = "ready", glyphs: str = "unicode", **timing):
+    """A PendantApp on its own embedded simulator (ephemeral port) that traces every frame.
+
+    Symbols in Unicode unless ``glyphs`` says otherwise (not from the test machine's TERM/locale)."""
     from pendant_tui.app import PendantApp
     from pendant_tui.config import Config
     from pendant_tui.jog import JogTiming
@@ -77,6 +79,7 @@ def make_app(tmp_path, *, start_page: str = "jog", preset: str = "ready", **timi
     cfg.connection.reconnect_min = 0.2
     cfg.connection.reconnect_max = 0.5
     cfg.messages.log = str(tmp_path / "messages.jsonl")  # never the user's real message log
+    cfg.glyphs = glyphs
     trace = tmp_path / "sim-trace.jsonl"
     sim = SimConfig(port=0, file_port=0, control_port=None, trace=str(trace), preset=preset, jog_timeout=0.5)
     app = PendantApp(cfg, start_page=start_page, sim_config=sim, watch_terminal=False)

@@ -11,12 +11,6 @@ from pendant_helpers import make_app, screen_text, text_with, until_live, wait_f
 from pendant_tui import i18n
 
 
-@pytest.fixture(autouse=True)
-def english_after():
-    yield
-    i18n.set_language("en")  # the language is process-wide
-
-
 async def _page(pilot, app, key: str, page: str) -> None:
     await pilot.press(key)
     await wait_for(pilot, lambda: app.current_mode == page and getattr(app.screen, "PAGE_ID", "") == page, what=page)

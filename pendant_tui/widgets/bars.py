@@ -11,8 +11,7 @@ from __future__ import annotations
 from collections import deque
 from typing import Iterable, Sequence
 
-EIGHTHS = " ▏▎▍▌▋▊▉█"
-SPARK = " ▁▂▃▄▅▆▇█"
+from ..glyphs import g  # "bar.eighths": 0..8 eighths of a cell; "spark": levels 0..8
 
 
 def frac(value: float | None, vmax: float | None) -> float:
@@ -29,9 +28,10 @@ def hbar(fraction: float, width: int) -> str:
     f = max(0.0, min(1.0, fraction))
     eighths = round(f * width * 8)
     full, part = divmod(eighths, 8)
-    out = "█" * full
+    cells = g("bar.eighths")
+    out = cells[8] * full
     if full < width:
-        out += EIGHTHS[part] if part else ""
+        out += cells[part] if part else ""
     return out.ljust(width)
 
 
@@ -42,12 +42,13 @@ def spark(values: Iterable[float], width: int, vmax: float | None = None) -> str
         return " " * max(0, width)
     top = abs(vmax) if vmax else max((abs(v) for v in vals), default=0.0)
     out = []
+    levels = g("spark")
     for v in vals:
         if not top or v == 0:
             out.append(" ")
             continue
         level = max(1, min(8, round(abs(v) / top * 8)))
-        out.append(SPARK[level])
+        out.append(levels[level])
     return "".join(out).rjust(width)
 
 

@@ -12,6 +12,7 @@ import time
 from rich.text import Text
 from textual.widgets import Static
 
+from ..glyphs import g
 from ..i18n import stale_mark, t, value_name
 from ..store import INCH_STEP_TEXT, Conn, StoreState
 
@@ -24,7 +25,7 @@ CONN_STYLE = {
     Conn.LOST: "bold white on red",
     Conn.CLOSED: "bold white on red",
 }
-CONN_MARK = {Conn.CONNECTED: "●", Conn.SYNCING: "◐", Conn.CONNECTING: "○", Conn.LOST: "✖", Conn.CLOSED: "✖"}
+CONN_MARK = {Conn.CONNECTED: "conn.connected", Conn.SYNCING: "conn.syncing", Conn.CONNECTING: "conn.connecting", Conn.LOST: "conn.lost", Conn.CLOSED: "conn.lost"}
 
 
 def speed_text(speed: int | None) -> str:
@@ -95,7 +96,7 @@ class StatusBar(Static):
     def _lines(s: StoreState, level: int, width: int) -> tuple[Text, Text]:
         stale = s.stale
         vstyle = (lambda st: "dim italic") if stale else (lambda st: st)
-        sep = "  │  " if width >= 110 else ("  " if level < 2 else " ")
+        sep = f"  {g('sep')}  " if width >= 110 else ("  " if level < 2 else " ")
         unknown = t("sb.unknown")
 
         def item(line: Text, label: str, value: str, style: str = "bold") -> None:
@@ -107,9 +108,9 @@ class StatusBar(Static):
 
         l1 = Text(no_wrap=True, overflow="ellipsis")
         conn_style = CONN_STYLE[s.conn]
-        l1.append(f"{CONN_MARK[s.conn]} {conn_text(s)} ", conn_style)
+        l1.append(f"{g(CONN_MARK[s.conn])} {conn_text(s)} ", conn_style)
         name = target_text(s)
-        target = name if level < 3 or len(name) <= 12 else name[:11] + "…"
+        target = name if level < 3 or len(name) <= 12 else name[:11] + g("ellipsis")
         l1.append(target, "bold" if not stale else "dim")
         if stale:
             l1.append(f" ({t('conn.stale')})", "bold red")
@@ -138,7 +139,7 @@ class StatusBar(Static):
         alarms = len(s.alarms) + (1 if s.servo == 2 and not s.alarms else 0)
         l2.append(sep, "dim")
         if alarms:
-            l2.append(stale_mark(f"⚠ {t('sb.alarms', n=alarms)}", stale), "bold white on red")
+            l2.append(stale_mark(f"{g('alarm')} {t('sb.alarms', n=alarms)}", stale), "bold white on red")
         elif s.synced_at is None:  # never read: not known, not "none"
             l2.append(t("sb.alarms_unknown"), "dim italic")
         else:
