@@ -291,16 +291,20 @@ class PendantApp(App):
         await self.switch_mode(self.start_page)
 
     async def _start_simulator(self) -> None:
-        from pendant_tui.simulator.server import EmbeddedSimulator, SimConfig
-        from pendant_tui.simulator.state import default_state_dir
+        from pendant_tui.simulator.server import EmbeddedSimulator
 
-        # The same per-user state as `pendant sim`: jobs and points taught on the simulator are
-        # still there next time.
-        cfg = self.sim_config or SimConfig(
-            port=0, file_port=0, language=self.config.language, state_dir=str(default_state_dir())
-        )
+        cfg = self.sim_config or embedded_sim_config(self.config)
         self.simulator = EmbeddedSimulator(cfg)
         self.host, self.port = await asyncio.to_thread(self.simulator.start)
+
+    @property
+    def sim_ports(self) -> dict[str, int | None] | None:
+        """The embedded simulator's loopback ports (None: a real controller), for the Status page:
+        the command port is the pendant's own, the others take a second shell's tools."""
+        sim = getattr(self.simulator, "sim", None)
+        if sim is None:
+            return None
+        return {"port": sim.port, "file_port": sim.file_port, "control_port": sim.control_port}
 
     async def on_unmount(self) -> None:
         if self._paint_handle is not None:
@@ -570,6 +574,20 @@ class _AsciiScrollBar(_ScrollBarRender):
     HORIZONTAL_BARS = [" "] * 8
 
 
+def embedded_sim_config(cfg: Config, port: int = 0, file_port: int = 0, control_port: int | None = None):
+    """The embedded simulator's settings: loopback, any free ports unless given (the control port
+    for sim-io/sim-fault: ``port + 1`` as for ``pendant sim``, any free one when ``port`` is 0)."""
+    from pendant_tui.simulator.server import SimConfig
+    from pendant_tui.simulator.state import default_state_dir
+
+    if control_port is None:
+        control_port = port + 1 if port else 0
+    # The same per-user state as `pendant sim`: jobs and points taught on the simulator are
+    # still there next time.
+    return SimConfig(port=port, file_port=file_port, control_port=control_port, language=cfg.language,
+                     state_dir=str(default_state_dir()))
+
+
 def resolve_target(args, cfg: Config) -> tuple[str | None, int | None]:
     host = getattr(args, "host", None)
     port = getattr(args, "port", None)
@@ -592,7 +610,18 @@ def run_app(args) -> int:
     if port is not None and not 0 < port < 65536:
         print(f"pendant: --port {port} is not a port number", file=sys.stderr)
         return 2
-    app = PendantApp(cfg, host, port)
+    sim_port, sim_file_port = getattr(args, "sim_port", None), getattr(args, "sim_file_port", None)
+    sim_config = None
+    if sim_port is not None or sim_file_port is not None:
+        if host is not None:
+            print("pendant: --sim-port and --sim-file-port are for the embedded simulator; not with --host", file=sys.stderr)
+            return 2
+        for opt, p, top in (("--sim-port", sim_port, 65534), ("--sim-file-port", sim_file_port, 65535)):
+            if p is not None and not 0 < p <= top:  # the control port is --sim-port + 1
+                print(f"pendant: {opt} {p} is not a port number (1-{top})", file=sys.stderr)
+                return 2
+        sim_config = embedded_sim_config(cfg, port=sim_port or 0, file_port=sim_file_port or 0)
+    app = PendantApp(cfg, host, port, sim_config=sim_config)
     app.run()
     rc = app.return_code or 0
     if rc == 129 or not _terminal_alive():

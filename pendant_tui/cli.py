@@ -13,13 +13,28 @@ import sys
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="pendant",
-        description="Terminal teach pendant. With no command, starts the pendant UI "
+        formatter_class=argparse.RawDescriptionHelpFormatter,  # the epilog's lines as written
+        description="Terminal teach pendant. With no command, starts the pendant UI\n"
         "(on the embedded simulator unless --host is given).",
+        epilog="""\
+The embedded simulator listens on loopback, on free ports chosen at start unless
+--sim-port/--sim-file-port fix them; the Status page shows them. The pendant holds
+the command port (one pendant at a time: send, watch and jobs cannot use it). From
+a second shell, put/get reach the file port and sim-io/sim-fault the control port
+(--sim-port + 1):
+  pendant --sim-port 6000 --sim-file-port 5000
+  pendant sim-fault 127.0.0.1:6001 alarm "Collision on axis 3"
+  pendant put 127.0.0.1:5000 Q1.JBR job/R1/Q1.JBR""",
     )
     parser.add_argument("--host", help="controller address (default: start the embedded simulator)")
     parser.add_argument("--port", type=int, default=None, help="controller command port (default 6000)")
     parser.add_argument("--config", help="config file (TOML)")
     parser.add_argument("--language", choices=["en", "zh"], default=None, help="UI language")
+    parser.add_argument("--sim-port", type=int, default=None, metavar="PORT",
+                        help="embedded simulator: command port (default: any free port); its control "
+                        "port for sim-io/sim-fault is PORT + 1")
+    parser.add_argument("--sim-file-port", type=int, default=None, metavar="PORT",
+                        help="embedded simulator: file port for put/get (default: any free port)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     from . import cli_protocol
 

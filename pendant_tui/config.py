@@ -1,44 +1,8 @@
 """Pendant configuration: one TOML file, every key optional.
 
 Default location: ``$XDG_CONFIG_HOME/pendant/config.toml`` (``~/.config/pendant/config.toml``).
-Example (all keys shown with their defaults)::
-
-    language = "en"              # "en" or "zh" (all UI text)
-    theme = "textual-dark"       # any Textual theme name
-    glyphs = "auto"              # "auto" (from TERM and the locale), "unicode" or "ascii" symbols
-
-    [controllers.cell1]          # named controllers: `pendant --host cell1`
-    host = "192.168.1.13"
-    port = 6000
-
-    [keys]                       # binding id = key(s), comma separated (see docs/INTERFACES.md)
-    stop = "space"
-    "jog.axis1.plus" = "q"
-
-    [jog]                        # seconds; written by the key-repeat calibration
-    initial_window = 0.75        # wait this long for the first auto-repeat after a press
-    repeat_timeout = 0.18        # no repeat for this long while moving = key released
-    resend_interval = 0.1        # re-send the jog command at least this often (<= 0.2)
-    quiet = 0.4                  # after an unusual stop, keys must be quiet this long
-
-    [poll]                       # how often the state store asks the controller
-    positions_hz = 10            # positions while a page shows them
-    background_positions_s = 2.0 # positions otherwise
-    state_s = 3.0                # safety re-read of servo/mode/deadman (pushes do the rest)
-    telemetry_hz = 4             # motor speed / torque while a page shows them
-
-    [connection]
-    timeout = 3.0                # connect timeout
-    heartbeat_interval = 2.0
-    link_timeout = 6.0
-    reconnect_min = 1.0          # auto-reconnect back-off, seconds
-    reconnect_max = 10.0
-
-    [messages]                   # the persistent message log (pendant_tui/messagelog.py)
-    log = ""                     # "" = $XDG_DATA_HOME/pendant/messages.jsonl
-    max_kib = 1024               # rotate the file past this size
-    backups = 3                  # rotated files kept (messages.jsonl.1 ...)
-    export_dir = ""              # where the Messages page exports CSV ("" = next to the log)
+Every key, its default and its range: docs/config.md (keep it true when adding one; a test
+checks that every key is there).
 
 Read with ``tomllib``; written (calibration only) by ``save_values``, which rewrites just the
 keys it sets and keeps the rest of the file, comments included.

@@ -312,7 +312,8 @@ class StatusPage(PendantPage):
         version = s.version or t("sb.unknown")
         rtype = robot_type_text(s.robot_type, s.controller_limits)
         link = link_item(s)
-        sig = (version, rtype, link, s.stale, i18n.language())
+        ports = getattr(self.app, "sim_ports", None)
+        sig = (version, rtype, link, s.stale, i18n.language(), ports and tuple(ports.values()))
 
         def build():
             g = Table.grid(padding=(0, 1), expand=True)
@@ -322,6 +323,8 @@ class StatusPage(PendantPage):
             g.add_row(t("st.controller"), Text(stale_mark(version, s.stale), style=st))
             g.add_row(t("st.robot_type"), Text(stale_mark(rtype, s.stale), style=st))
             g.add_row(link[0], Text(link[1], style=link[2]))
+            if ports:  # the embedded simulator: what a second shell's tools connect to
+                g.add_row(t("st.sim_ports"), Text(t("st.sim_ports.value", **ports), style="bold"))
             return g
 
         sec.show(sig, build)
@@ -502,6 +505,9 @@ def _append_bar(out: Text, f: float, width: int, stale: bool) -> None:
 
 STRINGS: dict[str, tuple[str, str]] = {
     "st.controller": ("Controller", "控制器"),
+    "st.sim_ports": ("Sim ports", "仿真端口"),
+    # the command port is this pendant's; files: put/get; control: sim-io/sim-fault (README, --help)
+    "st.sim_ports.value": ("command {port}, files {file_port}, control {control_port}", "命令 {port}，文件 {file_port}，控制 {control_port}"),
     "st.robot_type": ("Robot type", "机器人类型"),
     "st.type.code": ("type {code}", "类型 {code}"),
     "st.type.R_GENERAL_6S": ("6-axis articulated", "六轴通用"),

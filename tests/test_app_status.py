@@ -165,5 +165,10 @@ async def _settle(pilot):
 
 
 @pytest.mark.parametrize("size", [(80, 24), (160, 48)], ids=["80x24", "160x48"])
-def test_snapshot(snap_compare, tmp_path, utc, size):
+def test_snapshot(snap_compare, tmp_path, utc, size, monkeypatch):
+    from pendant_tui.app import PendantApp
+
+    # The embedded simulator's ports are free ones, different every run: the snapshot shows fixed
+    # numbers in their place (test_app_docs checks the real ones on screen).
+    monkeypatch.setattr(PendantApp, "sim_ports", property(lambda self: {"port": 6000, "file_port": 5000, "control_port": 6001}))
     assert snap_compare(status_app(tmp_path), terminal_size=size, run_before=_settle)
