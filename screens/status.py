@@ -26,6 +26,7 @@ from pendant_tui.glyphs import g
 from pendant_tui.i18n import stale_mark, t, value_name
 from pendant_tui.store import INCH_STEP_TEXT, Conn, StoreState
 from pendant_tui.widgets.bars import History, frac, hbar, spark
+from pendant_tui.widgets.status_bar import target_text
 from screens.base import PendantPage
 
 WIDE = 120  # columns from which the page uses two columns
@@ -101,14 +102,14 @@ def _bar_style(f: float) -> str:
 
 def link_item(s: StoreState) -> tuple[str, str, str]:
     link = {
-        Conn.CONNECTED: t("st.link.live", target=s.target),
-        Conn.SYNCING: t("st.link.syncing", target=s.target),
-        Conn.CONNECTING: t("st.link.connecting", target=s.target),
-        Conn.LOST: t("st.link.lost", target=s.target),
-        Conn.CLOSED: t("st.link.closed", target=s.target),
+        Conn.CONNECTED: t("st.link.live", target=target_text(s)),
+        Conn.SYNCING: t("st.link.syncing", target=target_text(s)),
+        Conn.CONNECTING: t("st.link.connecting", target=target_text(s)),
+        Conn.LOST: t("st.link.lost", target=target_text(s)),
+        Conn.CLOSED: t("st.link.closed", target=target_text(s)),
     }[s.conn]
     if s.no_answer:
-        link = t("st.link.no_answer", target=s.target)
+        link = t("st.link.no_answer", target=target_text(s))
     return t("st.link"), link, "bold green" if s.live else "bold white on red"
 
 

@@ -188,3 +188,12 @@ async def test_too_small_notice_in_chinese(tmp_path):
         await pilot.resize_terminal(70, 30)
         text = await text_with(pilot, app, "终端太小")
         assert "终端太小：70x30" in "".join(text.split())
+
+
+async def test_the_status_pages_link_row_names_the_simulator_in_chinese(tmp_path):
+    app = make_app(tmp_path, start_page="status", preset="idle")
+    async with app.run_test(size=(100, 30)) as pilot:
+        await until_live(pilot, app)
+        await pilot.press("ctrl+l")
+        text = await text_with(pilot, app, "仿真器，实时")
+        assert "仿真器，实时" in text and "simulator" not in text
