@@ -23,15 +23,16 @@ from typing import Any, Iterable
 from textual import events
 from textual.app import App
 from textual.binding import Binding
-from textual.command import DiscoveryHit, Hit, Hits, Provider
+from textual.command import CommandPalette, DiscoveryHit, Hit, Hits, Provider, SearchIcon
 from textual.content import Content
+from textual.notifications import Notification, Notify
 from textual.screen import Screen
 
-from . import i18n
+from . import glyphs, i18n
 from .config import Config, ConfigError, load as load_config
 from .i18n import t
 from .jog import JogEngine, JogState
-from .store import Store
+from .store import Conn, Store
 
 PAINT_HZ = 20.0  # repaint at most this often (telemetry may arrive faster)
 
@@ -43,62 +44,119 @@ PAGES: dict[str, tuple[str, str, str, str]] = {
 }
 
 
+def page_class(page_id: str) -> type[Screen] | None:
+    """The page's class (None when its module is not there yet)."""
+    module, cls_name, _title, _key = PAGES[page_id]
+    try:
+        return getattr(__import__(module, fromlist=[cls_name]), cls_name)
+    except (ImportError, AttributeError):
+        return None
+
+
 def _page_factory(page_id: str):
     def make() -> Screen:
-        module, cls_name, title, _key = PAGES[page_id]
-        try:
-            mod = __import__(module, fromlist=[cls_name])
-            cls = getattr(mod, cls_name)
-        except (ImportError, AttributeError):
+        cls = page_class(page_id)
+        if cls is None:
             from screens.base import PlaceholderPage
 
-            return PlaceholderPage(page_id, title)
+            return PlaceholderPage(page_id, PAGES[page_id][2])
         return cls()
 
     return make
 
 
-class PendantCommands(Provider):
-    """Command palette: every page and every action, by a descriptive name."""
+@dataclasses.dataclass
+class PaletteCommand:
+    names: dict[str, str]  # language -> the command's name in it
+    key: str  # the key that does the same ("" = none)
+    run: Any  # callback (may be a coroutine function)
 
-    def _commands(self) -> list[tuple[str, str, Any]]:
-        app: PendantApp = self.app  # type: ignore[assignment]
-        out: list[tuple[str, str, Any]] = []
-        for page_id, (_m, _c, title, key) in PAGES.items():
-            out.append((t("page.open", page=t(title)), key, lambda p=page_id: app.action_page(p)))
-        seen = set()
-        screen = app.screen
-        # The page under a modal (the palette itself is a modal screen) owns the page actions.
-        for node in [s for s in reversed(app.screen_stack) if hasattr(s, "PAGE_ID")][:1] + [app]:
-            originals = getattr(node, "_binding_keys", {})
-            for key, bindings in node._bindings.key_to_bindings.items():
-                for i, b in enumerate(bindings):
-                    if not b.id or b.id in seen or b.action.startswith("page("):
-                        continue
-                    seen.add(b.id)
-                    desc_id = originals.get((key, i), b.description)
-                    long_id = desc_id[: -len(".short")] if desc_id.endswith(".short") else desc_id
-                    desc = t(long_id) if long_id in i18n.STRINGS else b.description
-                    if desc:
-                        out.append((desc, app.get_key_display(b), lambda n=node, a=b.action: app.run_action(a, n)))
-        del screen
-        return out
+
+def _long_id(binding_id: str | None, desc_id: str) -> str:
+    """The i18n id of a binding's palette description (the footer shows ``<id>.short``)."""
+    if binding_id in ACTION_DESCRIPTIONS:
+        return ACTION_DESCRIPTIONS[binding_id]
+    return desc_id[: -len(".short")] if desc_id.endswith(".short") else desc_id
+
+
+def palette_commands(app: "PendantApp") -> list[PaletteCommand]:
+    """Every page and every action of the app and of every page, from the bindings (data).
+
+    A page's actions come from its class's BINDINGS (with the config's key map), so a new page
+    needs no palette code; choosing one opens that page first, then runs it there."""
+    langs = i18n.LANGUAGES
+    out: list[PaletteCommand] = []
+    for page_id, (_m, _c, title, key) in PAGES.items():
+        names = {lang: i18n.t_in(lang, "page.open", page=i18n.t_in(lang, title)) for lang in langs}
+        out.append(PaletteCommand(names, key, lambda p=page_id: app.action_page(p)))
+
+    def actions(cls, page_id: str | None):
+        bindings = cls._merged_bindings.copy()
+        if app.config.keys:
+            bindings.apply_keymap(app.config.keys)
+        seen: set[str] = set()
+        for _key, bs in bindings.key_to_bindings.items():
+            for b in bs:
+                if not b.id or b.id in seen or b.action.startswith("page(") or b.action == "command_palette":
+                    continue  # no id: Textual's own (focus, copy); pages are listed above
+                seen.add(b.id)
+                long_id = _long_id(b.id, b.description)
+                names = {}
+                for lang in langs:
+                    desc = i18n.t_in(lang, long_id) if long_id in i18n.STRINGS else (b.description or b.id)
+                    if page_id is not None:
+                        page = i18n.t_in(lang, PAGES[page_id][2])
+                        if not desc.startswith((page + ":", page + "：")):
+                            desc = i18n.t_in(lang, "palette.page_action", page=page, action=desc)
+                    names[lang] = desc
+                yield PaletteCommand(names, app.get_key_display(b), _runner(app, page_id, b.action))
+
+    out.extend(actions(type(app), None))
+    for page_id in PAGES:
+        cls = page_class(page_id)
+        if cls is not None:
+            out.extend(actions(cls, page_id))
+    return out
+
+
+def _runner(app: "PendantApp", page_id: str | None, action: str):
+    async def run() -> None:
+        if page_id is None:
+            await app.run_action(action, app)
+            return
+        await app.action_page(page_id)
+        page = next((s for s in reversed(app.screen_stack) if getattr(s, "PAGE_ID", None) == page_id), None)
+        if page is not None:
+            await app.run_action(action, page)
+
+    return run
+
+
+class PendantCommands(Provider):
+    """Command palette: every page and every action (of every page), by its name in either language."""
 
     @staticmethod
-    def _label(text: str, key: str) -> Content:
-        return Content.assemble(text, ("  " + key, "dim"))
+    def _label(cmd: PaletteCommand) -> str:
+        return f"{cmd.names[i18n.language()]}  {cmd.key}" if cmd.key else cmd.names[i18n.language()]
 
     async def discover(self) -> Hits:
-        for text, key, cb in self._commands():
-            yield DiscoveryHit(self._label(text, key), cb, text=f"{text} {key}")
+        for cmd in palette_commands(self.app):  # type: ignore[arg-type]
+            label = self._label(cmd)
+            yield DiscoveryHit(Content(label).stylize("dim", len(cmd.names[i18n.language()])), cmd.run, text=label)
 
     async def search(self, query: str) -> Hits:
         matcher = self.matcher(query)
-        for text, key, cb in self._commands():
-            label = f"{text}  {key}"
+        here = i18n.language()
+        for cmd in palette_commands(self.app):  # type: ignore[arg-type]
+            label = self._label(cmd)
             score = matcher.match(label)
-            if score > 0:
-                yield Hit(score, matcher.highlight(label), cb, text=label)
+            # The name in the other language matches too; shown after the key when it matched better.
+            other = max(((matcher.match(n), n) for lang, n in cmd.names.items() if lang != here), default=(0, ""))
+            if other[0] > score:
+                display = Content.assemble(Content(label).stylize("dim", len(cmd.names[here])), "  ", matcher.highlight(other[1]))
+                yield Hit(other[0], display, cmd.run, text=f"{label}  {other[1]}")
+            elif score > 0:
+                yield Hit(score, matcher.highlight(label), cmd.run, text=label)
 
 
 #: binding id -> i18n id of the long (palette) description; footer shows ``<id>.short``
@@ -124,6 +182,8 @@ class PendantApp(App):
         Binding("ctrl+r", "retry", "act.retry.short", show=False, id="retry"),
         Binding("ctrl+l", "language", "act.language", show=False, id="language"),
         Binding("ctrl+o", "next_robot", "act.robot_next", show=False, id="robot.next"),
+        # Textual's own palette binding, with an id and a description in both languages
+        Binding("ctrl+p", "command_palette", "act.palette.short", show=False, priority=True, id="palette"),
         *[Binding(key, f"page('{pid}')", title, show=True, id=f"page.{pid}") for pid, (_m, _c, title, key) in PAGES.items()],
     ]
 
@@ -139,7 +199,9 @@ class PendantApp(App):
     ) -> None:
         self.config = config or Config()
         i18n.set_language(self.config.language)
+        glyphs.configure(self.config.glyphs)
         super().__init__()
+        self._use_glyphs()
         self.host = host
         self.port = port or 6000
         self.start_page = start_page if start_page in PAGES else "status"
@@ -154,6 +216,7 @@ class PendantApp(App):
         self._quitting = False
         self._watch_terminal = watch_terminal
         self._unsubs: list = []
+        self._toasts: dict[tuple, tuple[Notification, int]] = {}  # (message, title, severity) -> (shown, count)
         self.first_paint_at: float | None = None
         self.started_at = time.monotonic()
         if self.config.theme:
@@ -185,6 +248,21 @@ class PendantApp(App):
                 new.append(dataclasses.replace(b, description=t(desc_id)) if desc_id in i18n.STRINGS else b)
             k2b[key] = new
 
+    def _use_glyphs(self) -> None:
+        """Textual's own symbols follow the glyph column: borders (app.tcss, ``.-ascii``) and
+        scroll bars (a process-wide class attribute: set either way, so no app inherits another's)."""
+        from textual.scrollbar import ScrollBar, ScrollBarRender
+
+        ascii_ = glyphs.mode() == "ascii"
+        ScrollBar.renderer = _AsciiScrollBar if ascii_ else ScrollBarRender
+        self.set_class(ascii_, "-ascii")
+
+    def action_command_palette(self) -> None:
+        if glyphs.mode() == "ascii" and self.use_command_palette and not CommandPalette.is_open(self):
+            self.push_screen(_GlyphPalette(id="--command-palette"))
+        else:
+            super().action_command_palette()
+
     # ---------------------------------------------------------------- lifecycle
     async def on_mount(self) -> None:
         if self.config.keys:
@@ -213,16 +291,20 @@ class PendantApp(App):
         await self.switch_mode(self.start_page)
 
     async def _start_simulator(self) -> None:
-        from pendant_tui.simulator.server import EmbeddedSimulator, SimConfig
-        from pendant_tui.simulator.state import default_state_dir
+        from pendant_tui.simulator.server import EmbeddedSimulator
 
-        # The same per-user state as `pendant sim`: jobs and points taught on the simulator are
-        # still there next time.
-        cfg = self.sim_config or SimConfig(
-            port=0, file_port=0, language=self.config.language, state_dir=str(default_state_dir())
-        )
+        cfg = self.sim_config or embedded_sim_config(self.config)
         self.simulator = EmbeddedSimulator(cfg)
         self.host, self.port = await asyncio.to_thread(self.simulator.start)
+
+    @property
+    def sim_ports(self) -> dict[str, int | None] | None:
+        """The embedded simulator's loopback ports (None: a real controller), for the Status page:
+        the command port is the pendant's own, the others take a second shell's tools."""
+        sim = getattr(self.simulator, "sim", None)
+        if sim is None:
+            return None
+        return {"port": sim.port, "file_port": sim.file_port, "control_port": sim.control_port}
 
     async def on_unmount(self) -> None:
         if self._paint_handle is not None:
@@ -439,8 +521,38 @@ class PendantApp(App):
             self.store.select_robot(s.robot % s.robot_count + 1)
 
     def action_retry(self) -> None:
-        if self.store is not None:
+        if self.store is None:
+            return
+        s = self.store.state
+        if s.conn in (Conn.LOST, Conn.CLOSED):
             self.store.retry_now()
+            return
+        # Up or on its way up: nothing to retry; say so instead of doing nothing.
+        from .widgets.status_bar import target_text
+
+        key = "conn.retry.connected" if s.live else "conn.retry.busy"
+        self.notify(t(key, target=target_text(s)), timeout=4)
+
+    def notify(self, message: str, *, title: str = "", severity="information", timeout: float | None = None, markup: bool = True) -> None:
+        """Toasts, coalesced: the same toast again, while it is still shown, replaces it (with a
+        count in its title) instead of stacking one more copy over the screen."""
+        shown = {id(n) for n in self._notifications}  # iterating drops the expired ones
+        self._toasts = {k: v for k, v in self._toasts.items() if id(v[0]) in shown}
+        key = (message, title, severity)
+        count = 1
+        if key in self._toasts:
+            prev, count = self._toasts[key]
+            count += 1
+            self._unnotify(prev, refresh=False)
+        n = Notification(
+            message,
+            f"{title} {glyphs.g('times')}{count}".strip() if count > 1 else title,
+            severity,
+            self.NOTIFICATION_TIMEOUT if timeout is None else timeout,
+            markup=markup,
+        )
+        self._toasts[key] = (n, count)
+        self.post_message(Notify(n))
 
     async def action_page(self, page_id: str) -> None:
         if page_id in PAGES and self.current_mode != page_id:
@@ -453,10 +565,41 @@ class PendantApp(App):
         for screen in self.screen_stack:
             self.localize_bindings(screen)
         self.refresh_bindings()
+        # The page on screen now; every other page when it is shown next (PendantPage.apply_language).
         screen = self.screen
-        if hasattr(screen, "relabel"):
-            screen.relabel()
+        if hasattr(screen, "apply_language"):
+            screen.apply_language()
         self._store_changed({"*"})
+
+
+from textual.scrollbar import ScrollBarRender as _ScrollBarRender  # noqa: E402
+
+
+class _GlyphPalette(CommandPalette):
+    """Textual's palette with its search icon from the glyph table."""
+
+    def on_mount(self) -> None:
+        for icon in self.query(SearchIcon):
+            icon.icon = glyphs.g("search")
+
+
+class _AsciiScrollBar(_ScrollBarRender):
+    VERTICAL_BARS = [" "] * 8  # a thumb's ends in whole cells: no eighth blocks
+    HORIZONTAL_BARS = [" "] * 8
+
+
+def embedded_sim_config(cfg: Config, port: int = 0, file_port: int = 0, control_port: int | None = None):
+    """The embedded simulator's settings: loopback, any free ports unless given (the control port
+    for sim-io/sim-fault: ``port + 1`` as for ``pendant sim``, any free one when ``port`` is 0)."""
+    from pendant_tui.simulator.server import SimConfig
+    from pendant_tui.simulator.state import default_state_dir
+
+    if control_port is None:
+        control_port = port + 1 if port else 0
+    # The same per-user state as `pendant sim`: jobs and points taught on the simulator are
+    # still there next time.
+    return SimConfig(port=port, file_port=file_port, control_port=control_port, language=cfg.language,
+                     state_dir=str(default_state_dir()))
 
 
 def resolve_target(args, cfg: Config) -> tuple[str | None, int | None]:
@@ -481,7 +624,18 @@ def run_app(args) -> int:
     if port is not None and not 0 < port < 65536:
         print(f"pendant: --port {port} is not a port number", file=sys.stderr)
         return 2
-    app = PendantApp(cfg, host, port)
+    sim_port, sim_file_port = getattr(args, "sim_port", None), getattr(args, "sim_file_port", None)
+    sim_config = None
+    if sim_port is not None or sim_file_port is not None:
+        if host is not None:
+            print("pendant: --sim-port and --sim-file-port are for the embedded simulator; not with --host", file=sys.stderr)
+            return 2
+        for opt, p, top in (("--sim-port", sim_port, 65534), ("--sim-file-port", sim_file_port, 65535)):
+            if p is not None and not 0 < p <= top:  # the control port is --sim-port + 1
+                print(f"pendant: {opt} {p} is not a port number (1-{top})", file=sys.stderr)
+                return 2
+        sim_config = embedded_sim_config(cfg, port=sim_port or 0, file_port=sim_file_port or 0)
+    app = PendantApp(cfg, host, port, sim_config=sim_config)
     app.run()
     rc = app.return_code or 0
     if rc == 129 or not _terminal_alive():

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Any
+from .glyphs import g
 
 #: 0x2E03 "type" codes (the simulator's; real controllers may send other codes or names)
 ROBOT_TYPE_CODES = {1: "R_GENERAL_6S", 2: "R_SCARA", 3: "R_FOURAXIS_PALLET"}
@@ -84,12 +85,12 @@ def axis_layout(type_name: str | None, coord: int | None, external: int = 0, joi
     if coord == JOINT:
         for i in range(n):
             linear = type_name == "R_SCARA" and i == 2  # the quill
-            rows.append(Axis(i + 1, i, f"J{i + 1}", "mm" if linear else "°", joint=i + 1))
+            rows.append(Axis(i + 1, i, f"J{i + 1}", "mm" if linear else g("deg"), joint=i + 1))
     else:
         names = CART_NAMES[coord]
         wires = (1, 2, 3, 6) if four else tuple(range(1, min(n, 7) + 1))
         for w in wires:
-            rows.append(Axis(w, w - 1, names[w - 1], "mm" if w <= 3 else "°"))
+            rows.append(Axis(w, w - 1, names[w - 1], "mm" if w <= 3 else g("deg")))
     first = max(6, n)  # external values follow the robot's, which are padded to six
     for k in range(external):
         rows.append(Axis(FIRST_EXTERNAL + k, first + k, f"E{k + 1}", "", external=True))

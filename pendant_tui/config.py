@@ -1,43 +1,8 @@
 """Pendant configuration: one TOML file, every key optional.
 
 Default location: ``$XDG_CONFIG_HOME/pendant/config.toml`` (``~/.config/pendant/config.toml``).
-Example (all keys shown with their defaults)::
-
-    language = "en"              # "en" or "zh" (all UI text)
-    theme = "textual-dark"       # any Textual theme name
-
-    [controllers.cell1]          # named controllers: `pendant --host cell1`
-    host = "192.168.1.13"
-    port = 6000
-
-    [keys]                       # binding id = key(s), comma separated (see docs/INTERFACES.md)
-    stop = "space"
-    "jog.axis1.plus" = "q"
-
-    [jog]                        # seconds; written by the key-repeat calibration
-    initial_window = 0.75        # wait this long for the first auto-repeat after a press
-    repeat_timeout = 0.18        # no repeat for this long while moving = key released
-    resend_interval = 0.1        # re-send the jog command at least this often (<= 0.2)
-    quiet = 0.4                  # after an unusual stop, keys must be quiet this long
-
-    [poll]                       # how often the state store asks the controller
-    positions_hz = 10            # positions while a page shows them
-    background_positions_s = 2.0 # positions otherwise
-    state_s = 3.0                # safety re-read of servo/mode/deadman (pushes do the rest)
-    telemetry_hz = 4             # motor speed / torque while a page shows them
-
-    [connection]
-    timeout = 3.0                # connect timeout
-    heartbeat_interval = 2.0
-    link_timeout = 6.0
-    reconnect_min = 1.0          # auto-reconnect back-off, seconds
-    reconnect_max = 10.0
-
-    [messages]                   # the persistent message log (pendant_tui/messagelog.py)
-    log = ""                     # "" = $XDG_DATA_HOME/pendant/messages.jsonl
-    max_kib = 1024               # rotate the file past this size
-    backups = 3                  # rotated files kept (messages.jsonl.1 ...)
-    export_dir = ""              # where the Messages page exports CSV ("" = next to the log)
+Every key, its default and its range: docs/config.md (keep it true when adding one; a test
+checks that every key is there).
 
 Read with ``tomllib``; written (calibration only) by ``save_values``, which rewrites just the
 keys it sets and keeps the rest of the file, comments included.
@@ -88,6 +53,7 @@ class ConnectionConfig:
 class Config:
     language: str = "en"
     theme: str = "textual-dark"
+    glyphs: str = "auto"  # "auto" (from TERM and the locale), "unicode" or "ascii" (pendant_tui/glyphs.py)
     controllers: dict[str, Controller] = field(default_factory=dict)
     keys: dict[str, str] = field(default_factory=dict)
     jog: JogTiming = field(default_factory=JogTiming)
@@ -148,6 +114,10 @@ def from_dict(data: dict[str, Any], cfg: Config | None = None) -> Config:
             if not isinstance(value, str):
                 raise ConfigError("theme must be a string")
             cfg.theme = value
+        elif key == "glyphs":
+            if value not in ("auto", "unicode", "ascii"):
+                raise ConfigError(f'glyphs must be "auto", "unicode" or "ascii", not {value!r}')
+            cfg.glyphs = value
         elif key == "controllers":
             if not isinstance(value, dict):
                 raise ConfigError("[controllers] must be a table of named controllers")

@@ -7,6 +7,7 @@ never a crash); ``{name}`` placeholders are filled from keyword arguments.
 from __future__ import annotations
 
 _LANG = "en"
+LANGUAGES = ("en", "zh")
 
 STRINGS: dict[str, tuple[str, str]] = {
     # app / pages
@@ -16,6 +17,11 @@ STRINGS: dict[str, tuple[str, str]] = {
     "page.messages": ("Messages", "消息"),
     "page.unavailable": ("This page is not available yet.", "此页面尚不可用。"),
     "page.open": ("Open the {page} page", "打开{page}页面"),
+    "palette.page_action": ("{page}: {action}", "{page}：{action}"),
+    "term.too_small": (
+        "The terminal is too small: {cols}x{rows}. The pendant needs at least {min_cols}x{min_rows}: make the window larger. Space still stops all motion.",
+        "终端太小：{cols}x{rows}。示教器至少需要 {min_cols}x{min_rows}：请放大窗口。空格键仍可停止所有运动。",
+    ),
     # connection
     "conn.connecting": ("Connecting", "连接中"),
     "conn.connected": ("Connected", "已连接"),
@@ -46,6 +52,8 @@ STRINGS: dict[str, tuple[str, str]] = {
     ),
     "conn.restored": ("Connection restored; controller state re-read.", "连接已恢复；已重新读取控制器状态。"),
     "conn.stale": ("stale", "过期"),
+    "conn.retry.connected": ("Already connected to {target}: nothing to reconnect.", "已连接到 {target}：无需重连。"),
+    "conn.retry.busy": ("Connecting to {target} right now.", "正在连接 {target}。"),
     # status bar labels
     "sb.robot": ("Robot", "机器人"),
     "sb.mode": ("Mode", "模式"),
@@ -58,6 +66,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "sb.user": ("User", "用户"),
     "sb.alarms": ("{n} alarm(s)", "{n} 个报警"),
     "sb.no_alarms": ("No alarms", "无报警"),
+    "sb.alarms_unknown": ("Alarms ?", "报警 ?"),
     "sb.unknown": ("?", "?"),
     # values
     "mode.0": ("Teach", "示教"),
@@ -119,6 +128,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "act.calibrate.short": ("Calibrate", "校准"),
     "act.language": ("Switch language (English / Chinese)", "切换语言（英文 / 中文）"),
     "act.robot_next": ("Select next robot", "选择下一个机器人"),
+    "act.palette.short": ("palette", "命令"),
     # jog page
     "jog.title": ("Jog", "点动"),
     "jog.axis": ("Axis", "轴"),
@@ -221,14 +231,24 @@ def language() -> str:
 
 
 def t(key: str, /, **kw) -> str:
+    return t_in(_LANG, key, **kw)
+
+
+def t_in(lang: str, key: str, /, **kw) -> str:
+    """``t`` in the given language, whatever the current one (the palette finds both)."""
     pair = STRINGS.get(key)
-    text = key if pair is None else (pair[1] if _LANG == "zh" and pair[1] else pair[0])
+    text = key if pair is None else (pair[1] if lang == "zh" and pair[1] else pair[0])
     if kw:
         try:
             return text.format(**kw)
         except (KeyError, IndexError, ValueError):
             return text
     return text
+
+
+def stale_mark(value: str, stale: bool) -> str:
+    """A value as shown while the values are stale: one "?" after it, none after an unknown "?"."""
+    return value + "?" if stale and not value.endswith(t("sb.unknown")) else value
 
 
 def value_name(kind: str, value) -> str:

@@ -22,6 +22,7 @@ from textual.widgets import Static
 
 from pendant_tui import i18n
 from pendant_tui.axes import MAX_ROWS, TOOL, Axis, axis_layout, key_rows, state_layout
+from pendant_tui.glyphs import g
 from pendant_tui.i18n import t, value_name
 from pendant_tui.jog import JogEngine, JogKey, JogState, jog_keymap, timing_from_calibration
 from pendant_tui.widgets.status_bar import speed_text
@@ -43,8 +44,8 @@ def limit_bar(value: float, lo: float, hi: float, width: int = BAR_WIDTH) -> tup
     frac = min(max(frac, 0.0), 1.0)
     pos = round(frac * (width - 1))
     near = frac < 0.05 or frac > 0.95
-    mark = "!" if near else "●"
-    bar = "".join(mark if i == pos else "─" for i in range(width))
+    mark = "!" if near else g("marker")
+    bar = "".join(mark if i == pos else g("rail") for i in range(width))
     style = "bold red" if frac <= 0.0 or frac >= 1.0 else ("bold yellow" if near else "cyan")
     return bar, style
 
@@ -127,6 +128,7 @@ class JogPage(PendantPage):
         self._axis_keys: dict[JogKey, str] = {}
         self._flash_until = 0.0
         self._flash_text = ""
+        self._flash_reason: str | None = None
         self._last_head = self._last_why = self._last_legend = None
         self._bank = "robot"  # which axes the key pairs move: "robot" or "external"
         self._last_table_head = None
@@ -192,8 +194,8 @@ class JogPage(PendantPage):
     def handle_jog_key(self, event: events.Key) -> bool:
         """Called by the app for every key before bindings; True = it was a jog key."""
         jk = self._keys.get(event.key)
-        if jk is None or self.app.screen is not self:
-            return False
+        if jk is None or self.app.screen is not self or self.too_small:
+            return False  # too small: the key is "another key" (it stops a jog, never starts one)
         store = self.store
         engine: JogEngine = self.app.jog
         now = time.monotonic()
@@ -206,7 +208,8 @@ class JogPage(PendantPage):
             reason = reason or "why.no_axis"
         engine.key_event(JogKey(row.wire if row else 0, jk.direction), now, event.time, permitted=reason is None)
         if reason is not None and engine.state is not JogState.LATCHED:
-            self._flash(self._why_text(reason))
+            # "no such axis" stays true whatever the store says; the store's reasons can pass
+            self._flash(self._why_text(reason), reason=None if reason == "why.no_axis" else reason)
         self._update_rows()
         return True
 
@@ -218,8 +221,11 @@ class JogPage(PendantPage):
     def stopped(self) -> None:
         self._flash(t("jog.stopped"))
 
-    def _flash(self, text: str, secs: float = 2.0) -> None:
+    def _flash(self, text: str, secs: float = 2.0, reason: str | None = None) -> None:
+        """Show ``text`` on the why line for ``secs``; a flash that gives a block ``reason`` goes
+        as soon as that is no longer why the robot cannot jog (never a stale "cannot jog")."""
         self._flash_text = text
+        self._flash_reason = reason
         self._flash_until = time.monotonic() + secs
         self._update_why()
         self.set_timer(secs + 0.05, self._update_why)
@@ -244,7 +250,7 @@ class JogPage(PendantPage):
         head.append(f"  {t('sb.speed')} ", "dim")
         head.append(speed_text(s.speed), "bold magenta" if s.inching else "bold")
         head.append(f" {mode}", "dim")
-        head.append("  │ ", "dim")
+        head.append(f"  {g('sep')} ", "dim")
         head.append(self._engine_text(engine), "bold reverse" if engine.moving else "bold")
         if head.plain != self._last_head:
             self._last_head = head.plain
@@ -293,6 +299,9 @@ class JogPage(PendantPage):
         engine: JogEngine = self.app.jog
         store = self.store
         widget = self.query_one("#jog-why", Static)
+        if self._flash_reason is not None and (store.jog_block_reason() if store else "why.disconnected") != self._flash_reason:
+            self._flash_until = 0.0  # what it said is no longer true
+            self._flash_reason = None
         if engine.state is JogState.LATCHED:
             text, cls = t("why.latched", reason=t("reason." + engine.latch_reason)), "-latched"
         elif time.monotonic() < self._flash_until:
@@ -383,10 +392,10 @@ class JogPage(PendantPage):
                     line.append(" " * 17)
             if moving:
                 d = "+" if engine.key.direction > 0 else "-"
-                arrow = "▶" if engine.key.direction > 0 else "◀"
+                arrow = g("arrow.plus") if engine.key.direction > 0 else g("arrow.minus")
                 line.append(f" {arrow} {t('jog.moving')} {d}", "bold reverse green")
             elif armed:
-                line.append(" … " + t("jog.state.armed").split(" ")[0], "yellow")
+                line.append(f" {g('ellipsis')} " + t("jog.state.armed").split(" ")[0], "yellow")
             row.show([line[:cut1], line[cut1:cut2], line[cut2:]])
 
     def _update_legend(self) -> None:
@@ -465,7 +474,7 @@ class JogPage(PendantPage):
     def action_home(self) -> None:
         reason = self.store.jog_block_reason()
         if reason is not None:
-            self._flash(self._why_text(reason))
+            self._flash(self._why_text(reason), reason=reason)
             return
 
         def done(go: bool | None) -> None:

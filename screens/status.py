@@ -24,10 +24,13 @@ from textual.widgets import Static
 
 from pendant_tui import i18n
 from pendant_tui.axes import MAX_ROWS, robot_type_name, state_layout
-from pendant_tui.i18n import t, value_name
+
+from pendant_tui.glyphs import g
+from pendant_tui.i18n import stale_mark, t, value_name
 from pendant_tui.store import INCH_STEP_TEXT, Conn, StoreState
 from pendant_tui.widgets.axis_table import AxisTable
 from pendant_tui.widgets.bars import History, frac, hbar, spark
+from pendant_tui.widgets.status_bar import target_text
 from screens.base import PendantPage
 
 WIDE = 120  # columns from which the page uses two columns
@@ -93,14 +96,14 @@ def _bar_style(f: float) -> str:
 
 def link_item(s: StoreState) -> tuple[str, str, str]:
     link = {
-        Conn.CONNECTED: t("st.link.live", target=s.target),
-        Conn.SYNCING: t("st.link.syncing", target=s.target),
-        Conn.CONNECTING: t("st.link.connecting", target=s.target),
-        Conn.LOST: t("st.link.lost", target=s.target),
-        Conn.CLOSED: t("st.link.closed", target=s.target),
+        Conn.CONNECTED: t("st.link.live", target=target_text(s)),
+        Conn.SYNCING: t("st.link.syncing", target=target_text(s)),
+        Conn.CONNECTING: t("st.link.connecting", target=target_text(s)),
+        Conn.LOST: t("st.link.lost", target=target_text(s)),
+        Conn.CLOSED: t("st.link.closed", target=target_text(s)),
     }[s.conn]
     if s.no_answer:
-        link = t("st.link.no_answer", target=s.target)
+        link = t("st.link.no_answer", target=target_text(s))
     return t("st.link"), link, "bold green" if s.live else "bold white on red"
 
 
@@ -108,11 +111,12 @@ def state_items(s: StoreState) -> list[tuple[str, str, str]]:
     """(label, value, style) of the status bar items, in full words, in display order."""
     robot = t("st.robot.of", n=s.robot, total=s.robot_count) if s.robot_count else str(s.robot)
     alarms = len(s.alarms) + (1 if s.servo == 2 and not s.alarms else 0)
-    alarm = t("st.alarm.n", n=alarms) if alarms else t("st.alarm.none")
+    known = s.synced_at is not None  # never read: "?", not "none"
+    alarm = t("st.alarm.n", n=alarms) if alarms else (t("st.alarm.none") if known else t("sb.unknown"))
     tool = t("st.tool.flange") if s.tool == 0 else ("?" if s.tool is None else str(s.tool))
     user = t("st.user.base") if s.user == 0 else ("?" if s.user is None else str(s.user))
-    job = s.job if s.job else t("st.job.none")
-    line = "—" if s.line is None or not s.job else str(s.line)
+    job = s.job if s.job else (t("st.job.none") if known else t("sb.unknown"))
+    line = g("none") if s.line is None or not s.job else str(s.line)
     return [
         (t("sb.mode"), value_name("mode", s.mode), "bold cyan"),
         (t("sb.servo"), value_name("servo", s.servo), SERVO_STYLE.get(s.servo, "bold")),
@@ -139,7 +143,7 @@ def _grid(items: list[tuple[str, str, str]], pairs: int, stale: bool) -> Table:
         g.add_column(ratio=1, no_wrap=True, overflow="ellipsis")
     row: list[Any] = []
     for label, value, style in items:
-        v = Text(value + ("?" if stale else ""), style="dim italic" if stale else style)
+        v = Text(stale_mark(value, stale), style="dim italic" if stale else style)
         row += [label, v]
         if len(row) == 2 * pairs:
             g.add_row(*row)
@@ -320,17 +324,19 @@ class StatusPage(PendantPage):
         version = s.version or t("sb.unknown")
         rtype = robot_type_text(s.robot_type, s.controller_limits)
         link = link_item(s)
-        sig = (version, rtype, link, s.stale, i18n.language())
+        ports = getattr(self.app, "sim_ports", None)
+        sig = (version, rtype, link, s.stale, i18n.language(), ports and tuple(ports.values()))
 
         def build():
             g = Table.grid(padding=(0, 1), expand=True)
             g.add_column(style="dim", no_wrap=True)
             g.add_column(ratio=1, no_wrap=True, overflow="ellipsis")
             st = "dim italic" if s.stale else "bold"
-            q = "?" if s.stale else ""
-            g.add_row(t("st.controller"), Text(version + q, style=st))
-            g.add_row(t("st.robot_type"), Text(rtype + q, style=st))
+            g.add_row(t("st.controller"), Text(stale_mark(version, s.stale), style=st))
+            g.add_row(t("st.robot_type"), Text(stale_mark(rtype, s.stale), style=st))
             g.add_row(link[0], Text(link[1], style=link[2]))
+            if ports:  # the embedded simulator: what a second shell's tools connect to
+                g.add_row(t("st.sim_ports"), Text(t("st.sim_ports.value", **ports), style="bold"))
             return g
 
         sec.show(sig, build)
@@ -417,7 +423,8 @@ class StatusPage(PendantPage):
         more = max(0, len(s.alarms) - limit)
         servo_error = s.servo == 2 and not s.alarms
         key = self._reset_key()
-        sig = (tuple((a.time, a.code, a.text) for a in alarms), more, servo_error, s.stale, key, i18n.language())
+        known = s.synced_at is not None
+        sig = (tuple((a.time, a.code, a.text) for a in alarms), more, servo_error, s.stale, known, key, i18n.language())
 
         def build():
             out = Text(no_wrap=False, overflow="fold")
@@ -425,9 +432,10 @@ class StatusPage(PendantPage):
             if s.stale:
                 out.append("  " + t("st.stale"), style="bold red")
             if not alarms and not servo_error:
-                out.append("\n" + t("st.alarms.none"), style="dim" if s.stale else "green")
+                none = t("st.alarms.none") if known else t("st.alarms.unknown")
+                out.append("\n" + none, style="dim" if s.stale else "green")
             if servo_error:
-                out.append("\n⚠ " + t("st.alarms.servo_error"), style="bold red")
+                out.append(f"\n{g('alarm')} " + t("st.alarms.servo_error"), style="bold red")
             for a in alarms:
                 code = f" {a.code}" if a.code is not None else ""
                 out.append(f"\n{clock_text(a.time)} ", style="dim")
@@ -496,11 +504,14 @@ def load_values(s: StoreState) -> list[float | None]:
 def _append_bar(out: Text, f: float, width: int, stale: bool) -> None:
     filled = hbar(f, width).rstrip(" ")
     out.append(filled, style="dim" if stale else _bar_style(f))
-    out.append("░" * (width - len(filled)), style="dim")
+    out.append(g("bar.empty") * (width - len(filled)), style="dim")
 
 
 STRINGS: dict[str, tuple[str, str]] = {
     "st.controller": ("Controller", "控制器"),
+    "st.sim_ports": ("Sim ports", "仿真端口"),
+    # the command port is this pendant's; files: put/get; control: sim-io/sim-fault (README, --help)
+    "st.sim_ports.value": ("command {port}, files {file_port}, control {control_port}", "命令 {port}，文件 {file_port}，控制 {control_port}"),
     "st.robot_type": ("Robot type", "机器人类型"),
     "st.type.code": ("type {code}", "类型 {code}"),
     "st.type.R_GENERAL_6S": ("6-axis articulated", "六轴通用"),
@@ -552,6 +563,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "msgs.kind.link": ("Link", "连接"),
     "st.alarms.title": ("Current alarms", "当前报警"),
     "st.alarms.none": ("No alarms.", "无报警。"),
+    "st.alarms.unknown": ("Not known: the controller has not been read yet.", "未知：尚未读取控制器。"),
     "st.alarms.servo_error": ("Servo error (no message from the controller)", "伺服错误（控制器未给出消息）"),
     "st.alarms.more": ("... and {n} more (Messages page)", "……还有 {n} 条（消息页面）"),
     "st.alarms.hint": ("Press {key} to reset faults; all messages are on the Messages page (f3).", "按 {key} 复位故障；全部消息见消息页面（f3）。"),

@@ -11,6 +11,7 @@ from rich.text import Text
 from textual.widgets import Static
 
 from .. import i18n
+from ..glyphs import g
 from ..i18n import t
 from ..store import StoreState
 
@@ -37,7 +38,7 @@ class AlarmLine(Static):
             return
         out = Text(no_wrap=True, overflow="ellipsis")
         code = "" if newest.code is None else f" {newest.code}"
-        out.append(f"⚠ {t('alarm.line.title')}{code}", "bold")
+        out.append(f"{g('alarm')} {t('alarm.line.title')}{code}", "bold")
         out.append(": " + (newest.text or newest.source).replace("\n", " "), "bold" if not s.stale else "italic")
         if len(s.alarms) > 1:
             out.append("  " + t("alarm.line.more", n=len(s.alarms) - 1), "dim")
