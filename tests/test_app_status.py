@@ -169,13 +169,17 @@ async def _settle(pilot):
     await pilot.pause(0.2)
 
 
-@pytest.mark.parametrize("size", [(80, 24), (160, 48)], ids=["80x24", "160x48"])
-def test_snapshot(snap_compare, tmp_path, utc, size, monkeypatch):
+@pytest.fixture
+def fixed_sim_ports(monkeypatch):
+    """The embedded simulator's ports are free ones, different every run: snapshots show fixed
+    numbers in their place (test_app_docs checks the real ones on screen)."""
     from pendant_tui.app import PendantApp
 
-    # The embedded simulator's ports are free ones, different every run: the snapshot shows fixed
-    # numbers in their place (test_app_docs checks the real ones on screen).
     monkeypatch.setattr(PendantApp, "sim_ports", property(lambda self: {"port": 6000, "file_port": 5000, "control_port": 6001}))
+
+
+@pytest.mark.parametrize("size", [(80, 24), (160, 48)], ids=["80x24", "160x48"])
+def test_snapshot(snap_compare, tmp_path, utc, size, fixed_sim_ports):
     assert snap_compare(status_app(tmp_path), terminal_size=size, run_before=_settle)
 
 
@@ -220,7 +224,7 @@ async def test_a_deferred_repaint_is_never_lost(monkeypatch):
         assert sec.signature == ("burst", 19) and "value 19" in str(sec.render())
 
 
-def test_snapshot_chinese_80x24(snap_compare, tmp_path, utc):
+def test_snapshot_chinese_80x24(snap_compare, tmp_path, utc, fixed_sim_ports):
     from pendant_tui import i18n
 
     app = status_app(tmp_path)
