@@ -10,9 +10,11 @@ from .client import (
     ConnectionState,
     ControllerClient,
     LinkLost,
+    NoAnswer,
     NoReply,
     NotConnected,
     RequestTimeout,
+    WrongGeneration,
 )
 from .frames import (
     DEFAULT_MAX_SEND_LEN,
@@ -24,6 +26,7 @@ from .frames import (
     encode_frame,
     parse_hex,
 )
+from .generation import GenerationMismatch, Verdict
 from .trace import TraceWriter, read_trace
 
 __all__ = [
@@ -36,13 +39,17 @@ __all__ = [
     "DEFAULT_MAX_SEND_LEN",
     "Frame",
     "FrameDecoder",
+    "GenerationMismatch",
     "LinkLost",
+    "NoAnswer",
     "NoReply",
     "NotConnected",
     "ProtocolError",
     "RequestTimeout",
     "TraceWriter",
     "UnknownCommand",
+    "Verdict",
+    "WrongGeneration",
     "crc32",
     "decode_payload",
     "encode_frame",

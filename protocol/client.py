@@ -6,6 +6,11 @@ frame with its reply word (the catalog's ``reply``, else the inquiry+1 rule), an
 requests for the same word are answered in order. Every inbound frame, reply or not, also reaches
 subscribers, because replies and pushes are the same state updates.
 
+Before anything else on a new connection the client settles which protocol generation the
+controller speaks (``protocol.generation``): RTL-24.03 controllers give many of our words other
+meanings. Only an RTL-22.07 answer lets anything else out; otherwise ``connect()`` raises
+:class:`WrongGeneration` and nothing more is sent (``protocol="22.07"`` skips the check).
+
 Usage::
 
     c = ControllerClient()
@@ -28,6 +33,7 @@ from typing import IO, Any, AsyncIterator, Awaitable, Callable, Iterable
 
 from .catalog import CATALOG, Command, UnknownCommand
 from .frames import DEFAULT_MAX_SEND_LEN, Frame, FrameDecoder, ProtocolError, encode_frame
+from .generation import GEN_NONE, SKIPPED, GenerationMismatch, Probe, Verdict
 from .trace import TraceWriter
 
 log = logging.getLogger(__name__)
@@ -54,6 +60,8 @@ _MULTI_REPLIES = {
 
 class ConnectionState(str, enum.Enum):
     CONNECTING = "connecting"
+    #: TCP is open; the protocol generation is being settled (only the probe words go out).
+    PROBING = "probing"
     CONNECTED = "connected"
     LOST = "lost"
     RECONNECTING = "reconnecting"
@@ -69,6 +77,14 @@ class ClientError(ProtocolError):
 
 class ConnectError(ClientError, OSError):
     """The controller could not be reached (refused, unreachable, timed out)."""
+
+
+class WrongGeneration(ConnectError, GenerationMismatch):
+    """The controller does not speak RTL-22.07 (``.verdict`` says what it is); only the probe was sent."""
+
+
+class NoAnswer(ConnectError, TimeoutError):
+    """TCP connected, but the controller answered neither version query before the deadline."""
 
 
 class NotConnected(ClientError, ConnectionError):
@@ -152,7 +168,17 @@ class ControllerClient:
         max_send_len: int = DEFAULT_MAX_SEND_LEN,
         validate: bool = True,
         require_echo: bool = True,
+        protocol: str = "auto",
+        probe_timeout: float | None = None,
     ):
+        if protocol not in ("auto", "22.07"):
+            raise ValueError(f"protocol must be 'auto' or '22.07', not {protocol!r}")
+        #: "auto": settle the generation before anything else is sent; "22.07": trust the caller.
+        self.protocol = protocol
+        #: Seconds the probe waits for any answer (None: ``link_timeout``, else the connect timeout).
+        self.probe_timeout = probe_timeout
+        #: What the probe of the current (or last) connection found; None before the first connect.
+        self.verdict: Verdict | None = None
         #: Seconds without outgoing traffic before a heartbeat is sent (None: never).
         self.heartbeat_interval = heartbeat_interval
         #: Seconds without any inbound frame (or without a heartbeat echo) before the link is lost (None: never).
@@ -195,6 +221,10 @@ class ControllerClient:
         self._closing = False
         self._last_rx = 0.0
         self._last_tx = 0.0
+        self._last_hb = 0.0
+        self._probe: Probe | None = None
+        self._probe_wake: asyncio.Event | None = None
+        self._probe_lost = ""
         self._hb_outstanding: collections.OrderedDict[int, float] = collections.OrderedDict()
         self._waiters: dict[int, collections.deque[_Pending]] = {}
         self._collecting: dict[int, _Pending] = {}
@@ -263,10 +293,13 @@ class ControllerClient:
         self._set_state(ConnectionState.CONNECTING, f"connecting to {self.address}")
         try:
             await self._open()
-        except ConnectError as exc:
+            await self._settle()
+        except ConnectError as exc:  # refused, or no RTL-22.07 answer (WrongGeneration, NoAnswer)
+            self._abort_open(exc)
             self._set_state(ConnectionState.CLOSED, str(exc))
             raise
         except BaseException:  # cancelled (a caller's timeout) or a bad argument: not left "connecting"
+            self._abort_open(NotConnected(f"connect to {self.address} abandoned"))
             self._set_state(ConnectionState.CLOSED, f"connect to {self.address} abandoned")
             raise
         self._set_state(ConnectionState.CONNECTED, f"connected to {self.address}")
@@ -287,7 +320,7 @@ class ControllerClient:
         self._generation += 1
         self.decoder = FrameDecoder()
         now = time.monotonic()
-        self._last_rx = self._last_tx = now
+        self._last_rx = self._last_tx = self._last_hb = now
         self._hb_outstanding.clear()
         self._last_message = None
         self._connected_at = now
@@ -296,6 +329,71 @@ class ControllerClient:
             asyncio.create_task(self._read_loop(reader, gen), name="controller-reader"),
             asyncio.create_task(self._tick_loop(gen), name="controller-ticker"),
         ]
+
+    def _abort_open(self, error: Exception) -> None:
+        """Drop a link that connect() will not hand over (no await: this may run while cancelled)."""
+        writer, tasks = self._detach(error)
+        for t in tasks:
+            if t is not asyncio.current_task():
+                t.cancel()
+        if writer is not None:
+            writer.close()
+
+    async def _settle(self) -> None:
+        """Run the generation probe on a fresh link (state PROBING); return only for RTL-22.07.
+
+        Nothing but the probe words is written meanwhile: no heartbeat, no jog stop, no on_connect.
+        Raises WrongGeneration, NoAnswer, or ConnectError when the controller hangs up first.
+        """
+        if self.protocol == "22.07":
+            self.verdict = SKIPPED
+            return
+        total = self.probe_timeout or self.link_timeout or self.connect_timeout
+        probe = Probe(step=min(1.0, total / 3))
+        wake = asyncio.Event()
+        gen = self._generation
+        self._probe, self._probe_wake, self._probe_lost = probe, wake, ""
+        self._set_state(ConnectionState.PROBING, f"connected to {self.address}; asking which protocol it speaks")
+        start = time.monotonic()
+        deadline = start + total
+        try:
+            self._probe_send(probe.start(start))
+            while probe.verdict is None:
+                if gen != self._generation:
+                    raise ConnectError(f"{self.address}: {self._probe_lost or 'link lost'}, before it answered the version query")
+                now = time.monotonic()
+                if now >= deadline:
+                    break
+                self._probe_send(probe.tick(now))
+                if probe.verdict is not None:
+                    break
+                until = min(t for t in (deadline, probe.wake) if t is not None)
+                wake.clear()
+                try:
+                    await asyncio.wait_for(wake.wait(), max(0.001, until - now))
+                except asyncio.TimeoutError:
+                    pass
+        finally:
+            self._probe = self._probe_wake = None
+        self.verdict = verdict = probe.finish()
+        log.info("controller %s: %s", self.address, verdict.describe())
+        if verdict.ok:
+            return
+        if verdict.generation == GEN_NONE:
+            raise NoAnswer(f"connected to {self.address}, but no answer from the controller in {total:g} s (is this its command port?)")
+        raise WrongGeneration(verdict)
+
+    def _probe_send(self, words: list[tuple[int, Any]]) -> None:
+        writer = self._writer
+        for code, payload in words:
+            if writer is None or writer.is_closing():
+                return
+            data = encode_frame(code, payload)
+            writer.write(data)
+            self._last_tx = time.monotonic()
+            self.frames_sent += 1
+            if self.trace is not None:
+                self._trace("tx", (code, data[6:-4]))
 
     async def _after_connect(self) -> None:
         if self.jogging:
@@ -380,6 +478,11 @@ class ControllerClient:
         """The link of generation ``gen`` is gone (called from its reader, ticker or a failed write)."""
         if gen != self._generation or self._closing:
             return
+        if self._probe_wake is not None:  # still in connect(): the probe reports it, no reconnect from here
+            self._probe_lost = detail
+            self._abort_open(LinkLost(f"link to {self.address} lost: {detail}"))
+            self._probe_wake.set()
+            return
         parts = self._detach(LinkLost(f"link to {self.address} lost: {detail}"))
         self._set_state(ConnectionState.LOST, detail)
         task = asyncio.create_task(self._finish(*parts))
@@ -407,7 +510,16 @@ class ControllerClient:
                 return
             try:
                 await self._open()
+                await self._settle()
+            except WrongGeneration as exc:
+                # Not a controller we may talk to: stop here (only the probe went out), say what it is.
+                self._abort_open(exc)
+                self._set_state(ConnectionState.CLOSED, str(exc))
+                if self._reconnect_task is asyncio.current_task():
+                    self._reconnect_task = None
+                return
             except ConnectError as exc:
+                self._abort_open(exc)
                 last = str(exc)
                 delay = min(max(delay * 2, 0.05), cap)
                 self._carry_delay = delay
@@ -452,6 +564,11 @@ class ControllerClient:
         if self.trace is not None:
             self._trace("rx", frame)
         payload = _payload_of(frame)
+        probe = self._probe
+        if probe is not None:
+            self._probe_send(probe.feed(code, payload, self._last_rx))
+            if self._probe_wake is not None:
+                self._probe_wake.set()
         if code == self._hb_echo_code:
             # an echo of a heartbeat the caller sent itself with request() is its reply, not a mismatch
             self._heartbeat_echo(payload, expected=any(not p.future.done() for p in self._waiters.get(code, ())))
@@ -521,9 +638,16 @@ class ControllerClient:
     # --------------------------------------------------------------- ticking
 
     async def _tick_loop(self, gen: int) -> None:
-        """Heartbeat after ``heartbeat_interval`` of outgoing silence; watchdog on inbound silence."""
+        """Heartbeat after ``heartbeat_interval`` of outgoing *or* incoming silence; watchdog on inbound silence.
+
+        Incoming silence counts too: a steady jog stream keeps the outgoing side busy but gets no
+        answers, and without a heartbeat the watchdog would cut that live link at ``link_timeout``.
+        """
         try:
             while gen == self._generation:
+                if self._probe is not None:  # connect() is settling the generation: send nothing
+                    await asyncio.sleep(0.05)
+                    continue
                 now = time.monotonic()
                 hb = self.heartbeat_interval
                 lt = self.link_timeout
@@ -536,7 +660,8 @@ class ControllerClient:
                         if now - oldest >= lt:
                             self._lost(gen, f"no heartbeat echo for {lt:g} s")
                             return
-                if hb is not None and now - self._last_tx >= hb:
+                if hb is not None and (now - self._last_tx >= hb or min(now - self._last_rx, now - self._last_hb) >= hb):
+                    self._last_hb = now
                     ms = int(time.time() * 1000)
                     while ms in self._hb_outstanding:  # unique values, so echoes match one send
                         ms += 1
@@ -550,6 +675,7 @@ class ControllerClient:
                 wake = []
                 if hb is not None:
                     wake.append(self._last_tx + hb)
+                    wake.append(max(self._last_rx, self._last_hb) + hb)
                 if lt is not None:
                     wake.append(self._last_rx + lt)
                     if self._hb_outstanding and self.require_echo:

@@ -40,6 +40,10 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--jog-timeout", metavar="SECONDS", type=float, default=0.4,
                    help="jog watchdog: an axis stops this long after its last 0x2901 (default 0.4)")
     p.add_argument("--language", default="en", choices=["en", "zh"], help="language of pushed messages")
+    p.add_argument("--generation", default="22.07", choices=["22.07", "24.03"],
+                   help="protocol generation: 22.07 (default, the full simulator) or 24.03, a controller of the "
+                   "renumbered protocol that answers only its version word 0x1010 and heartbeat 0x1200, and every "
+                   "other word with the 0x1110 'no such command' push (to try the pendant's refusal)")
     p.add_argument("-v", "--verbose", action="store_true", help="debug logging (also words the simulator ignores or cannot answer)")
     p.set_defaults(handler=cmd_sim)
 
@@ -135,7 +139,7 @@ def cmd_sim(args) -> int:
         host=args.host, port=args.port, file_port=args.file_port, control_port=control,
         state_dir=args.state_dir or default_state_dir(), trace=args.trace, robots=args.robots,
         robot_type=args.robot_type, external_axes=args.external_axes, preset=args.preset,
-        jog_timeout=args.jog_timeout, language=args.language,
+        jog_timeout=args.jog_timeout, language=args.language, generation=args.generation,
     )
     try:
         return asyncio.run(_run(config))
@@ -153,7 +157,8 @@ async def _run(config) -> int:
     sim = Simulator(config)
     await sim.start()
     print(f"pendant sim: listening on {config.host}:{sim.port} (files {sim.file_port}, control 127.0.0.1:{sim.control_port}); "
-          f"{config.robots} x {config.robot_type}, preset {config.preset}; state in {sim.state_dir}", flush=True)
+          f"{config.robots} x {config.robot_type}, preset {config.preset}; state in {sim.state_dir}"
+          + (f"; RTL-{config.generation} mode (version and heartbeat only)" if config.generation != "22.07" else ""), flush=True)
     loop = asyncio.get_running_loop()
     done = asyncio.Event()
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):  # SIGHUP: the terminal went away

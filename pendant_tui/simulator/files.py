@@ -262,6 +262,16 @@ class FileServer:
     # --- dispatch
     async def _handle(self, conn: _Conn, frame) -> None:
         code = frame.command
+        if self.sim.config.generation != "22.07":  # a 24.03 file port speaks 0x1Dxx: ours are unknown there
+            from .rtl2403 import answer
+
+            try:
+                payload = frame.json()
+            except ProtocolError:  # raw chunks
+                payload = None
+            for word, reply in answer(code, payload):
+                conn.send(word, reply)
+            return
         try:
             if code == C("REQUEST_UPLOAD_FILE"):
                 self._upload_request(conn, frame.json())

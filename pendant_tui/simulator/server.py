@@ -26,6 +26,7 @@ from typing import Any
 from protocol.catalog import CATALOG
 from protocol.frames import MAX_RECV_LEN, DEFAULT_MAX_SEND_LEN, Frame, FrameDecoder, encode_frame
 
+from . import rtl2403 as _rtl2403
 from .motion import MotionEngine, MotionError
 from .params import ParamStore
 from .registry import HANDLERS, Request
@@ -65,6 +66,9 @@ class SimConfig:
     jog_timeout: float = 0.4
     language: str = "en"
     link_timeout: float = 6.0
+    #: protocol generation spoken: "22.07" (everything above), or "24.03": a controller of the
+    #: renumbered protocol that answers only its version word and heartbeat (rtl2403.py)
+    generation: str = "22.07"
 
 
 def respond_word(code: int) -> int | None:
@@ -151,6 +155,10 @@ class Simulator:
             raise ValueError("preset must be idle or ready")
         if not 0 <= config.external_axes <= 5:
             raise ValueError("external_axes must be 0 to 5")
+        from .rtl2403 import GENERATIONS
+
+        if config.generation not in GENERATIONS:
+            raise ValueError(f"generation must be one of {', '.join(GENERATIONS)}, not {config.generation!r}")
         for what, port in (("port", config.port), ("file port", config.file_port), ("control port", config.control_port)):
             # out of range, bind() raises OverflowError, which no caller expects from start()
             if port is not None and not (isinstance(port, int) and 0 <= port <= 65535):
@@ -456,6 +464,8 @@ class Simulator:
     def _send(self, conn: Connection | None, command: int, payload: Any) -> None:
         if conn is None or conn.closed:
             return
+        if self.config.generation != "22.07" and not _rtl2403.is_word(command):
+            return  # a 24.03 controller has no such word to push (state pushes, messages)
         if self.faults.silent():
             return
         data = wire_bytes(payload)
@@ -586,6 +596,10 @@ class Simulator:
             payload = frame.json()
         except Exception:
             payload = frame.data
+        if self.config.generation != "22.07":
+            for code, answer in _rtl2403.answer(frame.command, payload):
+                self._send(conn, code, answer)
+            return
         req = Request(frame.command, CATALOG.name(frame.command), payload, frame.data, conn)
         if self.motion is not None:
             req.stops = self.motion.stops
