@@ -3,7 +3,8 @@
 Errors are one line on stderr and a non-zero exit code, never a traceback:
 1 failure (no reply in time, link lost, transfer busy or interrupted), 2 bad input (unknown
 command, invalid JSON or hex, a file name the controller refuses), 3 cannot connect,
-4 no such file on the controller.
+4 no such file on the controller, 5 the controller does not speak RTL-22.07 (nothing but the
+version query was sent; ``--protocol 22.07`` skips that check on the command port).
 """
 
 from __future__ import annotations
@@ -21,9 +22,12 @@ from protocol import (
     CATALOG,
     ClientError,
     ConnectError,
+    ConnectionState,
     ControllerClient,
     Frame,
     FrameDecoder,
+    GenerationMismatch,
+    NoAnswer,
     NotConnected,
     ProtocolError,
     RequestTimeout,
@@ -34,7 +38,21 @@ from protocol.trace import TraceWriter, read_trace, record_data
 
 DEFAULT_PORT = 6000
 DEFAULT_FILE_PORT = 5000
-EXIT_FAIL, EXIT_INPUT, EXIT_CONNECT, EXIT_NOFILE = 1, 2, 3, 4
+EXIT_FAIL, EXIT_INPUT, EXIT_CONNECT, EXIT_NOFILE, EXIT_GENERATION = 1, 2, 3, 4, 5
+PROTOCOL_HINT = " (--protocol 22.07 skips this check: only for a controller known to speak RTL-22.07)"
+
+
+def _add_protocol(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--protocol", choices=["auto", "22.07"], default="auto",
+        help="auto (default): first ask which protocol generation the controller speaks (version queries "
+        "0x3402, then 0x1010) and send nothing else unless it is RTL-22.07 (exit 5); 22.07: skip that check",
+    )
+
+
+def _client(args: argparse.Namespace, **kw) -> ControllerClient:
+    """A client for one tool run: the generation probe waits at most --timeout for an answer."""
+    return ControllerClient(protocol=args.protocol, probe_timeout=args.timeout, **kw)
 #: Seconds ``send`` waits after a command without a reply, to catch a controller hanging up.
 LINGER = 0.2
 
@@ -74,6 +92,7 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--timeout", type=float, default=3.0, help="seconds to wait to connect and for the reply (default 3)")
     p.add_argument("--no-validate", action="store_true", help="send the payload even if it fails the payload model")
     p.add_argument("--trace", metavar="FILE", help="append every frame in and out to FILE (JSONL)")
+    _add_protocol(p)
     p.set_defaults(handler=_guard(cmd_send))
 
     p = subparsers.add_parser(
@@ -90,6 +109,7 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--hide-heartbeat", action="store_true", help="do not show heartbeat echoes")
     p.add_argument("--timeout", type=float, default=3.0, help="seconds to wait to connect (default 3)")
     p.add_argument("--trace", metavar="FILE", help="also append every frame in and out to FILE (JSONL)")
+    _add_protocol(p)
     p.set_defaults(handler=_guard(cmd_watch))
 
     p = subparsers.add_parser(
@@ -123,6 +143,7 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--robot", type=int, metavar="N", help="only the files of robot N")
     p.add_argument("--json", action="store_true", help="print one JSON array of {robot, name, MD5}")
     p.add_argument("--timeout", type=float, default=3.0, help="seconds to wait to connect and for the list (default 3)")
+    _add_protocol(p)
     p.set_defaults(handler=_guard(cmd_jobs))
 
     names = "controller file name: job/R1/NAME.JBR, log/logInfo.0, config/params.json, or any other (kept under files/)"
@@ -160,6 +181,11 @@ def _guard(fn):
             return fn(args) or 0
         except CliError as exc:
             return _fail(args, str(exc), exc.code)
+        except GenerationMismatch as exc:  # command port (probe) or file port (0x1110 answer)
+            hint = PROTOCOL_HINT if getattr(args, "protocol", None) == "auto" else ""
+            return _fail(args, str(exc) + hint, EXIT_GENERATION)
+        except NoAnswer as exc:  # connected, nothing answered: as a request that timed out
+            return _fail(args, str(exc), EXIT_FAIL)
         except ConnectError as exc:
             return _fail(args, str(exc), EXIT_CONNECT)
         except RequestTimeout as exc:
@@ -251,6 +277,7 @@ def cmd_send(args: argparse.Namespace) -> int:
     payload = _parse_payload(args.payload)
     if not args.no_validate:
         _require_payload(code, payload)
+        _check_payload(code, payload)  # before connecting: a refused payload sends nothing, not even the probe
     return asyncio.run(_send(host, port, code, payload, args))
 
 
@@ -282,6 +309,14 @@ def _require_payload(code: int, payload: Any) -> None:
         dump_outbound(code, {})
     except ProtocolError as exc:
         raise CliError(f"{exc} (give the JSON payload, e.g. {_example(entry)})", EXIT_INPUT) from None
+
+
+def _check_payload(code: int, payload: Any) -> None:
+    """The client's own payload check, run before connecting (raises PayloadError -> exit 2)."""
+    if isinstance(payload, dict) and CATALOG.get(code) is not None:
+        from protocol.models import dump_outbound
+
+        dump_outbound(code, payload)
 
 
 def _example(entry) -> str:
@@ -357,7 +392,7 @@ def _seconds(text: str) -> float:
 
 
 async def _send_script(host: str, port: int, steps: list[tuple], args: argparse.Namespace) -> int:
-    client = ControllerClient(heartbeat_interval=2.0, link_timeout=None, reconnect=False, trace=args.trace)
+    client = _client(args, heartbeat_interval=2.0, link_timeout=None, reconnect=False, trace=args.trace)
     _watch_on_stderr(client, args)
     validate = not args.no_validate
     try:
@@ -402,7 +437,7 @@ async def _send_one(client: ControllerClient, code: int, payload: Any, timeout: 
 
 
 async def _send(host: str, port: int, code: int, payload: Any, args: argparse.Namespace) -> int:
-    client = ControllerClient(heartbeat_interval=None, link_timeout=None, reconnect=False, trace=args.trace)
+    client = _client(args, heartbeat_interval=None, link_timeout=None, reconnect=False, trace=args.trace)
     _watch_on_stderr(client, args)
     validate = not args.no_validate
     deadline = time.monotonic() + args.timeout
@@ -484,11 +519,13 @@ def cmd_watch(args: argparse.Namespace) -> int:
 async def _watch(host: str, port: int, only: set[int] | None, args: argparse.Namespace) -> int:
     out = _console()
     err = _console(stderr=True)
-    client = ControllerClient(reconnect=True, trace=args.trace)
+    client = _client(args, reconnect=True, trace=args.trace)
     hide = {client._hb_echo_code} if args.hide_heartbeat else set()
 
     def on_state(state, detail) -> None:
         err.print(f"[{state.value}] {detail}", style="dim", markup=False)
+        if state is ConnectionState.CLOSED and client.verdict is not None and not client.verdict.ok:
+            stopped.set()  # a reconnect found a controller of another generation: it stopped there
 
     def on_frame(frame: Frame, payload: Any) -> None:
         if frame.command in hide:
@@ -512,6 +549,8 @@ async def _watch(host: str, port: int, only: set[int] | None, args: argparse.Nam
     try:
         await client.connect(host, port, timeout=args.timeout)
         await stopped.wait()
+        if not got:
+            raise GenerationMismatch(client.verdict)
         return 128 + got[0]
     finally:
         await client.close()
@@ -628,7 +667,7 @@ def cmd_jobs(args: argparse.Namespace) -> int:
     if args.robot is not None and not 1 <= args.robot <= 4:
         raise CliError(f"--robot {args.robot}: robots are numbered 1 to 4", EXIT_INPUT)
     host, port = parse_address(args.address)
-    reply = asyncio.run(_jobs(host, port, args.timeout))
+    reply = asyncio.run(_jobs(host, port, args))
     rows = job_rows(reply)
     if args.robot is not None:
         rows = [r for r in rows if r["robot"] == args.robot]
@@ -654,11 +693,11 @@ def cmd_jobs(args: argparse.Namespace) -> int:
     return 0
 
 
-async def _jobs(host: str, port: int, timeout: float) -> Any:
-    client = ControllerClient(heartbeat_interval=None, link_timeout=None, reconnect=False)
+async def _jobs(host: str, port: int, args: argparse.Namespace) -> Any:
+    client = _client(args, heartbeat_interval=None, link_timeout=None, reconnect=False)
     try:
-        await client.connect(host, port, timeout=timeout)
-        return await client.request("JOBFILE_LIST_INQUIRE", None, timeout=timeout)
+        await client.connect(host, port, timeout=args.timeout)
+        return await client.request("JOBFILE_LIST_INQUIRE", None, timeout=args.timeout)
     finally:
         await client.close()
 

@@ -44,6 +44,26 @@ STRINGS: dict[str, tuple[str, str]] = {
         "Not connected: {detail}. Retrying in {secs} s - press {key} to retry now.",
         "未连接：{detail}。{secs} 秒后重试 - 按 {key} 立即重试。",
     ),
+    # a controller that does not speak RTL-22.07 (protocol.generation): nothing else was sent to it
+    "conn.generation": ("Wrong protocol", "协议不符"),
+    "conn.banner.generation": (
+        "Not connected: {what}; this pendant speaks RTL-22.07; nothing but the version queries was sent. "
+        "No automatic retry - press {key} to try again.",
+        "未连接：{what}；本示教器使用 RTL-22.07 协议；除版本查询外未发送任何指令。不会自动重试 - 按 {key} 再试。",
+    ),
+    "gen.24.03": ("RTL-24.03 controller, version {version}", "RTL-24.03 控制器，版本 {version}"),
+    "gen.version": (
+        "controller of another protocol generation ({named}), version {version}",
+        "其他协议版本（{named}）的控制器，版本 {version}",
+    ),
+    "gen.rejected": (
+        "unrecognised controller: it rejected the RTL-22.07 version query 0x3402 as an unknown command",
+        "无法识别的控制器：它把 RTL-22.07 版本查询 0x3402 当作不存在的指令",
+    ),
+    "gen.no-version": (
+        "unrecognised controller: it answered neither version query",
+        "无法识别的控制器：两个版本查询均无回应",
+    ),
     "conn.restored": ("Connection restored; controller state re-read.", "连接已恢复；已重新读取控制器状态。"),
     "conn.stale": ("stale", "过期"),
     # status bar labels

@@ -7,8 +7,10 @@ apart) updates ``state`` through one dispatch table; listeners registered with `
 are told which fields changed.
 
 Connection: the store runs its own connect / re-sync / reconnect loop (the client is created
-with ``reconnect=False`` so the store can show a countdown and offer "retry now"). After every
-(re)connect it first stops all motion, then re-reads the whole controller state (the
+with ``reconnect=False`` so the store can show a countdown and offer "retry now"). The client first
+settles the protocol generation (``protocol.generation``); a controller that does not speak
+RTL-22.07 is sent nothing else, shown in words (``state.wrong_generation``) and only retried on
+``retry_now()``. After every (re)connect the store first stops all motion, then re-reads the whole controller state (the
 connect-time queries of protocol-notes.md); until that is done, and whenever the link is down,
 ``state.stale`` is true and screens must mark values as stale.
 
@@ -69,6 +71,9 @@ class StoreState:
     # Connected, but nothing but TCP so far: set (the give-up time, monotonic) once the controller has
     # not answered for a moment; None otherwise. Values are never live before a first answer.
     answer_deadline: float | None = None
+    # The probe's verdict on a controller that does not speak RTL-22.07 (protocol.generation.Verdict):
+    # nothing else was sent to it, and it is retried only on an explicit retry. None otherwise.
+    wrong_generation: Any = None
     version: str | None = None
     robot_count: int | None = None
     robot: int = 1  # current robot
@@ -266,7 +271,10 @@ class Store:
             return self._client_factory()
         from protocol.client import ControllerClient
 
-        return ControllerClient(heartbeat_interval=cc.heartbeat_interval, link_timeout=cc.link_timeout, reconnect=False)
+        lt = cc.link_timeout if cc.link_timeout and cc.link_timeout > 0 else 6.0
+        return ControllerClient(
+            heartbeat_interval=cc.heartbeat_interval, link_timeout=cc.link_timeout, reconnect=False, probe_timeout=lt
+        )
 
     async def _run(self) -> None:
         failures = 0
@@ -277,16 +285,26 @@ class Store:
             self._flush()
             self._drain_outq()  # nothing queued while down may be sent later (jogs!)
             client = self._make_client()
+            watch = self._watch_probe(client)
             try:
                 await client.connect(self.host, self.port, timeout=self.config.connection.timeout)
             except Exception as exc:  # ConnectError and anything odd: say it, retry
+                verdict = getattr(exc, "verdict", None)
                 failures += 1
                 try:
                     await client.close()
                 except Exception:
                     pass
-                await self._wait_retry(failures, _describe(exc))
+                if verdict is not None and not verdict.ok:
+                    await self._wrong_generation(verdict)
+                    failures = 0
+                    continue
+                detail = self._no_answer_detail() if type(exc).__name__ == "NoAnswer" else _describe(exc)
+                self._set("answer_deadline", None)
+                await self._wait_retry(failures, detail)
                 continue
+            finally:
+                watch()
             failures = 0
             self.client = client
             self._lost = asyncio.Event()
@@ -300,9 +318,13 @@ class Store:
             connected_at = time.monotonic()
             self._set("conn", Conn.SYNCING)
             self._set("conn_detail", "")
+            self._set("answer_deadline", None)
             self._flush()
             await self._send_now("JOG_OPERATION_STOP", {})  # never inherit motion across a reconnect
-            if await self._first_answer(connected_at):
+            verdict = getattr(client, "verdict", None)
+            if verdict is not None and verdict.ok and verdict.answered:
+                self._answered.set()  # its version answer came during the probe, before we subscribed
+            if self._answered.is_set() or await self._first_answer(connected_at):
                 await self.sync()
             else:
                 failures += 1  # a port that never answers is retried with a growing delay
@@ -328,6 +350,54 @@ class Store:
             self._set("answer_deadline", None)
             self._drain_outq()
             await self._wait_retry(max(1, failures), self.state.conn_detail or "link lost")
+
+    def _watch_probe(self, client) -> Callable[[], None]:
+        """While the client settles the generation (TCP is up), show "syncing", and after a short
+        grace without any answer "connected, no answer" as for a port that never speaks.
+        Returns the function that ends the watch."""
+        tasks: list[asyncio.Task] = []
+
+        async def grace(started: float) -> None:
+            lt = self.config.connection.link_timeout
+            lt = lt if lt and lt > 0 else 6.0
+            await asyncio.sleep(min(1.0, lt / 3))
+            if getattr(client, "frames_received", 1) == 0 and str(getattr(client, "state", "")) == "probing":
+                self._set("answer_deadline", started + lt)
+                self._flush()
+
+        def on_state(state, _detail="") -> None:
+            if str(state) == "probing" and not tasks:
+                self._set("conn", Conn.SYNCING)
+                self._set("conn_detail", "")
+                self._flush()
+                tasks.append(asyncio.ensure_future(grace(time.monotonic())))
+
+        try:
+            unsub = client.on_state_change(on_state)
+        except Exception:  # a stand-in client without state events
+            unsub = None
+
+        def stop() -> None:
+            for t in tasks:
+                t.cancel()
+            if unsub is not None:
+                unsub()
+
+        return stop
+
+    async def _wrong_generation(self, verdict: Any) -> None:
+        """A controller that does not speak RTL-22.07: say what it is; no automatic reconnect
+        (every attempt would send it the probe again), only ``retry_now()``."""
+        self._set("wrong_generation", verdict)
+        self._set("conn", Conn.LOST)
+        self._set("conn_detail", verdict.describe())
+        self._set("answer_deadline", None)
+        self._set("retry_at", None)
+        self._set("stale", True)
+        self._flush()
+        self._retry.clear()
+        await self._retry.wait()
+        self._set("wrong_generation", None)
 
     async def _wait_retry(self, failures: int, detail: str) -> None:
         cc = self.config.connection

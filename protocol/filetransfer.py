@@ -24,6 +24,7 @@ from typing import Any
 
 from .catalog import CATALOG
 from .frames import Frame, FrameDecoder, encode_frame
+from .generation import ERROR_2403, GEN_OTHER, GenerationMismatch, Verdict, rejected_word
 
 CHUNK = 2048
 C = CATALOG.code
@@ -51,6 +52,14 @@ class TransferInterrupted(TransferError):
 
 class TransferTimeout(TransferError):
     pass
+
+
+class WrongFilePort(TransferError, GenerationMismatch):
+    """The file port rejected our request word as an unknown command (an RTL-24.03 file port speaks
+    0x1Dxx): nothing else was sent. There is no version word on this port, so no probe runs here."""
+
+    def __init__(self, verdict: Verdict, message: str):  # not OSError's (errno, strerror) pair
+        GenerationMismatch.__init__(self, verdict, message)
 
 
 class _Link:
@@ -123,6 +132,14 @@ async def _answer(link: "_Link", reply: str, what: str, name: str, timeout: floa
             break
         if f.command == C("SEND_INTERRUPT"):
             raise _interrupted(f, name)
+        word = rejected_word(_json(f)) if f.command == ERROR_2403 else None
+        if word is not None:
+            raise WrongFilePort(
+                Verdict(GEN_OTHER, "rejected", frames=1, rejected=(word,)),
+                f"the file port answered {what} 0x{word:04X} with 'no such command' (0x{ERROR_2403:04X} "
+                f"{_json(f).get('data', '')}), as an RTL-24.03 controller does; this pendant speaks RTL-22.07; "
+                "nothing else was sent",
+            )
     p = _json(f)
     answer = str(p.get("answer", "")).lower()
     if answer == "busy":

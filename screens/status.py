@@ -108,6 +108,8 @@ def link_item(s: StoreState) -> tuple[str, str, str]:
     }[s.conn]
     if s.no_answer:
         link = t("st.link.no_answer", target=s.target)
+    if s.wrong_generation is not None:
+        link = t("st.link.generation", target=s.target)
     return t("st.link"), link, "bold green" if s.live else "bold white on red"
 
 
@@ -511,6 +513,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "st.link.connecting": ("connecting to {target}", "正在连接 {target}"),
     "st.link.lost": ("LOST ({target})", "断开（{target}）"),
     "st.link.closed": ("closed", "已关闭"),
+    "st.link.generation": ("{target}, wrong protocol, nothing sent", "{target}，协议不符，未发送指令"),
     "st.robot.of": ("{n} of {total}", "{n} / {total}"),
     "st.alarm": ("Alarm", "报警"),
     "st.alarm.n": ("{n} active", "{n} 个"),

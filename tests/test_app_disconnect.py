@@ -53,9 +53,10 @@ async def test_simulator_restart_during_jog(tmp_path):
         await until(pilot, lambda: "Servo STOP" in screen_text(app) and "(stale)" not in screen_text(app))
         text = screen_text(app)
         assert "Servo STOP" in text and "(stale)" not in text
-        # No motion after the reconnect: the first thing sent is a stop, never a jog.
+        # No motion after the reconnect: the first thing sent after the generation probe (the
+        # version query) is a stop, never a jog.
         rx = [r for r in read_trace(trace2) if r["dir"] == "rx" and r["name"] != "HEARTBEAT_RECV"]
-        assert rx[0]["name"] == "JOG_OPERATION_STOP"
+        assert [r["name"] for r in rx[:2]] == ["VERSIONNUM_INQUIRE", "JOG_OPERATION_STOP"]
         assert not received(trace2, "JOG_OPERATION_MOVE", since=t_hold)
         assert new.call(lambda: new.sim.robot(1).joints[0]) == 0.0
         assert not new.call(lambda: new.sim.motion.is_moving())

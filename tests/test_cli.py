@@ -18,6 +18,7 @@ from protocol import CATALOG, FrameDecoder, TraceWriter, encode_frame
 C = CATALOG.code
 HB, HB_ECHO = C("HEARTBEAT_RECV"), C("HEARTBEAT_SEND")
 SERVO_Q, SERVO_R = C("SERVO_STATUS_INQUIRE"), C("SERVO_STATUS_RESPOND")
+VERSION_Q, VERSION_R = C("VERSIONNUM_INQUIRE"), C("VERSIONNUM_RESPOND")
 LIST_Q, LIST_SUM, LIST_PART, LIST_END = (
     C("JOBFILE_LIST_INQUIRE"),
     C("JOBFILE_SUM_RESPOND"),
@@ -28,7 +29,8 @@ ENV = {**os.environ, "PYTHONUNBUFFERED": "1", "COLUMNS": "200"}
 
 
 class ThreadedController:
-    """Answers SERVO_STATUS_INQUIRE and JOBFILE_LIST_INQUIRE, echoes heartbeats, records the rest."""
+    """An RTL-22.07 controller: answers the version query (the tools' generation probe),
+    SERVO_STATUS_INQUIRE and JOBFILE_LIST_INQUIRE, echoes heartbeats, records the rest."""
 
     def __init__(self):
         self.sock = socket.create_server(("127.0.0.1", 0))
@@ -55,6 +57,8 @@ class ThreadedController:
                     self.received.append(f)
                     if f.command == HB:
                         conn.sendall(encode_frame(HB_ECHO, f.json()))
+                    elif f.command == VERSION_Q:
+                        conn.sendall(encode_frame(VERSION_R, {"version": "fake 1.0", "rtlVersion": "22.07.05"}))
                     elif f.command == SERVO_Q:
                         conn.sendall(encode_frame(SERVO_R, {"robot": f.json()["robot"], "status": 1}))
                     elif f.command == LIST_Q:
@@ -149,9 +153,10 @@ def test_send_without_reply_prints_nothing(ctl):
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout == "" and proc.stderr == ""
     deadline = time.monotonic() + 2
-    while not ctl.received and time.monotonic() < deadline:
+    while len(ctl.received) < 2 and time.monotonic() < deadline:
         time.sleep(0.01)
-    assert [(f.command, f.json()) for f in ctl.received] == [(C("JOG_OPERATION_STOP"), {"axis": 1})]
+    # the generation probe, then the command
+    assert [(f.command, f.json()) for f in ctl.received] == [(VERSION_Q, {"version": ""}), (C("JOG_OPERATION_STOP"), {"axis": 1})]
 
 
 def test_send_script_runs_over_one_connection_and_stops_its_jog(ctl, tmp_path):
@@ -172,6 +177,7 @@ def test_send_script_runs_over_one_connection_and_stops_its_jog(ctl, tmp_path):
     ]
     assert len(ctl.conns) == 1
     words = [f.command for f in ctl.received if f.command != HB]
+    assert words.pop(0) == VERSION_Q  # the generation probe comes first
     assert words[:5] == [SERVO_Q, C("JOG_OPERATION_MOVE"), C("JOG_OPERATION_MOVE"), C("JOG_OPERATION_MOVE"), SERVO_Q]
     assert C("JOG_OPERATION_STOP") in words[5:]  # the jogged axis is stopped on the way out
 
@@ -235,7 +241,7 @@ def test_send_set_without_its_payload_is_refused_before_sending(ctl):
     proc = pendant("send", f"127.0.0.1:{ctl.port}", "JOG_OPERATION_STOP")  # {} / nothing is a valid stop-all
     assert proc.returncode == 0, proc.stderr
     time.sleep(0.1)
-    assert [f.command for f in ctl.received if f.command != HB] == [C("JOG_OPERATION_STOP")]
+    assert [f.command for f in ctl.received if f.command != HB] == [VERSION_Q, C("JOG_OPERATION_STOP")]
 
 
 def test_send_invalid_json():
@@ -275,6 +281,8 @@ def test_watch_prints_frames_live_until_interrupted(ctl, sig, code):
         while not ctl.conns and time.monotonic() < deadline:
             time.sleep(0.01)
         assert ctl.conns, "watch did not connect"
+        line = proc.stdout.readline()  # the answer to its generation probe: a frame like any other
+        assert f"0x{VERSION_R:04X} VERSIONNUM_RESPOND" in line
         ctl.push(SERVO_R, {"robot": 1, "status": 3})
         line = proc.stdout.readline()
         assert f"0x{SERVO_R:04X}" in line
@@ -387,10 +395,15 @@ def test_send_to_a_controller_that_hangs_up_is_an_error():
 
     threading.Thread(target=busy, daemon=True).start()
     try:
+        # It hangs up before answering the generation probe: nothing was sent, so it cannot be used.
         proc = pendant("send", f"127.0.0.1:{port}", "SERVO_STATUS_SET", '{"robot": 1, "status": 1}')
+        assert proc.returncode == 3
+        assert_one_line_error(proc, "before it answered the version query", "controller busy: another pendant is connected")
+        # Without the probe the command goes out and the hang-up follows it.
+        proc = pendant("send", f"127.0.0.1:{port}", "SERVO_STATUS_SET", '{"robot": 1, "status": 1}', "--protocol", "22.07")
         assert proc.returncode == 1
         assert_one_line_error(proc, "lost after sending", "controller busy: another pendant is connected")
-        proc = pendant("send", f"127.0.0.1:{port}", "SERVO_STATUS_INQUIRE", '{"robot": 1}')
+        proc = pendant("send", f"127.0.0.1:{port}", "SERVO_STATUS_INQUIRE", '{"robot": 1}', "--protocol", "22.07")
         assert proc.returncode == 1
         assert_one_line_error(proc, "controller busy")
     finally:

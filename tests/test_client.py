@@ -35,10 +35,12 @@ LIST_Q, LIST_SUM, LIST_PART, LIST_END = (
     C("JOBFILE_LIST_FINISH"),
 )
 RAW = C("VERSIONNUM_RESPOND")  # any word may carry data that is not JSON
+VERSION_Q, VERSION_R = C("VERSIONNUM_INQUIRE"), C("VERSIONNUM_RESPOND")
 
 
 class FakeController:
-    """A minimal controller: echoes heartbeats, answers through ``handlers``, records what it got."""
+    """A minimal RTL-22.07 controller: answers the version query (the client's generation probe),
+    echoes heartbeats, answers through ``handlers``, records what it got."""
 
     def __init__(self, echo: str = "same"):
         self.echo = echo  # "same", "string", "float", "wrong" or "none"
@@ -72,6 +74,8 @@ class FakeController:
                             t = float(t)
                         writer.write(encode_frame(HB_ECHO, {"time": t}))
                     handler = self.handlers.get(frame.command)
+                    if handler is None and frame.command == VERSION_Q:
+                        writer.write(encode_frame(VERSION_R, {"version": "fake 1.0", "rtlVersion": "22.07.05"}))
                     if handler is not None:
                         for code, payload in handler(frame):
                             writer.write(encode_frame(code, payload, max_len=65535))
@@ -95,15 +99,20 @@ class FakeController:
             w.close()
 
     async def next(self, code: int | None = None, timeout: float = 2.0) -> Frame:
-        """The next received frame (of ``code``; heartbeats skipped unless asked for)."""
+        """The next received frame (of ``code``; heartbeats and the probe skipped unless asked for)."""
         deadline = time.monotonic() + timeout
         while True:
             frame = await asyncio.wait_for(self.received.get(), max(0.01, deadline - time.monotonic()))
-            if code is None and frame.command != HB or frame.command == code:
+            if code is None and frame.command not in (HB, VERSION_Q) or frame.command == code:
                 return frame
 
+    def after_probe(self) -> list[Frame]:
+        """What the client sent after its generation probe (the version query), heartbeats included."""
+        return [f for f in self.log if f.command != VERSION_Q]
+
     def received_codes(self) -> list[int]:
-        return [f.command for f in self.log if f.command != HB]
+        """Words received after the probe, heartbeats left out."""
+        return [f.command for f in self.after_probe() if f.command != HB]
 
     async def stop(self) -> None:
         self.drop_all()
@@ -170,11 +179,13 @@ async def test_no_heartbeat_while_traffic_flows(ctl):
     c = ControllerClient(heartbeat_interval=0.15, link_timeout=None, reconnect=False)
     await c.connect("127.0.0.1", ctl.port)
     try:
+        await c.request(SERVO_Q, {"robot": 1})  # the first one loads the payload models (a stall of ~0.2 s)
+        start = len(ctl.log)
         t0 = time.monotonic()
         while time.monotonic() - t0 < 0.4:
             await c.request(SERVO_Q, {"robot": 1})
             await asyncio.sleep(0.03)
-        assert HB not in [f.command for f in ctl.log]
+        assert HB not in [f.command for f in ctl.log[start:]]
         await ctl.next(HB, timeout=1.0)  # once idle, it comes
     finally:
         await c.close()
@@ -446,13 +457,15 @@ async def test_reconnect_after_server_drops(ctl):
         states = [s for s, _ in events]
         assert states == [
             ConnectionState.CONNECTING,
+            ConnectionState.PROBING,  # every new connection settles the generation first
             ConnectionState.CONNECTED,
             ConnectionState.LOST,
             ConnectionState.RECONNECTING,
+            ConnectionState.PROBING,
             ConnectionState.CONNECTED,
         ]
-        assert events[2][1] == "connection closed by controller"
-        assert "attempt 1" in events[3][1]
+        assert events[3][1] == "connection closed by controller"
+        assert "attempt 1" in events[4][1]
         assert ctl.connections == 2
         assert await c.request(SERVO_Q, {"robot": 1}) == {"robot": 1, "status": 2}
     finally:
@@ -505,7 +518,7 @@ async def test_close_stops_a_running_jog(ctl):
     await c.send(JOG_MOVE, {"axis": 2, "direction": 1})
     await c.close()
     await wait_for(lambda: len(ctl.received_codes()) == 3)
-    assert [(f.command, f.json()) for f in ctl.log] == [
+    assert [(f.command, f.json()) for f in ctl.after_probe()] == [
         (JOG_MOVE, {"axis": 2, "direction": 1}),
         (JOG_STOP, {"axis": 2}),
         (JOG_STOP, {}),
@@ -527,9 +540,14 @@ async def test_trace_file_contents(ctl, tmp_path):
     t0 = time.time()
     await c.request(SERVO_Q, {"robot": 1})
     ctl.push_raw(encode_frame(RAW, b"\x01\x02"))
-    await wait_for(lambda: c.frames_received == 2)
+    await wait_for(lambda: c.frames_received == 3)
     await c.close()
     lines = [json.loads(line) for line in path.read_text().splitlines()]
+    assert [(r["dir"], r["cmd"], r["name"]) for r in lines[:2]] == [
+        ("tx", VERSION_Q, "VERSIONNUM_INQUIRE"),  # the generation probe comes first
+        ("rx", VERSION_R, "VERSIONNUM_RESPOND"),
+    ]
+    lines = lines[2:]
     assert [(r["dir"], r["cmd"], r["name"]) for r in lines] == [
         ("tx", SERVO_Q, "SERVO_STATUS_INQUIRE"),
         ("rx", SERVO_R, "SERVO_STATUS_RESPOND"),
@@ -559,26 +577,42 @@ async def test_cancelled_connect_leaves_the_client_reusable(ctl):
 async def test_controller_that_hangs_up_is_reported_and_not_hammered():
     """A busy controller accepts, says why in an ERROR_CODE push, and closes (one pendant at a time)."""
     accepted = []
+    serving: list[asyncio.StreamWriter] = []
 
-    async def busy(reader, writer):
+    async def handle(reader, writer):
         accepted.append(time.monotonic())
+        if len(accepted) == 1:  # the first pendant gets in (it answers the probe) ...
+            serving.append(writer)
+            decoder = FrameDecoder()
+            while data := await reader.read(65536):
+                for f in decoder.feed(data):
+                    if f.command == VERSION_Q:
+                        writer.write(encode_frame(VERSION_R, {"version": "fake 1.0"}))
+            return
+        # ... later ones find it busy
         writer.write(encode_frame(C("ERROR_CODE"), {"code": 1001, "data": "controller busy", "kind": 2, "robot": 1}))
         await writer.drain()
         writer.close()
 
-    server = await asyncio.start_server(busy, "127.0.0.1", 0)
+    server = await asyncio.start_server(handle, "127.0.0.1", 0)
     port = server.sockets[0].getsockname()[1]
     events = []
     c = ControllerClient(heartbeat_interval=None, link_timeout=None, reconnect=True, backoff=(0.1, 0.8))
     c.on_state_change(lambda state, detail: events.append((state, detail)))
     try:
         await c.connect("127.0.0.1", port)
-        await wait_for(lambda: len(accepted) >= 4, 3.0)
-        lost = [d for s, d in events if s is ConnectionState.LOST]
-        assert lost[0] == "connection closed by controller (controller said: controller busy)"
+        serving[0].close()  # the link drops; from now on the controller is busy
+        await wait_for(lambda: len(accepted) >= 5, 4.0)
+        retries = [d for s, d in events if s is ConnectionState.RECONNECTING]
+        assert "connection closed by controller (controller said: controller busy), before it answered" in retries[-1]
         # Each short-lived link doubles the wait instead of starting again at the minimum.
-        gaps = [b - a for a, b in zip(accepted, accepted[1:])]
+        gaps = [b - a for a, b in zip(accepted[1:], accepted[2:])]
         assert gaps[1] > gaps[0] * 1.5 and gaps[2] > gaps[1] * 1.5
+        # A first connect to the busy controller fails at once, saying why (and sends nothing but the probe).
+        other = ControllerClient(heartbeat_interval=None, link_timeout=None, reconnect=False)
+        with pytest.raises(ConnectError, match="controller busy"):
+            await other.connect("127.0.0.1", port)
+        assert other.state is ConnectionState.CLOSED and other.frames_sent == 1
     finally:
         await c.close()
         server.close()

@@ -39,6 +39,14 @@ def target_text(s: StoreState) -> str:
     return t("conn.simulator") if s.target == "simulator" else s.target
 
 
+def generation_text(verdict) -> str:
+    """What a controller that does not speak RTL-22.07 is, in words (``protocol.generation.Verdict``)."""
+    if verdict.generation == "24.03":
+        return t("gen.24.03", version=verdict.version_text)
+    key = "gen.version" if verdict.reason == "version" else f"gen.{verdict.reason}"
+    return t(key, version=verdict.version_text, named=verdict.named or "?")
+
+
 def conn_text(s: StoreState) -> str:
     key = {
         Conn.CONNECTED: "conn.connected",
@@ -47,7 +55,9 @@ def conn_text(s: StoreState) -> str:
         Conn.LOST: "conn.lost",
         Conn.CLOSED: "conn.closed",
     }[s.conn]
-    if s.conn is Conn.LOST and s.synced_at is None:
+    if s.wrong_generation is not None:
+        key = "conn.generation"
+    elif s.conn is Conn.LOST and s.synced_at is None:
         key = "conn.none"
     elif s.no_answer:
         key = "conn.no_answer"
@@ -163,6 +173,9 @@ class ConnectionBanner(Static):
     def show_state(self, s: StoreState) -> None:
         if s.conn is Conn.CONNECTED and not s.stale:
             text, cls = "", ""
+        elif s.wrong_generation is not None:
+            text = t("conn.banner.generation", what=generation_text(s.wrong_generation), key=self.retry_key)
+            cls = "-lost"
         elif s.conn is Conn.LOST or s.conn is Conn.CLOSED:
             secs = max(0, round((s.retry_at or time.monotonic()) - time.monotonic()))
             key = "conn.banner.failed" if s.synced_at is None else "conn.banner.lost"
