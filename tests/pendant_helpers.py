@@ -65,8 +65,9 @@ def received(path, name: str, since: float = 0.0) -> list[dict]:
     return [r for r in read_trace(path) if r.get("dir") == "rx" and r.get("name") == name and r.get("t", 0) >= since]
 
 
-def make_app(tmp_path, *, start_page: str = "jog", preset: str = "ready", **timing):
-    """A PendantApp on its own embedded simulator (ephemeral port) that traces every frame."""
+def make_app(tmp_path, *, start_page: str = "jog", preset: str = "ready", generation: str = "22.07", **timing):
+    """A PendantApp on its own embedded simulator (ephemeral port) that traces every frame
+    (``generation="24.03"``: a simulator of the renumbered protocol, see simulator/rtl2403.py)."""
     from pendant_tui.app import PendantApp
     from pendant_tui.config import Config
     from pendant_tui.jog import JogTiming
@@ -78,7 +79,7 @@ def make_app(tmp_path, *, start_page: str = "jog", preset: str = "ready", **timi
     cfg.connection.reconnect_max = 0.5
     cfg.messages.log = str(tmp_path / "messages.jsonl")  # never the user's real message log
     trace = tmp_path / "sim-trace.jsonl"
-    sim = SimConfig(port=0, file_port=0, control_port=None, trace=str(trace), preset=preset, jog_timeout=0.5)
+    sim = SimConfig(port=0, file_port=0, control_port=None, trace=str(trace), preset=preset, jog_timeout=0.5, generation=generation)
     app = PendantApp(cfg, start_page=start_page, sim_config=sim, watch_terminal=False)
     app.trace_path = trace
     return app
