@@ -204,7 +204,8 @@ async def bench_round_trip(count: int) -> None:
     writer.close()
     await writer.wait_closed()
 
-    client = ControllerClient(heartbeat_interval=None, link_timeout=None, reconnect=False)
+    # protocol="22.07": this server answers only the servo query, not the generation probe
+    client = ControllerClient(heartbeat_interval=None, link_timeout=None, reconnect=False, protocol="22.07")
     await client.connect("127.0.0.1", port)
     # Warm-up: the first request imports the payload models (pydantic) for outbound validation.
     for _ in range(50):
