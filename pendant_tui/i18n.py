@@ -155,6 +155,10 @@ STRINGS: dict[str, tuple[str, str]] = {
     "jog.state.moving": ("MOVING {axis} {dir}", "运动中 {axis} {dir}"),
     "jog.state.inching": ("inching step {axis} {dir}", "微动一步 {axis} {dir}"),
     "jog.state.latched": ("STOPPED - release all keys", "已停止 - 松开所有按键"),
+    "why.wrong_generation": (
+        "Cannot jog: the controller does not speak RTL-22.07; nothing was sent to it. Press {key} to ask again.",
+        "无法点动：控制器不使用 RTL-22.07 协议；未向其发送任何指令。按 {key} 再次询问。",
+    ),
     "why.disconnected": ("Cannot jog: not connected to the controller. Press {key} to reconnect.", "无法点动：未连接控制器。按 {key} 重连。"),
     "why.syncing": ("Cannot jog: still reading the controller state.", "无法点动：正在读取控制器状态。"),
     "why.no_answer": ("Cannot jog: connected, but no answer from the controller.", "无法点动：已连接，但控制器无应答。"),

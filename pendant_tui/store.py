@@ -936,6 +936,8 @@ class Store:
     def jog_block_reason(self) -> str | None:
         """Why jogging is impossible now (an i18n id ``why.*``), or None when it is possible."""
         s = self.state
+        if s.wrong_generation is not None:
+            return "why.wrong_generation"
         if not s.connected or s.conn is Conn.LOST:
             return "why.disconnected"
         if s.no_answer:

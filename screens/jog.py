@@ -249,6 +249,7 @@ class JogPage(PendantPage):
     def _why_text(self, reason: str) -> str:
         keys = {
             "why.disconnected": self._key_for("retry"),
+            "why.wrong_generation": self._key_for("retry"),
             "why.not_teach": self._key_for("jog.mode"),
             "why.servo_error": self._key_for("jog.reset"),
             "why.servo_stop": self._key_for("jog.servo"),

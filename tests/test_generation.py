@@ -283,8 +283,11 @@ async def test_the_pendant_on_a_2403_controller_says_what_it_is_and_sends_nothin
         assert "No automatic retry" in text and "Wrong protocol" in text and "wrong protocol, nothing sent" in text
         assert not app.store.state.live
         # The operator tries everything: STOP, the Jog page, a jog key, the bring-up keys.
-        for key in ("space", "f2", "q", "q", "v", "b", "m", "f1"):
+        for key in ("space", "f2", "q", "q", "v", "b", "m"):
             await pilot.press(key)
+        jog = " ".join((await text_with(pilot, app, "Cannot jog: the controller does not speak RTL-22.07")).split())
+        assert "Cannot jog: the controller does not speak RTL-22.07; nothing was sent to it. Press ^r to ask again." in jog, jog
+        await pilot.press("f1")
         await pilot.pause(1.2)  # more than two reconnect delays of this config (0.2-0.5 s)
         assert rx_words(tmp_path, "sim-trace.jsonl") == PROBE
         await pilot.press("ctrl+l")
