@@ -394,3 +394,27 @@ def test_pendant_sim_generation_24_03_from_the_command_line(tmp_path):
     finally:
         proc.terminate()
         proc.wait(10)
+
+
+def test_watch_ends_with_exit_5_when_it_reconnects_to_a_2403_controller(tmp_path):
+    old = EmbeddedSimulator(SimConfig(port=0, file_port=None, control_port=None, state_dir=str(tmp_path / "old")))
+    old.start()
+    port = old.port
+    proc = subprocess.Popen([sys.executable, "-m", "pendant_tui.cli", "watch", f"{HOST}:{port}"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+    new = None
+    try:
+        assert "VERSIONNUM_RESPOND" in proc.stdout.readline()  # connected: the probe was answered
+        old.stop()
+        new = EmbeddedSimulator(SimConfig(port=port, file_port=None, control_port=None, state_dir=str(tmp_path / "new"),
+                                          trace=str(tmp_path / "trace.jsonl"), generation="24.03"))
+        new.start()
+        _, err = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        if new is not None:
+            new.stop()
+    assert proc.returncode == 5, err
+    assert err.strip().splitlines()[-1].startswith("pendant watch: RTL-24.03 controller, version 24.03.16"), err
+    assert rx_words(tmp_path) == PROBE
