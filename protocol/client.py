@@ -369,10 +369,13 @@ class ControllerClient:
                     break
                 until = min(t for t in (deadline, probe.wake) if t is not None)
                 wake.clear()
+                # A timer on the event, not wait_for(): on Python 3.11 wait_for() swallows a cancel
+                # (Ctrl-C, a caller's timeout) that lands just as the event is set.
+                timer = asyncio.get_running_loop().call_later(max(0.001, until - now), wake.set)
                 try:
-                    await asyncio.wait_for(wake.wait(), max(0.001, until - now))
-                except asyncio.TimeoutError:
-                    pass
+                    await wake.wait()
+                finally:
+                    timer.cancel()
         finally:
             self._probe = self._probe_wake = None
         self.verdict = verdict = probe.finish()

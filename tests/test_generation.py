@@ -243,6 +243,22 @@ async def test_a_controller_that_rejects_both_version_words_is_unrecognised():
     assert got == PROBE
 
 
+async def test_a_cancel_as_the_probe_is_answered_is_never_swallowed():
+    # Ctrl-C in pendant watch landed just as the version answer came in: connect() went on and the
+    # tool never ended (Python 3.11's wait_for() returns the result instead of the cancel).
+    server, port, got = await _server(lambda f: [(VERSION_R, {"version": "fake"})] if f.command == VERSION_Q else [])
+    c = ControllerClient(heartbeat_interval=None, link_timeout=None, reconnect=False)
+    task = asyncio.create_task(c.connect(HOST, port))
+    c.subscribe(VERSION_R, lambda f, p: task.cancel())  # runs right after the probe has its answer
+    try:
+        with pytest.raises(asyncio.CancelledError):
+            await task
+        assert c.state is ConnectionState.CLOSED and not c.connected
+    finally:
+        await c.close()
+        server.close()
+
+
 async def test_protocol_22_07_skips_the_probe(tmp_path):
     sim = Simulator(sim_config(tmp_path))
     await sim.start()
