@@ -10,8 +10,8 @@ Connection: the store runs its own connect / re-sync / reconnect loop (the clien
 with ``reconnect=False`` so the store can show a countdown and offer "retry now"). The client first
 settles the protocol generation (``protocol.generation``); a controller that does not speak
 RTL-22.07 is sent nothing else, shown in words (``state.wrong_generation``) and only retried on
-``retry_now()``. After every (re)connect the store first stops all motion, then re-reads the whole controller state (the
-connect-time queries of protocol-notes.md); until that is done, and whenever the link is down,
+``retry_now()``. After every (re)connect the store first stops all motion, then re-reads the
+whole controller state (the connect-time queries of protocol-notes.md); until that is done, and whenever the link is down,
 ``state.stale`` is true and screens must mark values as stale.
 
 Polls: each poll schedules its next run only after the previous answer arrived (or timed
