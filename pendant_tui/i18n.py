@@ -50,6 +50,26 @@ STRINGS: dict[str, tuple[str, str]] = {
         "Not connected: {detail}. Retrying in {secs} s - press {key} to retry now.",
         "未连接：{detail}。{secs} 秒后重试 - 按 {key} 立即重试。",
     ),
+    # a controller that does not speak RTL-22.07 (protocol.generation): nothing else was sent to it
+    "conn.generation": ("Wrong protocol", "协议不符"),
+    "conn.banner.generation": (
+        "Not connected: {what}; this pendant speaks RTL-22.07; nothing but the version queries was sent. "
+        "No automatic retry - press {key} to try again.",
+        "未连接：{what}；本示教器使用 RTL-22.07 协议；除版本查询外未发送任何指令。不会自动重试 - 按 {key} 再试。",
+    ),
+    "gen.24.03": ("RTL-24.03 controller, version {version}", "RTL-24.03 控制器，版本 {version}"),
+    "gen.version": (
+        "controller of another protocol generation ({named}), version {version}",
+        "其他协议版本（{named}）的控制器，版本 {version}",
+    ),
+    "gen.rejected": (
+        "unrecognised controller: it rejected the RTL-22.07 version query 0x3402 as an unknown command",
+        "无法识别的控制器：它把 RTL-22.07 版本查询 0x3402 当作不存在的指令",
+    ),
+    "gen.no-version": (
+        "unrecognised controller: it answered neither version query",
+        "无法识别的控制器：两个版本查询均无回应",
+    ),
     "conn.restored": ("Connection restored; controller state re-read.", "连接已恢复；已重新读取控制器状态。"),
     "conn.stale": ("stale", "过期"),
     "conn.retry.connected": ("Already connected to {target}: nothing to reconnect.", "已连接到 {target}：无需重连。"),
@@ -145,6 +165,10 @@ STRINGS: dict[str, tuple[str, str]] = {
     "jog.state.moving": ("MOVING {axis} {dir}", "运动中 {axis} {dir}"),
     "jog.state.inching": ("inching step {axis} {dir}", "微动一步 {axis} {dir}"),
     "jog.state.latched": ("STOPPED - release all keys", "已停止 - 松开所有按键"),
+    "why.wrong_generation": (
+        "Cannot jog: the controller does not speak RTL-22.07; nothing was sent to it. Press {key} to ask again.",
+        "无法点动：控制器不使用 RTL-22.07 协议；未向其发送任何指令。按 {key} 再次询问。",
+    ),
     "why.disconnected": ("Cannot jog: not connected to the controller. Press {key} to reconnect.", "无法点动：未连接控制器。按 {key} 重连。"),
     "why.syncing": ("Cannot jog: still reading the controller state.", "无法点动：正在读取控制器状态。"),
     "why.no_answer": ("Cannot jog: connected, but no answer from the controller.", "无法点动：已连接，但控制器无应答。"),
