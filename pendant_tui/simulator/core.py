@@ -697,6 +697,9 @@ def jog_rect_inquire(sim, req: Request) -> None:
 
 
 def apply_dh(sim, payload: dict) -> str | None:
+    problem = sim.params.check(CATALOG.code("DHPARAMETER_SET"), payload)  # all of it is stored: pitch too
+    if problem:
+        return problem
     robot = _robot_for_param(sim, payload)
     r = sim.robot(robot)
     link = payload.get("Link", {})

@@ -85,7 +85,8 @@ def wire_bytes(payload: Any) -> bytes:
         return b""
     if isinstance(payload, (bytes, bytearray)):
         return bytes(payload)
-    return json.dumps(payload, separators=(",", ":"), sort_keys=True, ensure_ascii=False).encode("utf-8") + b"\n"
+    # allow_nan=False: NaN/Infinity are not JSON; a reply holding one fails loudly instead of going out
+    return json.dumps(payload, separators=(",", ":"), sort_keys=True, ensure_ascii=False, allow_nan=False).encode("utf-8") + b"\n"
 
 
 class Connection:
@@ -277,18 +278,20 @@ class Simulator:
 
     # persistence ----------------------------------------------------------------------------------------
     def _load_state(self) -> None:
+        # every state file is checked: a value that fails is reported and replaced by its default
+        problems: list[str] = []
         data = self.persist.load("robots", {})
         if isinstance(data, dict):
             for i, r in self.robots.items():
-                r.load_json(data.get(str(i), {}))
-        io = self.persist.load("io", {})
-        if isinstance(io, dict):
-            for kind in ("dout", "aout"):
-                vals = io.get(kind)
-                cur = getattr(self.io, kind)
-                if isinstance(vals, list) and len(vals) == len(cur):
-                    cur[:] = vals
+                problems += [f"robots.json: {p}" for p in r.load_json(data.get(str(i), {}))]
+        else:
+            problems.append("robots.json: not a JSON object, defaults used")
+        problems += self.io.load_json(self.persist.load("io", {}))
+        for p in problems:
+            log.warning("simulator state: %s", p)
         self.params.load()
+        #: what was wrong with the saved state at start-up (each also logged), params.json's included
+        self.state_problems = problems + self.params.problems
         for code_name in ("DHPARAMETER_SET", "JOINTPARAMETER_SET", "DECAREPARAMETER_SET", "JOG_JOINTPARAMETER_SET",
                           "JOG_RECTPARAMETER_SET", "TOOLPARAMETER_SET", "USERPARAMETER_SET"):
             from .core import apply_stored
@@ -302,7 +305,7 @@ class Simulator:
         try:
             self.persist.save("robots", self._robots_snapshot())
             self.persist.save("io", {"dout": self.io.dout, "aout": self.io.aout})
-            self.params.save()
+            self.params.flush()
         except OSError as exc:
             log.warning("could not save simulator state to %s: %s", self.state_dir, exc)
 
@@ -321,7 +324,7 @@ class Simulator:
         if isinstance(req.payload, dict) and "robot" in req.payload:
             try:
                 n = int(float(req.payload["robot"]))
-            except (TypeError, ValueError):
+            except (TypeError, ValueError, OverflowError):
                 return self.current_robot
             return n if n in self.robots else self.current_robot
         return self.current_robot
@@ -591,6 +594,11 @@ class Simulator:
             req.stops = self.motion.stops
         handler = HANDLERS.get(frame.command)
         try:
+            problem = self.params.check_input(req)  # NaN anywhere; a SET against its model: before any change
+            if problem is not None:
+                self.message("error", 1003, f"{req.name} refused, nothing changed: {problem}",
+                             f"{req.name}被拒绝，未作修改：{problem}", robot=self.robot_of(req))
+                return
             if handler is None:
                 self.params.handle(req)
                 return

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import math
 import os
 import tempfile
 from dataclasses import dataclass, field
@@ -132,15 +133,35 @@ class RobotState:
             "user": self.user,
         }
 
-    def load_json(self, data: dict[str, Any]) -> None:
-        if not isinstance(data, dict) or data.get("robot_type") != self.robot_type:
-            return  # a different robot type was saved: its joints mean nothing here
+    def load_json(self, data: Any) -> list[str]:
+        """Take saved values that are valid; returns what was wrong (those fields keep their defaults)."""
+        if not isinstance(data, dict):
+            return [f"robot {self.index}: not a JSON object, defaults used"]
+        if data.get("robot_type") != self.robot_type:
+            return []  # a different robot type was saved: its joints mean nothing here
+        problems = []
         joints = data.get("joints")
-        if isinstance(joints, list) and len(joints) == self.all_axes:
-            self.joints = [float(x) for x in joints]
-        for key in ("speed", "coord", "tool", "user"):
-            if isinstance(data.get(key), int):
-                setattr(self, key, data[key])
+        if joints is not None:
+            if (isinstance(joints, list) and len(joints) == self.all_axes
+                    and all(_finite_number(x) for x in joints)):
+                self.joints = [float(x) for x in joints]
+            elif not (isinstance(joints, list) and len(joints) != self.all_axes):  # other axis counts: another setup
+                problems.append(f"robot {self.index}: joints {str(joints)[:60]} are not {self.all_axes} numbers, defaults used")
+        valid = {"speed": lambda v: 1 <= v <= 100 or v in INCH_STEPS, "coord": lambda v: 0 <= v <= 3,
+                 "tool": lambda v: 0 <= v < MAX_TOOLS, "user": lambda v: 0 <= v < MAX_USERS}
+        for key, ok in valid.items():
+            if key not in data:
+                continue
+            v = data[key]
+            if isinstance(v, int) and not isinstance(v, bool) and ok(v):
+                setattr(self, key, v)
+            else:
+                problems.append(f"robot {self.index}: {key} {v!r} is not valid, default {getattr(self, key)} used")
+        return problems
+
+
+def _finite_number(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
 
 class IOState:
@@ -164,6 +185,25 @@ class IOState:
         if len(values) > self.ARRAY_LEN:
             out = list(values)
         return out
+
+    def load_json(self, data: Any) -> list[str]:
+        """Saved outputs (``io.json``: dout levels 0/1, aout finite volts); returns what was wrong
+        (a list that does not fit keeps its defaults)."""
+        if not isinstance(data, dict):
+            return ["io.json: not a JSON object, defaults used"]
+        problems = []
+        checks = {"dout": lambda v: v in (0, 1) and not isinstance(v, float), "aout": _finite_number}
+        for kind, ok in checks.items():
+            vals = data.get(kind)
+            if vals is None:
+                continue
+            cur = getattr(self, kind)
+            if isinstance(vals, list) and len(vals) == len(cur) and all(ok(v) and not isinstance(v, bool) for v in vals):
+                cur[:] = [int(v) for v in vals] if kind == "dout" else [float(v) for v in vals]
+            else:
+                what = "levels 0/1" if kind == "dout" else "numbers (volts)"
+                problems.append(f"io.json: {kind} {str(vals)[:60]} is not {len(cur)} {what}, defaults used")
+        return problems
 
     def on_change(self, callback: Callable[[str, int, Any], None]) -> None:
         self._listeners.append(callback)
@@ -256,7 +296,9 @@ class Persistence:
             return default
 
     def save(self, name: str, data: Any) -> None:
-        write_atomic(self.file(name), json.dumps(data, ensure_ascii=False, indent=1, sort_keys=True).encode("utf-8"))
+        # allow_nan=False: NaN/Infinity are not JSON; a state file must stay readable by anything
+        write_atomic(self.file(name), json.dumps(data, ensure_ascii=False, indent=1, sort_keys=True,
+                                                 allow_nan=False).encode("utf-8"))
 
 
 def write_atomic(path: Path, data: bytes) -> None:

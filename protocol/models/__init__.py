@@ -16,7 +16,8 @@ Design: one model class per payload shape, used in both directions.
   (``PayloadError.from_validation_error(exc)`` converts). ``obj.wire_dict()`` is the exact JSON object
   to put on the wire (``protocol.frames.payload_bytes`` calls it). ``dump_outbound(code, dict_or_model)``
   validates a payload for a command strictly and returns the wire dict (the client calls it before
-  encoding, so nothing invalid is ever sent). A controller simulator that wants to refuse a bad
+  encoding, so nothing invalid is ever sent; NaN and infinity are refused for every command, with or
+  without a model: ``non_finite_field(data)`` / ``reject_non_finite(data)``). A controller simulator that wants to refuse a bad
   request validates what it received with ``Model.strict(payload)``.
 
 Attribute names are the wire field names (``curToolNum``, ``jobname``...), so the spec reads
@@ -31,7 +32,9 @@ from typing import Any
 from pydantic import ValidationError
 
 from ..catalog import CATALOG
-from .base import INBOUND, MAX_EXTERNAL_AXES, ROBOT_AXES, Payload, PayloadError, is_inbound
+from .base import (
+    INBOUND, MAX_EXTERNAL_AXES, ROBOT_AXES, Payload, PayloadError, is_inbound, non_finite_field, reject_non_finite,
+)
 from .coordinates import *  # noqa: F403
 from .coordinates import __all__ as _coordinates_all
 from .files import *  # noqa: F403
@@ -83,6 +86,7 @@ _REGISTRY: list[tuple[str, type[Payload]]] = [
     ("JOG_RECTPARAMETER_RESPOND", JogRectParameter),
     ("JOG_SENSITIVITY_SET", JogSensitivity),
     ("JOG_SENSITIVITY_RESPOND", JogSensitivity),
+    ("DHPARAMETER_SET", DhParameter),
     ("INTERPOLATION_MODE_SET", InterpolationMode),
     ("INTERPOLATION_MODE_RESPOND", InterpolationMode),
     ("CONTROLLER_INIT_FINISH_RESPOND", ControllerInit),
@@ -288,7 +292,8 @@ def dump_outbound(command: int | str, payload: Any, *, context: dict[str, Any] |
     cls = model_for(command)
     if cls is None:
         if isinstance(payload, Payload):
-            return payload.wire_dict()
+            payload = payload.wire_dict()
+        reject_non_finite(payload)  # no model, but NaN/Infinity are still not JSON
         return payload
     if payload is None:
         payload = {}
@@ -317,7 +322,9 @@ __all__ = [
     "dump_outbound",
     "is_inbound",
     "model_for",
+    "non_finite_field",
     "parse_payload",
+    "reject_non_finite",
     *_state_all,
     *_io_all,
     *_coordinates_all,

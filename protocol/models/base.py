@@ -108,6 +108,40 @@ class PayloadError(ProtocolError, ValueError):
         return cls(text, fields, problems)
 
 
+def non_finite_field(data: Any, _path: str = "") -> str | None:
+    """The dotted path of the first NaN or infinity in ``data`` (dicts, lists, models), or None.
+
+    Python's json module reads and writes NaN/Infinity, but they are not JSON: a controller drops
+    the frame, and a reply carrying one is not JSON either. One check for both directions: the
+    pendant's strict outbound validation and the simulator's input check call this.
+    """
+    if isinstance(data, float):
+        return None if math.isfinite(data) else (_path or "payload")
+    if isinstance(data, dict):
+        for k, v in data.items():
+            if isinstance(v, (float, dict, list, tuple, BaseModel)):
+                found = non_finite_field(v, f"{_path}.{k}" if _path else str(k))
+                if found is not None:
+                    return found
+    elif isinstance(data, (list, tuple)):
+        for i, v in enumerate(data):
+            if isinstance(v, (float, dict, list, tuple, BaseModel)):
+                found = non_finite_field(v, f"{_path}.{i}" if _path else str(i))
+                if found is not None:
+                    return found
+    elif isinstance(data, BaseModel):
+        return non_finite_field({**dict(data), **(data.model_extra or {})}, _path)
+    return None
+
+
+def reject_non_finite(data: Any, model: str | None = None) -> None:
+    """Raise :class:`PayloadError` naming the field when ``data`` holds a NaN or infinity."""
+    field = non_finite_field(data)
+    if field is not None:
+        text = f"{field}: must be a finite number (not NaN or infinity)"
+        raise PayloadError(f"{model}: {text}" if model else text, [field], [(field, "must be a finite number")])
+
+
 def field_error(field: str, message: str) -> PydanticCustomError:
     """An error for a model-level check that still names its field (``PayloadError.fields``)."""
     return PydanticCustomError("field_error", message.replace("{", "{{").replace("}", "}}"), {"field": field})
@@ -281,6 +315,7 @@ class Payload(BaseModel):
         """Strictly validate ``data`` (a dict or a model instance). Raises :class:`PayloadError`."""
         if isinstance(data, Payload):
             data = data.wire_dict()
+        reject_non_finite(data, cls.__name__)  # pydantic's float fields take NaN; the wire does not
         try:
             return cls.model_validate(data, context=context or {})
         except ValidationError as exc:

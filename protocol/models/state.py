@@ -166,6 +166,18 @@ class JogSensitivity(Payload):
     Sensitivity: Annotated[Float, Check(lambda v: 0 < v <= 10, "must be more than 0 (degrees)")]
 
 
+class DhParameter(Payload):
+    """0x3A01: DH parameters of ``robot``. ``Link`` maps ``axisN`` to its ``{a, d, theta, alpha}``
+    (numbers; the spec's example also writes it as a list of one-key objects), ``pitch`` is the
+    screw pitch, ``upsideDown`` a ceiling mount, ``CoupleCoe`` the axis coupling coefficients."""
+
+    robot: Robot | None = None
+    Link: dict[str, dict[str, Float]] | list[dict[str, dict[str, Float]]] | None = None
+    pitch: Float | None = None
+    upsideDown: Bool | None = None
+    CoupleCoe: dict[str, Float] | None = None
+
+
 class InterpolationMode(Payload):
     """0x2801 set / 0x2803 reply: run parameters (``interpolationMethod`` 0 S-curve, 1 trapezoid)."""
 
