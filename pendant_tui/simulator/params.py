@@ -231,6 +231,7 @@ class ParamStore:
         self._journal_lines = 0
         self._compact_at: float | None = None
         self._timer: asyncio.TimerHandle | None = None
+        self._sels: dict[int, tuple[Any, dict[str, str]]] = {}
 
     # persistence
     @property
@@ -383,7 +384,7 @@ class ParamStore:
         if bad is not None:
             raise ValueError(f"{bad}: must be a finite number")
         key = self.key_for(code)
-        if not self._has(key, payload) and len(self.values.get(key, ())) >= MAX_ENTRIES:
+        if len(self.values.get(key, ())) >= MAX_ENTRIES and not self._has(key, payload):
             raise ValueError(f"{CATALOG.name(code)}: at most {MAX_ENTRIES} entries")
         self._insert(key, payload)
         try:
@@ -395,13 +396,25 @@ class ParamStore:
 
     def _has(self, key: int, payload: Any) -> bool:
         sel = selectors_of(payload)
-        return any(selectors_of(e) == sel for e in self.values.get(key, ()))
+        return any(self._sel(e) == sel for e in self.values.get(key, ()))
+
+    def _sel(self, entry: Any) -> dict[str, str]:
+        """``selectors_of(entry)``, remembered per stored entry (a full word is scanned per SET)."""
+        hit = self._sels.get(id(entry))
+        if hit is not None and hit[0] is entry:
+            return hit[1]
+        if len(self._sels) > 4 * MAX_ENTRIES + 4 * len(self.values):  # entries dropped behind our back
+            self._sels.clear()
+        sel = selectors_of(entry)
+        self._sels[id(entry)] = (entry, sel)
+        return sel
 
     def _insert(self, key: int, payload: Any) -> None:
         entries = self.values.setdefault(key, [])
         sel = selectors_of(payload)
         for i, e in enumerate(entries):
-            if selectors_of(e) == sel:
+            if self._sel(e) == sel:
+                self._sels.pop(id(e), None)
                 entries[i] = copy.deepcopy(payload)
                 break
         else:
@@ -414,7 +427,7 @@ class ParamStore:
             return None
         q = selectors_of(query)
         for e in reversed(entries):
-            es = selectors_of(e)
+            es = self._sel(e)
             if all(es.get(k, v) == v for k, v in q.items()):
                 return copy.deepcopy(e)
         return None
