@@ -20,7 +20,14 @@ Same framing as the command port. Exactly as protocol-notes.md:
 File names: ``job/R1/Q1.JBR`` (job files, the same bytes the job list's MD5 describes),
 ``log/logInfo.0`` (logs), ``config/params.json`` or just ``params.json`` (configuration: the state
 directory's JSON documents); anything else is kept under ``files/``. Names with ``..``, an absolute
-path, a backslash or a drive are refused.
+path, a backslash or a drive are refused, and so are names that would replace one of the
+controller's own directories (``job``, ``log``, ``files``, ``config``, or any existing directory) and
+paths through a symbolic link in the state directory (for reads and writes alike).
+
+Abuse limits: a transfer must make progress (a chunk's worth of bytes, or its end) every
+``IDLE_TIMEOUT`` seconds, or it is abandoned and its connection closed, so a client trickling a byte
+at a time cannot hold the only transfer slot; at most ``MAX_CONNECTIONS`` connections at once, and a
+connection without a frame for ``CONN_IDLE`` seconds is closed. A failed upload leaves no partial file.
 """
 
 from __future__ import annotations
@@ -29,6 +36,7 @@ import asyncio
 import hashlib
 import json
 import logging
+import os
 import re
 import time
 from pathlib import Path, PurePosixPath
@@ -38,6 +46,7 @@ from protocol.catalog import CATALOG
 from protocol.frames import MAX_RECV_LEN, FrameDecoder, ProtocolError, encode_frame
 
 from .registry import handles
+from .state import write_atomic
 
 # The server imports this module when it starts; importing the other job/craft modules here
 # registers their handlers before the first frame arrives.
@@ -48,8 +57,14 @@ log = logging.getLogger("pendant.sim.files")
 CHUNK = 2048
 #: the largest file the simulator accepts (a controller's flash is not unbounded either)
 MAX_FILE = 64 * 1024 * 1024
-#: how long a started transfer may sit without traffic before it is abandoned
+#: how long a started transfer may go without progress (a chunk's worth of bytes) before it is abandoned
 IDLE_TIMEOUT = 10.0
+#: connections served at once (each transfer opens its own; more is a flood)
+MAX_CONNECTIONS = 8
+#: a connection that sends no frame for this long (and has no transfer running) is closed
+CONN_IDLE = 30.0
+#: top-level names that are the controller's own directories: never replaced by an uploaded file
+RESERVED = ("job", "log", "files", "config")
 #: how long a sent download waits for the pendant's 0x5523 before the port is free again
 FINISH_WAIT = 2.0
 JOB_SUFFIXES = ("JBR", "JBP", "JBPG")
@@ -88,6 +103,21 @@ def resolve(state_dir: Path | str, name: Any) -> Path:
     parts = p.parts
     if not parts or any(part in ("..", ".", "") for part in parts):
         raise PathRefused(f"file name {text!r} is not allowed")
+    path = _map(root, text, parts)
+    # a symbolic link anywhere below the state dir would lead reads and writes outside it
+    probe = path
+    while probe != root and root in probe.parents:
+        if probe.is_symlink():
+            raise PathRefused(f"{text!r} goes through a symbolic link ({probe.relative_to(root)}): refused")
+        probe = probe.parent
+    if path.is_dir():
+        raise PathRefused(f"{text!r} is a directory of the controller, not a file")
+    return path
+
+
+def _map(root: Path, text: str, parts: tuple[str, ...]) -> Path:
+    if len(parts) == 1 and parts[0] in RESERVED:
+        raise PathRefused(f"{text!r} is a directory of the controller, not a file name")
     if parts[0] == "job":
         if len(parts) != 3 or not re.match(r"^R[1-4]$", parts[1]):
             raise PathRefused(f"job files are named job/R1/NAME.JBR, not {text!r}")
@@ -96,6 +126,8 @@ def resolve(state_dir: Path | str, name: Any) -> Path:
             raise PathRefused(f"{parts[2]!r} is not a job file name (NAME.JBR / .JBP / .JBPG)")
         return root / "job" / parts[1] / f"{stem}.{ext.upper()}"
     if parts[0] == "log":
+        if len(parts) != 2:
+            raise PathRefused(f"log files are named log/NAME, not {text!r}")
         return root.joinpath(*parts)
     if parts[0] == "config":
         parts = parts[1:]
@@ -107,14 +139,15 @@ def resolve(state_dir: Path | str, name: Any) -> Path:
 
 
 def config_files(state_dir: Path | str) -> list[str]:
-    return sorted(p.name for p in Path(state_dir).glob("*.json") if p.is_file())
+    return sorted(p.name for p in Path(state_dir).glob("*.json") if p.is_file() and not p.is_symlink())
 
 
 def log_files(state_dir: Path | str, num: int = 100) -> list[str]:
     d = Path(state_dir) / "log"
     if not d.is_dir():
         return []
-    files = sorted((p for p in d.iterdir() if p.is_file()), key=lambda p: p.stat().st_mtime, reverse=True)
+    files = sorted((p for p in d.iterdir() if p.is_file() and not p.is_symlink()), key=lambda p: p.stat().st_mtime,
+                   reverse=True)
     return [p.name for p in files[: max(0, num)]]
 
 
@@ -164,6 +197,16 @@ class _Transfer:
         self.buf = bytearray()
         self.last = time.monotonic()
         self.sent_all = False  # download: every chunk is out, waiting for the pendant's 0x5523
+        #: progress deadline: bytes moved at the last progress and when (a chunk's worth, or the end)
+        self.mark = 0
+        self.progress_at = self.last
+
+    def moved(self, done: int) -> None:
+        """``done`` bytes are through: progress when a chunk's worth (or the rest) came since the mark."""
+        self.last = time.monotonic()
+        if done - self.mark >= min(CHUNK, self.size - self.mark):
+            self.mark = done
+            self.progress_at = self.last
 
 
 class _Conn:
@@ -177,6 +220,14 @@ class _Conn:
     def send(self, name: str, payload: Any) -> None:
         if not self.writer.is_closing():
             self.writer.write(_frame(name, payload))
+
+    def close_soon(self) -> None:
+        """Close after what is queued is out (or at once when the peer does not read)."""
+        transport = self.writer.transport
+        if transport.get_write_buffer_size():
+            transport.abort()
+        else:
+            self.writer.close()
 
 
 class FileServer:
@@ -220,24 +271,37 @@ class FileServer:
 
     async def _idle_watch(self) -> None:
         while True:
-            await asyncio.sleep(0.5)
+            await asyncio.sleep(min(0.5, IDLE_TIMEOUT / 4))
             t = self.transfer
             if t is not None and t.sent_all and time.monotonic() - t.last > FINISH_WAIT:
                 self.transfer = None  # a pendant that never sends 0x5523 does not block the port
-            elif t is not None and time.monotonic() - t.last > IDLE_TIMEOUT:
-                log.warning("file transfer %s idle for %.0f s: abandoned", t.name, IDLE_TIMEOUT)
-                t.conn.send("SEND_INTERRUPT", {"reason": "transfer idle too long", "name": t.name})
+            elif t is not None and time.monotonic() - t.progress_at > IDLE_TIMEOUT:
+                # a byte now and then is not progress: the slot is freed and the laggard let go
+                log.warning("file transfer %s: no progress for %.0f s (%d of %d bytes): abandoned",
+                            t.name, IDLE_TIMEOUT, t.mark, t.size)
+                t.conn.send("SEND_INTERRUPT", {"reason": "transfer made no progress for too long", "name": t.name})
                 self.transfer = None
+                t.conn.close_soon()
 
     async def _serve(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
         conn = _Conn(self, reader, writer)
+        if len(self._conns) >= MAX_CONNECTIONS:
+            log.warning("file port: refusing %s: %d connections open already", conn.peer, len(self._conns))
+            writer.transport.abort()
+            return
         self._conns.add(conn)
         task = asyncio.current_task()
         if task is not None:
             self._tasks.add(task)
         try:
             while True:
-                data = await reader.read(65536)
+                try:
+                    data = await asyncio.wait_for(reader.read(65536), CONN_IDLE)
+                except asyncio.TimeoutError:
+                    if self.transfer is not None and self.transfer.conn is conn:
+                        continue  # its transfer's own deadline applies
+                    log.info("file port: closing %s, silent for %.0f s", conn.peer, CONN_IDLE)
+                    break
                 if not data:
                     break
                 for frame in conn.decoder.feed(data):
@@ -329,12 +393,12 @@ class FileServer:
         t = self.transfer
         if t is None or t.conn is not conn or t.kind != "up":
             return  # stray data: nothing was agreed
-        t.last = time.monotonic()
         if len(data) > CHUNK or len(t.buf) + len(data) > t.size:
             self.transfer = None
             conn.send("SEND_INTERRUPT", {"reason": "more data than announced or a chunk over 2048 bytes", "name": t.name})
             return
         t.buf += data
+        t.moved(len(t.buf))
 
     def _upload_finish(self, conn: _Conn) -> None:
         t = self.transfer
@@ -346,10 +410,11 @@ class FileServer:
             return
         data = bytes(t.buf)
         try:
-            t.path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = t.path.with_name(t.path.name + ".part")
-            tmp.write_bytes(data)
-            tmp.replace(t.path)
+            resolve(self.state_dir, t.name)  # again: a link or directory may have appeared meanwhile
+            write_atomic(t.path, data)  # a temporary file renamed into place, removed on failure
+        except PathRefused as exc:
+            conn.send("UPLOAD_FILE_FINISH", {"finish": True, "success": False, "name": t.name, "reason": str(exc)})
+            return
         except OSError as exc:
             conn.send("UPLOAD_FILE_FINISH", {"finish": True, "success": False, "name": t.name, "reason": str(exc)})
             return
@@ -368,7 +433,7 @@ class FileServer:
             return
         try:
             path = resolve(self.state_dir, name)
-            data = path.read_bytes() if path.is_file() else None
+            data = _read_nofollow(path) if path.is_file() else None
         except (PathRefused, OSError):
             data = None
         if data is None:
@@ -388,10 +453,17 @@ class FileServer:
                 if self.transfer is not t:
                     return  # interrupted
                 conn.send("DOWNLOAD_FILE_DATA", data[i : i + CHUNK])
-                t.last = time.monotonic()
                 await conn.writer.drain()
+                t.moved(min(len(data), i + CHUNK))
             t.sent_all = True
             t.last = time.monotonic()
         except (ConnectionError, OSError):
             if self.transfer is t:
                 self.transfer = None
+
+
+def _read_nofollow(path: Path) -> bytes:
+    """Read a file, refusing a symbolic link even one made after ``resolve`` looked."""
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0))
+    with os.fdopen(fd, "rb") as fh:
+        return fh.read()
