@@ -32,7 +32,7 @@ def execute(sim: "Simulator", request: Any) -> Any:
     if op in ("din", "dout", "ain", "aout"):
         try:
             port = int(request["port"])
-        except (KeyError, TypeError, ValueError):
+        except (KeyError, TypeError, ValueError, OverflowError):
             raise ValueError(f"{op}: 'port' must be a port number") from None
         value = request.get("value")
         if value is None:
@@ -67,6 +67,17 @@ def execute(sim: "Simulator", request: Any) -> Any:
     raise ValueError(f"unknown op {op!r} (din, dout, ain, aout, fault, status)")
 
 
+#: the longest request line read (asyncio's default stream limit); a longer one is refused
+MAX_LINE = 64 * 1024
+
+
+def error_text(exc: Exception) -> str:
+    """An exception as the operator reads it: str() of a KeyError quotes its key, nothing else is touched."""
+    if isinstance(exc, KeyError) and exc.args:
+        return str(exc.args[0])
+    return str(exc) or type(exc).__name__
+
+
 class ControlServer:
     def __init__(self, sim: "Simulator"):
         self.sim = sim
@@ -74,7 +85,7 @@ class ControlServer:
 
     async def start(self, host: str, port: int) -> int:
         # loopback only: the control socket bypasses every safety rule of the pendant port
-        self._server = await asyncio.start_server(self._client, "127.0.0.1", port)
+        self._server = await asyncio.start_server(self._client, "127.0.0.1", port, limit=MAX_LINE)
         return self._server.sockets[0].getsockname()[1]
 
     async def stop(self) -> None:
@@ -89,14 +100,23 @@ class ControlServer:
     async def _client(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
         try:
             while True:
-                line = await reader.readline()
+                try:
+                    line = await reader.readline()
+                except ValueError:  # asyncio.LimitOverrunError: no newline within MAX_LINE bytes
+                    answer = {"ok": False, "error": f"request line longer than {MAX_LINE // 1024} KiB: refused"}
+                    writer.write(json.dumps(answer).encode("utf-8") + b"\n")
+                    await writer.drain()
+                    break  # the rest of that line cannot be told from the next request: hang up
                 if not line:
                     break
                 try:
                     request = json.loads(line)
                     answer = {"ok": True, "result": execute(self.sim, request)}
                 except (ValueError, KeyError) as exc:
-                    answer = {"ok": False, "error": str(exc).strip("'\"")}
+                    answer = {"ok": False, "error": error_text(exc)}
+                except Exception as exc:  # noqa: BLE001 - one bad request must not end the control port
+                    log.exception("control request %r failed", line[:200])
+                    answer = {"ok": False, "error": f"simulator error: {error_text(exc)}"}
                 writer.write(json.dumps(answer, ensure_ascii=False).encode("utf-8") + b"\n")
                 await writer.drain()
         except (ConnectionError, OSError):
