@@ -41,6 +41,8 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
                    help="jog watchdog: an axis stops this long after its last 0x2901 (default 0.4)")
     p.add_argument("--language", default="en", choices=["en", "zh"], help="language of pushed messages")
     p.add_argument("-v", "--verbose", action="store_true", help="debug logging (also words the simulator ignores or cannot answer)")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="log only warnings, and no warning that a --host other than loopback opens the ports to the network")
     p.set_defaults(handler=cmd_sim)
 
     p = subparsers.add_parser("sim-io", help="set a simulator input (or output) from outside",
@@ -121,10 +123,42 @@ def cmd_sim_fault(args) -> int:
     return _control(args, {"op": "fault", "kind": args.kind, "arg": arg})
 
 
+def is_loopback(host: str) -> bool:
+    """True when ``host`` binds to this machine only (127.x, ::1, localhost); "", 0.0.0.0 and :: are
+    every interface, and a name that resolves to any other address counts as the network."""
+    import ipaddress
+    import socket
+
+    if not host:
+        return False
+    try:
+        return ipaddress.ip_address(host.strip("[]")).is_loopback
+    except ValueError:
+        pass
+    try:
+        infos = socket.getaddrinfo(host, None)
+    except OSError:
+        return False
+    addrs = {info[4][0] for info in infos}
+    return bool(addrs) and all(ipaddress.ip_address(a.split("%")[0]).is_loopback for a in addrs)
+
+
+def exposure_warning(host: str, port, file_port) -> str | None:
+    """The stderr warning for a simulator reachable from the network, or None on loopback."""
+    if is_loopback(host):
+        return None
+    where = "every interface" if host in ("", "0.0.0.0", "::") else host
+    return (f"pendant sim: WARNING: the command port {port} and the file port {file_port} listen on {where}: "
+            "anyone who can reach this machine over the network can connect as the pendant, move the "
+            "simulated robot and read or replace its files (there is no password, as on a real controller). "
+            "The control port stays on 127.0.0.1. Use --host 127.0.0.1 to keep it on this machine; "
+            "--quiet hides this warning.")
+
+
 def cmd_sim(args) -> int:
     from . import SimConfig, Simulator, default_state_dir
 
-    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING if args.quiet else logging.INFO,
                         format="%(asctime)s %(name)s: %(message)s", stream=sys.stderr)
     logging.getLogger("asyncio").setLevel(logging.WARNING)  # -v is about the simulator, not the selector in use
     control = args.control_port if args.control_port is not None else (args.port + 1 if args.port else 0)
@@ -138,7 +172,7 @@ def cmd_sim(args) -> int:
         jog_timeout=args.jog_timeout, language=args.language,
     )
     try:
-        return asyncio.run(_run(config))
+        return asyncio.run(_run(config, quiet=args.quiet))
     except ValueError as exc:
         print(f"pendant sim: {exc}", file=sys.stderr)
         return 2
@@ -147,13 +181,16 @@ def cmd_sim(args) -> int:
         return 3
 
 
-async def _run(config) -> int:
+async def _run(config, quiet: bool = False) -> int:
     from . import Simulator
 
     sim = Simulator(config)
     await sim.start()
     print(f"pendant sim: listening on {config.host}:{sim.port} (files {sim.file_port}, control 127.0.0.1:{sim.control_port}); "
           f"{config.robots} x {config.robot_type}, preset {config.preset}; state in {sim.state_dir}", flush=True)
+    warning = None if quiet else exposure_warning(config.host, sim.port, sim.file_port)
+    if warning:
+        print(warning, file=sys.stderr, flush=True)
     loop = asyncio.get_running_loop()
     done = asyncio.Event()
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):  # SIGHUP: the terminal went away
