@@ -64,6 +64,12 @@ class Inbox:
         return await self.wait("ERROR_CODE", lambda p: needle in p["data"], timeout)
 
 
+async def control_request(sim, payload: dict) -> dict:
+    from pendant_tui.simulator import control
+
+    return await control.request(SIM_HOST, sim.control_port, payload)
+
+
 async def connect(sim) -> ControllerClient:
     c = ControllerClient(reconnect=False)
     await c.connect(SIM_HOST, sim.port)
@@ -103,6 +109,18 @@ async def test_a_set_without_a_model_is_checked_against_the_spec_examples_shape(
     await inbox.wait("WELDPARAMETER_RESPOND")
     got = await client.request("WELDPARAMETER_INQUIRE", {"num": 1})
     assert got["parameter"] == {"arcOnVol": 12.5}
+
+
+async def test_a_craft_set_whose_handler_stores_it_is_checked_against_the_spec_example(sim, client):
+    inbox = Inbox(client)
+    # PAL_PLANE_PARM_SET: the crafts handler stores "pallet"; "ranks" is an object in the spec
+    await client.send("PAL_PLANE_PARM_SET", {"robot": 1, "craftID": 1, "graphic": 1,
+                                             "pallet": {"graphicType": 0, "ranks": "abc"}}, validate=False)
+    err = await inbox.error("PAL_PLANE_PARM_SET refused")
+    assert "pallet.ranks: must be an object" in err["data"]
+    state = await client.request("PAL_STATE_INQUIRE", {"robot": 1, "craftID": 1})
+    assert isinstance(state["pallet"], dict)
+    assert not [e for e in inbox.errors() if e["code"] == 9000], inbox.errors()
 
 
 def _write(path, doc) -> None:
@@ -184,11 +202,15 @@ async def test_io_and_robot_state_files_with_wrong_types_are_reported_and_defaul
     _write(tmp_path / "io.json", {"dout": ["on"] * 16, "aout": ["a", "b", 1.5, 2.0]})
     _write(tmp_path / "robots.json", {"1": {"robot_type": "R_GENERAL_6S", "joints": ["x"] * 6, "speed": "fast",
                                             "tool": 42, "coord": 1}})
-    s = await start_sim(tmp_path)  # a string among the joints used to stop the simulator from starting
+    # a string among the joints used to stop the simulator from starting
+    s = Simulator(SimConfig(port=0, file_port=None, control_port=0, state_dir=tmp_path))
+    await s.start()
     try:
         problems = " | ".join(s.state_problems)
         for needle in ("io.json: dout", "io.json: aout", "robots.json: robot 1: joints", "speed", "tool"):
             assert needle in problems, (needle, problems)
+        status = await control_request(s, {"op": "status"})  # what pendant sim's control port reports
+        assert status["result"]["state_problems"] == s.state_problems
         r = s.robot(1)
         assert r.joints == [0.0] * 6 and r.speed == 10 and r.tool == 0 and r.coord == 1  # coord was valid
         c = await connect(s)

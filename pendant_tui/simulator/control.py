@@ -61,6 +61,7 @@ def execute(sim: "Simulator", request: Any) -> Any:
             },
             "io": {"din": sim.io.din, "dout": sim.io.dout, "ain": sim.io.ain, "aout": sim.io.aout},
             "messages": [m["data"] for m in sim.messages[-10:]],
+            "state_problems": list(getattr(sim, "state_problems", [])),  # what was wrong with the saved state
             "ticks": sim.motion.ticks if sim.motion else 0,
             "tick_seconds": sim.motion.tick_seconds if sim.motion else 0.0,
         }

@@ -296,6 +296,11 @@ def _pallet_set(sim, req):
     if not isinstance(value, dict):
         sim.message("error", codes.CRAFT_REFUSED, f"{req.name}: 'pallet' must be an object", f"{req.name}：pallet 格式错误", robot=robot)
         return
+    problem = sim.params.validate(req.command, req.payload)  # the spec example's shape: layout() reads it all
+    if problem:
+        sim.message("error", codes.CRAFT_REFUSED, f"{req.name} refused, nothing changed: {problem}",
+                    f"{req.name}被拒绝，未作修改：{problem}", robot=robot)
+        return
     st = crafts(sim)
     st.put(group, robot, craft, graphic, value)
     sim.push(PALLET_GROUPS[group][2], _group_payload(st, group, robot, craft, graphic))
