@@ -289,7 +289,8 @@ class ParamStore:
     def _load_entry(self, key: int, entry: Any, where: str) -> bool:
         problem = self._stored_problem(key, entry)
         if problem is not None:
-            self._report(f"{where}: stored 0x{key:04X} {CATALOG.name(key)} ignored, its default is served: {problem}")
+            words = "/".join(f"{CATALOG.name(c)} (0x{c:04X})" for c in (self._sets or {}).get(key, [key]))
+            self._report(f"{where}: a stored {words} entry is ignored, its default is served: {problem}")
             return False
         self._insert(key, entry)
         return True

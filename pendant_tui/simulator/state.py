@@ -142,11 +142,11 @@ class RobotState:
         problems = []
         joints = data.get("joints")
         if joints is not None:
-            if (isinstance(joints, list) and len(joints) == self.all_axes
-                    and all(_finite_number(x) for x in joints)):
+            bad = _list_problem(joints, self.all_axes, _finite_number, "a number")
+            if bad is None:
                 self.joints = [float(x) for x in joints]
             elif not (isinstance(joints, list) and len(joints) != self.all_axes):  # other axis counts: another setup
-                problems.append(f"robot {self.index}: joints {str(joints)[:60]} are not {self.all_axes} numbers, defaults used")
+                problems.append(f"robot {self.index}: joints {bad}, defaults used")
         valid = {"speed": lambda v: 1 <= v <= 100 or v in INCH_STEPS, "coord": lambda v: 0 <= v <= 3,
                  "tool": lambda v: 0 <= v < MAX_TOOLS, "user": lambda v: 0 <= v < MAX_USERS}
         for key, ok in valid.items():
@@ -162,6 +162,18 @@ class RobotState:
 
 def _finite_number(x: Any) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _list_problem(vals: Any, n: int, ok: Callable[[Any], bool], what: str) -> str | None:
+    """None when ``vals`` is a list of ``n`` items that pass ``ok``, else what is wrong, in words."""
+    if not isinstance(vals, list):
+        return f"is {type(vals).__name__} {str(vals)[:40]}, not a list"
+    if len(vals) != n:
+        return f"has {len(vals)} values, not {n}"
+    for i, v in enumerate(vals):
+        if not ok(v):
+            return f"value {i + 1} is {v!r:.40}, not {what}"
+    return None
 
 
 class IOState:
@@ -198,11 +210,12 @@ class IOState:
             if vals is None:
                 continue
             cur = getattr(self, kind)
-            if isinstance(vals, list) and len(vals) == len(cur) and all(ok(v) and not isinstance(v, bool) for v in vals):
+            what = "a level 0/1" if kind == "dout" else "a number (volts)"
+            bad = _list_problem(vals, len(cur), lambda v: ok(v) and not isinstance(v, bool), what)
+            if bad is None:
                 cur[:] = [int(v) for v in vals] if kind == "dout" else [float(v) for v in vals]
             else:
-                what = "levels 0/1" if kind == "dout" else "numbers (volts)"
-                problems.append(f"io.json: {kind} {str(vals)[:60]} is not {len(cur)} {what}, defaults used")
+                problems.append(f"io.json: {kind} {bad}, defaults used")
         return problems
 
     def on_change(self, callback: Callable[[str, int, Any], None]) -> None:
