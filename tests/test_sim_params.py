@@ -299,3 +299,22 @@ async def test_a_journal_line_cut_short_by_a_kill_is_ignored(tmp_path):
     assert s.params.find(C("WELDPARAMETER_SET"), {"num": 1})["parameter"] == {"arcOnVol": 1.0}
     assert not s.state_problems  # an unacknowledged half line is no problem to report
     assert not (tmp_path / params_mod.JOURNAL).exists()  # compacted into params.json at load
+
+
+async def test_a_factory_reset_is_not_undone_by_the_journal(tmp_path):
+    s = await start_sim(tmp_path, preset="idle")
+    try:
+        c = await connect(s)
+        inbox = Inbox(c)
+        try:
+            await c.send("WELDPARAMETER_SET", {"num": 1, "parameter": {"arcOnVol": 1.0}}, validate=False)
+            await inbox.wait("WELDPARAMETER_RESPOND")
+            await c.send("RETURN_FACTORY_SET", {})
+            await inbox.wait("INFO_CODE", lambda p: "factory" in p["data"])
+        finally:
+            await c.close()
+        # a kill right after the reset: what the journal held before it must not come back
+        other = Simulator(SimConfig(port=0, file_port=None, control_port=None, state_dir=tmp_path))
+        assert other.params.find(C("WELDPARAMETER_SET"), {"num": 1}) is None
+    finally:
+        await s.stop()
