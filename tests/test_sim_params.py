@@ -182,6 +182,23 @@ async def test_nan_and_infinity_are_refused_on_input_and_nothing_non_json_goes_o
     assert not [e for e in inbox.errors() if e["code"] == 9000], inbox.errors()
 
 
+@pytest.mark.parametrize("data", [b'{"axis":Infinity}', b'{"robot":NaN}'])
+async def test_a_stop_with_a_non_finite_field_still_stops(sim, client, data):
+    inbox = Inbox(client)
+    await client.send("JOG_OPERATION_MOVE", {"axis": 1, "direction": 1})
+    loop = asyncio.get_running_loop()
+    deadline = loop.time() + 2.0
+    while not sim.motion.is_moving() and loop.time() < deadline:
+        await asyncio.sleep(0.01)
+    assert sim.motion.is_moving(), "the jog never started"
+    await client.send("JOG_OPERATION_STOP", data, validate=False)
+    stopped_by = loop.time() + 0.15  # well inside the 0.4 s jog watchdog
+    while sim.motion.is_moving() and loop.time() < stopped_by:
+        await asyncio.sleep(0.01)
+    assert not sim.motion.is_moving(), "a stop with a NaN/Infinity field was not obeyed"
+    assert "read as {}" in (await inbox.wait("WARING_CODE", lambda p: "JOG_OPERATION_STOP" in p["data"]))["data"]
+
+
 async def test_non_finite_numbers_are_never_written(sim):
     with pytest.raises(ValueError):
         sim.params.put(C("ISDEG_PARAM_SET"), {"isDeg": math.nan})

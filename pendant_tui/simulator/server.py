@@ -43,6 +43,8 @@ from .state import (
 log = logging.getLogger("pendant.sim")
 
 MESSAGE_WORDS = {"error": "ERROR_CODE", "warning": "WARING_CODE", "info": "INFO_CODE"}
+#: words the input gate never refuses (safety: a stop always stops)
+_STOP_WORDS = ("JOG_OPERATION_STOP", "STOP_JOB_RUN")
 #: ``kind`` inside a message payload, as in 0x2B01: 0 info, 1 warning, 2 error, 3 important.
 MESSAGE_KINDS = {"info": 0, "warning": 1, "error": 2, "important": 3}
 
@@ -595,7 +597,12 @@ class Simulator:
         handler = HANDLERS.get(frame.command)
         try:
             problem = self.params.check_input(req)  # NaN anywhere; a SET against its model: before any change
-            if problem is not None:
+            if problem is not None and req.name in _STOP_WORDS:
+                # a stop is never refused: one with an unreadable field stops what {} stops
+                self.message("warning", 1003, f"{req.name}: {problem}; read as {{}}", f"{req.name}：{problem}；按{{}}处理",
+                             robot=self.current_robot)
+                req.payload = {}
+            elif problem is not None:
                 self.message("error", 1003, f"{req.name} refused, nothing changed: {problem}",
                              f"{req.name}被拒绝，未作修改：{problem}", robot=self.robot_of(req))
                 return
