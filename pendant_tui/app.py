@@ -30,7 +30,7 @@ from textual.screen import Screen
 from . import i18n
 from .config import Config, ConfigError, load as load_config
 from .i18n import t
-from .jog import JogEngine, JogState
+from .jog import JogEngine, JogState, RepeatFilter
 from .store import Store
 
 PAINT_HZ = 20.0  # repaint at most this often (telemetry may arrive faster)
@@ -147,6 +147,8 @@ class PendantApp(App):
         self.simulator: Any = None
         self.store: Store | None = None
         self.jog = JogEngine(self._jog_start, self._jog_stop, self.config.jog, on_change=self._jog_changed)
+        self._repeats = RepeatFilter(self.config.jog)
+        self._fresh_event: tuple[int, bool] = (0, True)  # (id of the key event, fresh press?)
         self._pending: set[str] = set()
         self._paint_handle: asyncio.TimerHandle | None = None
         self._last_paint = 0.0
@@ -323,6 +325,10 @@ class PendantApp(App):
         s = self.store.state if self.store else None
         if s is not None and ("conn" in changed or "stale" in changed) and not s.connected:
             self.jog.trigger("disconnected", time.monotonic())
+        elif s is not None and s.silent_since is not None and (self.jog.moving or "silent_since" in changed):
+            # The controller stopped answering: its watchdog may have stopped the axis long ago,
+            # so nothing may go on looking (or being sent) as if it moved.
+            self.jog.trigger("no answer", time.monotonic(), secs=f"{self.store.silent_for() or 0.0:.1f}")
         elif s is not None and self.jog.moving and self.store.jog_block_reason() is not None:
             self.jog.trigger("jogging not permitted", time.monotonic())
         if s is not None and "conn" in changed and s.conn.value == "connected" and s.synced_at and self._had_link:
@@ -391,16 +397,29 @@ class PendantApp(App):
 
     async def on_event(self, event: events.Event) -> None:
         if isinstance(event, events.Key) and not event.is_forwarded:
+            self._repeats.timing = self.jog.timing  # calibration may have changed it
+            self._fresh_event = (id(event), self._repeats.feed(event.key, event.time))
             screen = self.screen
             handler = getattr(screen, "handle_jog_key", None)
             if handler is not None and handler(event):
                 return  # a jog key on the jog page: the engine has it
-            if event.key not in self._stop_keys():
-                self.jog.other_key(time.monotonic(), event.time)
+            if event.key not in self._stop_keys() | self._app_keys("quit", "ctrl+q"):
+                if self.jog.other_key(time.monotonic(), event.time):
+                    # It stopped a jog (or the latch is on): it only stops. Its own action needs
+                    # a fresh press once the latch has cleared.
+                    return
         await super().on_event(event)
 
+    def key_fresh(self, event: events.Key) -> bool:
+        """Is this key event a fresh press (not the auto-repeat of a key already held)?"""
+        eid, fresh = self._fresh_event
+        return fresh if eid == id(event) else True
+
     def _stop_keys(self) -> set[str]:
-        keys = self.config.keys.get("stop", "space")
+        return self._app_keys("stop", "space")
+
+    def _app_keys(self, binding_id: str, default: str) -> set[str]:
+        keys = self.config.keys.get(binding_id, default)
         return {k.strip() for k in keys.split(",")}
 
     def on_app_blur(self, event: events.AppBlur) -> None:

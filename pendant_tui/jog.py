@@ -12,8 +12,14 @@ design.md, "Jogging without key-release events"):
 - inching mode: a press after quiet makes one step (one start, then stop when the key goes
   quiet); repeats of the held key make no further steps.
 - anything unusual (another key, focus loss, resize, screen change, stale or bursty key
-  events, disconnect, hang-up, quitting) stops at once and *latches*: jog keys are ignored
-  until no key event arrived for ``quiet`` seconds.
+  events, disconnect, hang-up, quitting, a controller that stopped answering) stops at once and
+  *latches*: jog keys are ignored until no key event arrived for ``quiet`` seconds.
+- a key that stops a jog only stops: ``other_key`` returns True for it (and for every key while
+  the latch is on), and the app then drops the key; its action needs a fresh press once the latch
+  has cleared. One rule here for every page with held motion.
+
+``RepeatFilter`` tells a fresh press from the auto-repeat of a key already held, for modals that
+must not take a held key as an answer.
 
 Pure logic: no Textual, no asyncio. Time is passed in (monotonic seconds) so tests use a fake
 clock; the app calls ``tick(now)`` from its event loop while ``wants_tick`` is true.
@@ -34,6 +40,11 @@ class JogState(str, Enum):
     LATCHED = "latched"  # stopped by an unusual event, waiting for keys to go quiet
 
 
+#: The longest start window (first press -> first auto-repeat) the engine accepts, seconds: a
+#: terminal's initial repeat delay up to 1 s, calibrated (x 1.3 + 80 ms), still fits.
+MAX_INITIAL_WINDOW = 1.5
+
+
 @dataclass
 class JogTiming:
     """Seconds. Defaults suit common terminals (initial delay 250-600 ms, repeat 25-50 ms)."""
@@ -49,7 +60,7 @@ class JogTiming:
     def validated(self) -> "JogTiming":
         """Clamp to safe ranges so a bad config cannot make the engine unsafe."""
         return JogTiming(
-            initial_window=min(max(self.initial_window, 0.1), 1.5),
+            initial_window=min(max(self.initial_window, 0.1), MAX_INITIAL_WINDOW),
             repeat_timeout=min(max(self.repeat_timeout, 0.04), 0.6),
             resend_interval=min(max(self.resend_interval, 0.02), 0.2),
             quiet=min(max(self.quiet, 0.1), 2.0),
@@ -101,6 +112,7 @@ class JogEngine:
         self.deadline = 0.0  # ARMED: end of the initial window; MOVING/INCHING: release deadline
         self.latch_until = 0.0
         self.latch_reason = ""
+        self.latch_args: dict = {}  # values for the reason's text ({"secs": "0.4"})
         self.last_stop_reason = ""  # why the last jog in motion was stopped by a trigger
         self.last_key_time = -1e9
         self.last_send = 0.0
@@ -190,17 +202,25 @@ class JogEngine:
         self.deadline = now + t.initial_window
         self._set(JogState.ARMED)
 
-    def other_key(self, now: float, event_time: float | None = None) -> None:
-        """Any non-jog key: stops a jog in progress (and latches); harmless otherwise."""
+    def other_key(self, now: float, event_time: float | None = None) -> bool:
+        """Any non-jog key: stops a jog in progress (and latches); harmless when idle.
+
+        Returns True when the key must do nothing else: it stopped (or disarmed) a jog, or the
+        latch is on. Its own action then needs a fresh press after the latch has cleared."""
         self._now = now
         self._record_key(now if event_time is None else event_time)
         if self.state in (JogState.MOVING, JogState.INCHING, JogState.ARMED):
             self.trigger("another key", now)
-        elif self.state is JogState.LATCHED:
+            return True
+        if self.state is JogState.LATCHED:
             self.latch_until = max(self.latch_until, now + self.timing.quiet)
+            return True
+        return False
 
-    def trigger(self, reason: str, now: float) -> None:
-        """Stop now and latch (focus loss, resize, screen change, disconnect, hang-up...)."""
+    def trigger(self, reason: str, now: float, **args) -> None:
+        """Stop now and latch (focus loss, resize, screen change, disconnect, hang-up...).
+
+        ``args`` fill the reason's text (i18n ``reason.<reason>``), e.g. ``secs`` for "no answer"."""
         self._now = now
         was_moving = self.moving
         if was_moving:
@@ -210,6 +230,7 @@ class JogEngine:
         if was_moving or self.state in (JogState.ARMED, JogState.LATCHED):
             self.key = None
             self.latch_reason = reason
+            self.latch_args = dict(args)
             self.latch_until = max(now, self.last_key_time) + self.timing.quiet
             self._set(JogState.LATCHED)
 
@@ -239,6 +260,7 @@ class JogEngine:
         elif self.state is JogState.LATCHED:
             if now >= self.latch_until:
                 self.latch_reason = ""
+                self.latch_args = {}
                 self._set(JogState.IDLE)
 
     def next_wakeup(self, now: float) -> float | None:
@@ -273,6 +295,30 @@ class JogEngine:
         self.state = state
         if changed and self.on_change is not None:
             self.on_change(self)
+
+
+class RepeatFilter:
+    """Fresh press or auto-repeat? Fed every key event (key name, event time) in order.
+
+    Only the last pressed key auto-repeats, so a key other than the previous one is always a fresh
+    press; the same key again is its auto-repeat when it comes within ``initial_window`` of the
+    press (the first repeat) or within ``repeat_timeout`` of the previous repeat.
+    """
+
+    def __init__(self, timing: JogTiming | None = None) -> None:
+        self.timing = (timing or JogTiming()).validated()
+        self._key: str | None = None
+        self._last = -1e9
+        self._repeats = 0  # auto-repeats seen since the fresh press of ``_key``
+
+    def feed(self, key: str, event_time: float) -> bool:
+        """True when this event is a fresh press."""
+        t = self.timing
+        limit = t.initial_window if self._repeats == 0 else t.repeat_timeout
+        repeat = key == self._key and 0.0 <= event_time - self._last <= limit
+        self._key, self._last = key, event_time
+        self._repeats = self._repeats + 1 if repeat else 0
+        return not repeat
 
 
 #: Default jog key map (binding id -> key), remappable through ``[keys]`` in the config.

@@ -87,6 +87,13 @@ class StoreState:
     line: int | None = None
     positions: dict[int, list[float]] = field(default_factory=dict)  # coord -> values
     positions_at: float | None = None  # time.monotonic() of the last position answer
+    # Connected, but position answers overdue (more than 3 poll periods): the monotonic time of the
+    # last answer; None while answers come. ``stale`` is true meanwhile (the link may stay up until
+    # the heartbeat timeout, but nothing shown is live).
+    silent_since: float | None = None
+    # A direct move the pendant started ("home"), while the controller runs it: what is moving when
+    # run_status says "running" and no program was started. None otherwise.
+    direct_move: str | None = None
     soft_limits: dict[int, tuple[float, float]] = field(default_factory=dict)  # axis -> (neg, pos)
     motor_speed: list[float] | None = None  # 0x2A05 vel
     motor_speed_max: list[float] | None = None
@@ -186,6 +193,10 @@ class Store:
         self._tasks: list[asyncio.Task] = []
         self._outq: asyncio.Queue | None = None
         self._homing = False
+        self._direct_move_at = 0.0
+        self._silenced = False  # ``stale`` was set because the position answers stopped
+        self._pos_period = 0.0  # the positions poll period in force when the last poll ended
+        self._asked: dict[str, tuple[Any, float]] = {}  # field -> (value asked for, when)
         self._handlers = self._build_handlers()
 
     # ------------------------------------------------------------------ observation API
@@ -313,6 +324,7 @@ class Store:
                 self._set("synced_at", time.monotonic())
                 self._flush()
                 pollers = [asyncio.create_task(self._poller(k), name=f"poll-{k}") for k in ("positions", "motor", "counters", "state")]
+                pollers.append(asyncio.create_task(self._silence_watch(), name="silence-watch"))
                 pollers.append(asyncio.create_task(self._read_limits(), name="limits"))
                 await self._lost.wait()
             for p in pollers:
@@ -326,6 +338,9 @@ class Store:
                 return
             self._set("stale", True)
             self._set("answer_deadline", None)
+            self._set("silent_since", None)
+            self._set("direct_move", None)
+            self._silenced = False
             self._drain_outq()
             await self._wait_retry(max(1, failures), self.state.conn_detail or "link lost")
 
@@ -477,6 +492,7 @@ class Store:
             t0 = time.monotonic()
             if kind == "positions":
                 await self._poll_positions()
+                self._pos_period = period
             elif kind == "motor":
                 await self._ask("CURRENTVEL_INQUIRE", {"robot": self.state.robot}, timeout=1.0)
                 await self._ask("CURRENTTORQ_INQUIR", {"robot": self.state.robot}, timeout=1.0)
@@ -498,6 +514,30 @@ class Store:
                 await asyncio.wait_for(changed.wait(), wait if wait > 0 else 0.001)
             except asyncio.TimeoutError:
                 pass
+
+    async def _silence_watch(self) -> None:
+        """Position answers overdue for more than 3 poll periods: mark everything stale at once
+        (``silent_since``), not only when the heartbeat timeout drops the link. An answer clears it
+        (``position`` handler)."""
+        while True:
+            period = self._period("positions") or 1.0
+            # A page that just asked for the fast rate: the slower period is in force until a
+            # poll under the new one has ended.
+            limit = 3 * max(period, self._pos_period)
+            last = self.state.positions_at
+            now = time.monotonic()
+            if last is not None and self.state.silent_since is None and now - last > limit:
+                self._set("silent_since", last)
+                if not self.state.stale:
+                    self._silenced = True
+                    self._set("stale", True)
+                self._flush()
+            await asyncio.sleep(min(period / 4, 0.05))
+
+    def silent_for(self) -> float | None:
+        """Seconds since the last position answer while the answers are overdue, else None."""
+        since = self.state.silent_since
+        return None if since is None else time.monotonic() - since
 
     async def _poll_positions(self) -> None:
         robot = self.state.robot
@@ -563,9 +603,17 @@ class Store:
         run_status = field_handler("run_status", "status", "runStatus", "state")
 
         def run_status_and_home(p, code, raw):
+            before = self.state.run_status
             run_status(p, code, raw)
-            if self.state.run_status == 0:
+            now_rs = self.state.run_status
+            if now_rs == 0:
                 self._homing = False  # a go-home (or job) has ended: STOP needs no job stop any more
+            if self.state.direct_move is not None:
+                # The move ran and ended; or it never started (refused) and this run is something else.
+                ended = before == 2 and now_rs != 2
+                other = now_rs == 2 and before != 2 and time.monotonic() - self._direct_move_at > 3.0
+                if ended or other:
+                    self._set("direct_move", None)
 
         h[C("PROGRAMRUN_STATUS_RESPOND")] = run_status_and_home
         h[C("ROBOT_SUM_RESPOND")] = field_handler("robot_count", "sum", robot_scoped=False)
@@ -624,6 +672,12 @@ class Store:
                 coord = self.state.coord if self.state.coord is not None else 0
             old = self.state.positions.get(coord)
             self.state.positions_at = time.monotonic()
+            if self.state.silent_since is not None:  # answering again
+                self._set("silent_since", None)
+                if self._silenced:
+                    self._silenced = False
+                    if self.state.conn is Conn.CONNECTED:
+                        self._set("stale", False)
             if old != pos:
                 self.state.positions = {**self.state.positions, coord: pos}
                 self._dirty.add("positions")
@@ -782,6 +836,9 @@ class Store:
     def stop_all(self) -> bool:
         """STOP: every jog, a go-home, and a running program."""
         ok = self._queue("JOG_OPERATION_STOP", {})
+        if self.state.direct_move is not None:
+            self._set("direct_move", None)
+            self._flush()
         if self._homing or self.state.run_status in (1, 2):
             self._queue("STOP_JOB_RUN", {"robot": self.state.robot})
             self._homing = False
@@ -802,17 +859,32 @@ class Store:
         except Exception:
             pass
 
+    def _ask_for(self, name: str, value: Any, ok: bool) -> bool:
+        if ok:
+            self._asked[name] = (value, time.monotonic(), getattr(self.state, name))
+        return ok
+
+    def expected(self, name: str, within: float = 1.5) -> Any:
+        """A state field as it will be: the value just asked for (``set_mode``, ``set_servo_ready``,
+        ``set_deadman``) until the controller answers (or ``within`` s pass), else the known value.
+        Keys typed in quick succession (m, v, b) are checked against what the previous ones asked for."""
+        asked = self._asked.get(name)
+        now_value = getattr(self.state, name)
+        if asked is not None and time.monotonic() - asked[1] < within and now_value == asked[2]:
+            return asked[0]
+        return now_value
+
     def set_servo_ready(self) -> bool:
-        return self._queue("SERVO_STATUS_SET", {"robot": self.state.robot, "status": 1})
+        return self._ask_for("servo", 1, self._queue("SERVO_STATUS_SET", {"robot": self.state.robot, "status": 1}))
 
     def set_servo_off(self) -> bool:
-        return self._queue("SERVO_STATUS_SET", {"robot": self.state.robot, "status": 0})
+        return self._ask_for("servo", 0, self._queue("SERVO_STATUS_SET", {"robot": self.state.robot, "status": 0}))
 
     def set_deadman(self, on: bool) -> bool:
-        return self._queue("DEADMAN_STATUS_SET", {"deadman": 1 if on else 0})
+        return self._ask_for("deadman", 1 if on else 0, self._queue("DEADMAN_STATUS_SET", {"deadman": 1 if on else 0}))
 
     def set_mode(self, mode: int) -> bool:
-        return self._queue("OPERATION_MODE_SET", {"mode": int(mode)})
+        return self._ask_for("mode", int(mode), self._queue("OPERATION_MODE_SET", {"mode": int(mode)}))
 
     def set_speed(self, speed: int) -> bool:
         return self._queue("SPEED_SET", {"robot": self.state.robot, "speed": int(speed)})
@@ -858,6 +930,10 @@ class Store:
         """Motion: only call after the operator confirmed; STOP (stop_all) ends it."""
         ok = self._queue("GO_HOME", {"robot": self.state.robot, "type": 0})
         self._homing = ok
+        if ok:  # what the status bar and the Jog page show while the controller says "running"
+            self._direct_move_at = time.monotonic()
+            self._set("direct_move", "home")
+            self._flush()
         return ok
 
     def stop_job(self) -> bool:
@@ -870,12 +946,14 @@ class Store:
             return "why.disconnected"
         if s.no_answer:
             return "why.no_answer"
+        if s.silent_since is not None:
+            return "why.silent"
         if s.stale or s.conn is Conn.SYNCING:
             return "why.syncing"
         if s.mode != 0:
             return "why.not_teach"
         if s.run_status == 2:
-            return "why.program_running"
+            return "why.moving_home" if s.direct_move == "home" else "why.program_running"
         if s.servo == 2:
             return "why.servo_error"
         if s.servo == 0 or s.servo is None:

@@ -21,7 +21,7 @@ from textual.screen import ModalScreen
 from textual.widgets import Static
 
 from pendant_tui.i18n import t, value_name
-from pendant_tui.jog import JogEngine, JogKey, JogState, jog_keymap, timing_from_calibration
+from pendant_tui.jog import MAX_INITIAL_WINDOW, JogEngine, JogKey, JogState, jog_keymap, timing_from_calibration
 from pendant_tui.widgets.status_bar import speed_text
 from screens.base import PendantPage
 
@@ -109,10 +109,15 @@ class JogPage(PendantPage):
         Binding("O", "tool(-1)", "act.tool_prev", show=False, id="jog.tool_prev"),
         Binding("p", "user(1)", "act.user_next.short", show=False, id="jog.user_next"),
         Binding("P", "user(-1)", "act.user_prev", show=False, id="jog.user_prev"),
+        # Bring-up keys do what their label says whatever the state (never toggles): m, v, b ends
+        # in servo RUNNING. Leaving teach mode asks first. All off the jog key map.
         Binding("m", "mode", "act.mode.short", show=False, id="jog.mode"),
-        Binding("M", "remote", "act.remote", show=False, id="jog.remote"),
+        Binding("n", "leave_teach(2)", "act.run.short", show=False, id="jog.run"),
+        Binding("M", "leave_teach(1)", "act.remote", show=False, id="jog.remote"),
         Binding("v", "servo", "act.servo.short", id="jog.servo"),
+        Binding("V", "servo_off", "act.servo_off.short", show=False, id="jog.servo_off"),
         Binding("b", "deadman", "act.deadman.short", id="jog.deadman"),
+        Binding("B", "deadman_off", "act.deadman_off.short", show=False, id="jog.deadman_off"),
         Binding("x", "reset", "act.reset.short", show=False, id="jog.reset"),
         Binding("i", "home", "act.home.short", show=False, id="jog.home"),
         Binding("k", "calibrate", "act.calibrate.short", show=False, id="jog.calibrate"),
@@ -206,6 +211,7 @@ class JogPage(PendantPage):
     # ------------------------------------------------------------------ painting
     def on_resize(self) -> None:
         self.call_after_refresh(self._update_rows)
+        self.call_after_refresh(self._update_legend)  # it wraps between items at the width
 
     def on_store_change(self, changed) -> None:
         self._update_head()
@@ -231,13 +237,17 @@ class JogPage(PendantPage):
         head.append(speed_text(s.speed), "bold magenta" if s.inching else "bold")
         head.append(f" {mode}", "dim")
         head.append("  │ ", "dim")
-        head.append(self._engine_text(engine), "bold reverse" if engine.moving else "bold")
+        moving = engine.moving or bool(s.direct_move and s.run_status == 2)
+        head.append(self._engine_text(engine), "bold reverse" if moving else "bold")
         if head.plain != self._last_head:
             self._last_head = head.plain
             self.query_one("#jog-head", Static).update(head)
 
     def _engine_text(self, engine: JogEngine) -> str:
         st = engine.state
+        s = self.store.state
+        if st is not JogState.LATCHED and s.direct_move and s.run_status == 2:
+            return t("jog.moving_home")  # a direct move the pendant started (space stops it)
         if st in (JogState.MOVING, JogState.INCHING) and engine.key:
             names = AXIS_NAMES.get(self.store.state.coord or 0, AXIS_NAMES[0])
             name = names[engine.key.axis - 1] if engine.key.axis <= 7 else f"E{engine.key.axis - 7}"
@@ -254,8 +264,10 @@ class JogPage(PendantPage):
             "why.servo_stop": self._key_for("jog.servo"),
             "why.deadman_off": self._key_for("jog.deadman"),
             "why.program_running": self._key_for("stop"),
+            "why.moving_home": self._key_for("stop"),
         }
-        return t(reason, key=keys.get(reason, ""))
+        secs = self.store.silent_for() if self.store is not None else None
+        return t(reason, key=keys.get(reason, ""), secs=f"{secs or 0.0:.1f}")
 
     def _key_for(self, binding_id: str) -> str:
         cfg = getattr(self.app, "config", None)
@@ -274,7 +286,7 @@ class JogPage(PendantPage):
         store = self.store
         widget = self.query_one("#jog-why", Static)
         if engine.state is JogState.LATCHED:
-            text, cls = t("why.latched", reason=t("reason." + engine.latch_reason)), "-latched"
+            text, cls = t("why.latched", reason=t("reason." + engine.latch_reason, **engine.latch_args)), "-latched"
         elif time.monotonic() < self._flash_until:
             text, cls = self._flash_text, "-blocked"
         else:
@@ -362,19 +374,26 @@ class JogPage(PendantPage):
             (f"{k('jog.tool_next')}/{k('jog.tool_prev')}", t("sb.tool")),
             (f"{k('jog.user_next')}/{k('jog.user_prev')}", t("sb.user")),
             (k("jog.mode"), t("act.teach.short")),
-            (k("jog.servo"), t("act.servo.short")),
-            (k("jog.deadman"), t("act.deadman.short")),
+            (f"{k('jog.run')}/{k('jog.remote')}", f"{t('mode.2')}/{t('mode.1')}"),
+            (f"{k('jog.servo')}/{k('jog.servo_off')}", t("sb.servo") + " " + t("bring.on_off")),
+            (f"{k('jog.deadman')}/{k('jog.deadman_off')}", t("sb.deadman") + " " + t("bring.on_off")),
             (k("jog.reset"), t("act.reset.short")),
             (k("jog.home"), t("act.home.short")),
             (k("jog.calibrate"), t("act.calibrate.short")),
             (k("stop"), t("act.stop.short")),
         ]
         text = Text()
+        room = max(20, (self.size.width or 80) - 2)
+        used = 0
         for i, (key, label) in enumerate(items):
-            if i:
-                text.append("  ")
+            need = cell_len(key) + 1 + cell_len(label)
+            if i:  # wrap between items, never inside one
+                sep = "\n" if used + 2 + need > room else "  "
+                text.append(sep)
+                used = 0 if sep == "\n" else used + 2
             text.append(key, "bold")
             text.append(" " + label)
+            used += need
         if text.plain != self._last_legend:
             self._last_legend = text.plain
             self.query_one("#jog-legend", Static).update(text)
@@ -394,24 +413,76 @@ class JogPage(PendantPage):
         cur = self.store.state.user or 0
         self.store.set_user((cur + delta) % 16)
 
-    def action_mode(self) -> None:
-        # Not teach -> teach (what the "why" line asks for); teach -> run.
-        self.store.set_mode(0 if self.store.state.mode != 0 else 2)
+    # Bring-up: every key does what its label says whatever the state, and says what it did. The
+    # checks use ``store.expected``: keys typed in quick succession see what the previous asked for.
+    def _sent(self, ok: bool, text: str) -> None:
+        self._flash(text if ok else t("bring.not_connected"))
 
-    def action_remote(self) -> None:
-        self.store.set_mode(1)
+    def action_mode(self) -> None:
+        """m: teach mode (idempotent)."""
+        if self.store.expected("mode") == 0:
+            self._flash(t("bring.already_teach"))
+        else:
+            self._sent(self.store.set_mode(0), t("bring.teach_sent"))
+
+    def action_leave_teach(self, mode: int) -> None:
+        """n run / M remote: a confirmation that names the mode."""
+        if not self.store.state.connected:
+            self._flash(t("bring.not_connected"))
+            return
+        current = self.store.expected("mode")
+        name = value_name("mode", mode).upper()
+        if current == mode:
+            self._flash(t("bring.already_mode", mode=name))
+            return
+        cur_name = value_name("mode", current).upper()
+
+        def done(go: bool | None) -> None:
+            if go:
+                self._sent(self.store.set_mode(mode), t("bring.mode_sent", mode=name))
+            else:
+                self._flash(t("bring.mode_kept", mode=cur_name))
+
+        self.app.push_screen(ConfirmModal(t("mode.confirm", mode=name, current=cur_name), ("y",)), done)
 
     def action_servo(self) -> None:
-        s = self.store.state
-        if s.servo == 2:
+        """v: servo ready (idempotent: ready or running stays as it is)."""
+        servo = self.store.expected("servo")
+        if servo == 2:
             self._flash(self._why_text("why.servo_error"))
-        elif s.servo in (1, 3):
-            self.store.set_servo_off()
+        elif servo == 1:
+            self._flash(t("bring.already_ready", key=self._key_for("jog.deadman")))
+        elif servo == 3:
+            self._flash(t("bring.already_running"))
         else:
-            self.store.set_servo_ready()
+            self._sent(self.store.set_servo_ready(), t("bring.servo_sent"))
+
+    def action_servo_off(self) -> None:
+        if self.store.expected("servo") == 0:
+            self._flash(t("bring.already_servo_off"))
+        else:
+            self._sent(self.store.set_servo_off(), t("bring.servo_off_sent"))
 
     def action_deadman(self) -> None:
-        self.store.set_deadman(self.store.state.deadman != 1)
+        """b: deadman on (idempotent); says what is missing instead of sending a refused request."""
+        store = self.store
+        servo = store.expected("servo")
+        if store.expected("deadman") == 1:
+            self._flash(t("bring.already_deadman"))
+        elif store.state.connected and store.expected("mode") not in (0, None):
+            self._flash(t("bring.deadman_needs_teach", key=self._key_for("jog.mode")))
+        elif servo == 2:
+            self._flash(self._why_text("why.servo_error"))
+        elif servo == 0:
+            self._flash(t("bring.deadman_needs_servo", key=self._key_for("jog.servo")))
+        else:
+            self._sent(store.set_deadman(True), t("bring.deadman_sent"))
+
+    def action_deadman_off(self) -> None:
+        if self.store.expected("deadman") == 0:
+            self._flash(t("bring.already_deadman_off"))
+        else:
+            self._sent(self.store.set_deadman(False), t("bring.deadman_off_sent"))
 
     def action_reset(self) -> None:
         self.store.reset_faults()
@@ -433,22 +504,37 @@ class JogPage(PendantPage):
         self.app.push_screen(CalibrationScreen())
 
 
-class ConfirmHome(ModalScreen[bool]):
+class ConfirmModal(ModalScreen[bool]):
+    """A question that names what will happen: a confirm key says yes, any other key no.
+
+    The auto-repeat of a key already held when it opened (the key that opened it, a held jog key)
+    is no answer: only a fresh press counts (the app's ``key_fresh``)."""
+
     DEFAULT_CSS = """
-    ConfirmHome { align: center middle; }
-    ConfirmHome > Static { width: 70; max-width: 95%; height: auto; padding: 1 2; border: heavy $warning; background: $surface; }
+    ConfirmModal { align: center middle; }
+    ConfirmModal > Static { width: 70; max-width: 95%; height: auto; padding: 1 2; border: heavy $warning; background: $surface; }
     """
 
-    def __init__(self, robot: int) -> None:
+    def __init__(self, text: str, confirm_keys: tuple[str, ...] = ("y",)) -> None:
         super().__init__()
-        self.robot = robot
+        self.text = text
+        self.confirm_keys = confirm_keys
 
     def compose(self) -> ComposeResult:
-        yield Static(t("jog.home.confirm", robot=self.robot))
+        yield Static(self.text)
 
     def on_key(self, event: events.Key) -> None:
         event.stop()
-        self.dismiss(event.key == "enter")
+        fresh = getattr(self.app, "key_fresh", None)
+        if fresh is not None and not fresh(event):
+            return  # a held key repeating
+        self.dismiss(event.key in self.confirm_keys)
+
+
+class ConfirmHome(ConfirmModal):
+    def __init__(self, robot: int) -> None:
+        super().__init__(t("jog.home.confirm", robot=robot), ("enter",))
+        self.robot = robot
 
 
 class CalibrationScreen(ModalScreen[None]):
@@ -459,7 +545,10 @@ class CalibrationScreen(ModalScreen[None]):
     CalibrationScreen > Static { width: 76; max-width: 95%; height: auto; padding: 1 2; border: heavy $accent; background: $surface; }
     """
 
-    QUIET = 0.5  # the key counts as released after this long without a repeat
+    QUIET = 0.5  # the key counts as released after this long without a repeat...
+    # ...but the first repeat comes after the initial delay (X11: 660 ms; up to 1 s): wait as
+    # long as the longest start window the engine accepts.
+    FIRST_QUIET = MAX_INITIAL_WINDOW
 
     def __init__(self) -> None:
         super().__init__()
@@ -491,7 +580,7 @@ class CalibrationScreen(ModalScreen[None]):
         self.query_one("#cal-text", Static).update(t("cal.title") + "\n\n" + t("cal.progress", n=len(self.times)))
         if self._timer is not None:
             self._timer.stop()
-        self._timer = self.set_timer(self.QUIET, self._finish)
+        self._timer = self.set_timer(self.FIRST_QUIET if len(self.times) == 1 else self.QUIET, self._finish)
 
     def _restart(self) -> None:
         self.times, self.key, self._finished = [], None, False

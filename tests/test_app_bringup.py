@@ -6,6 +6,8 @@ from pendant_helpers import make_app, screen_text, text_with, until_live, wait_f
 
 
 async def test_idle_to_servo_running_through_the_ui(tmp_path):
+    from screens.jog import ConfirmModal
+
     app = make_app(tmp_path, start_page="status", preset="idle")
     async with app.run_test(size=(80, 24)) as pilot:
         await until_live(pilot, app)
@@ -15,8 +17,10 @@ async def test_idle_to_servo_running_through_the_ui(tmp_path):
         text = await text_with(pilot, app, "Servo STOP", "Deadman OFF", "Mode TEACH", "Cannot jog: servo is stopped.")
         assert "Servo STOP" in text and "Deadman OFF" in text and "Mode TEACH" in text
         assert "Cannot jog: servo is stopped. Press v for servo ready." in text
-        # Mode switch (teach -> run -> teach) through the page key.
-        await pilot.press("m")
+        # Mode switch (teach -> run -> teach) through the page keys: leaving teach asks first.
+        await pilot.press("n")
+        await wait_for(pilot, lambda: isinstance(app.screen, ConfirmModal), what="confirmation")
+        await pilot.press("y")
         await wait_for(pilot, lambda: app.store.state.mode == 2, what="run mode")
         text = await text_with(pilot, app, "Mode RUN", "not in teach mode")
         assert "Mode RUN" in text

@@ -602,6 +602,12 @@ class MotionEngine:
                         tr.future.exception()
         else:
             self._step_jog(robot, r, now, dt)
+        if not self.is_moving(robot):
+            # Arrived (or the jog ended on its own): at rest. The last step's difference is not a
+            # speed the motors keep (0x2A05/0x2A07 showed -0.54 rpm after a go-home for good).
+            r.velocity = [0.0] * r.all_axes
+            r.accel = [0.0] * r.all_axes
+            return
         vel = [(a - b) / dt for a, b in zip(r.joints, prev)] if dt > 0 else [0.0] * r.all_axes
         r.accel = [(a - b) / dt for a, b in zip(vel, r.velocity)] if dt > 0 else [0.0] * r.all_axes
         r.velocity = vel

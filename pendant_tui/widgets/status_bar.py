@@ -127,7 +127,9 @@ class StatusBar(Static):
 
         l2 = Text(no_wrap=True, overflow="ellipsis")
         prog = value_name("run", s.run_status)
-        if s.job:
+        if s.run_status == 2 and s.direct_move:  # a direct move the pendant started: no program runs
+            prog = t("run." + s.direct_move)
+        elif s.job:
             prog += f" {s.job}"
             if s.line is not None:
                 prog += f":{s.line}"
