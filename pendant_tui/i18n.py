@@ -45,6 +45,10 @@ STRINGS: dict[str, tuple[str, str]] = {
         "未连接：{detail}。{secs} 秒后重试 - 按 {key} 立即重试。",
     ),
     "conn.restored": ("Connection restored; controller state re-read.", "连接已恢复；已重新读取控制器状态。"),
+    "conn.banner.silent": (
+        "Connected to {target}, but the controller has not answered for {secs} s. Values shown are not live; jogging is stopped.",
+        "已连接 {target}，但控制器已 {secs} 秒无应答。显示的数值不是实时的；点动已停止。",
+    ),
     "conn.stale": ("stale", "过期"),
     # status bar labels
     "sb.robot": ("Robot", "机器人"),

@@ -50,6 +50,9 @@ async def test_held_key_moves_axis_and_release_stops_within_repeat_timeout(tmp_p
     async with app.run_test(size=(80, 24)) as pilot:
         # Nothing is sent (or read) while a loop is stalled: the timing checks allow for that.
         stalls = LoopStalls().watch().watch(app.simulator.loop)
+        keys_at: list[float] = []  # when the engine got each key event (a release is a gap in these)
+        key_event = app.jog.key_event
+        app.jog.key_event = lambda *a, **k: (keys_at.append(time.time()), key_event(*a, **k))[1]
         j0 = await start_jog(pilot, app, "q", presses=12)
         text = screen_text(app)
         assert "MOVING J1 +" in text and "moving +" in text
@@ -61,10 +64,25 @@ async def test_held_key_moves_axis_and_release_stops_within_repeat_timeout(tmp_p
         # Released = no repeat within repeat_timeout; the stop reaches the socket right after that.
         assert stop["t"] - last_key < app.jog.timing.repeat_timeout + 0.2 + stalls.during(last_key, stop["t"])
         moves = [r["t"] for r in received(app.trace_path, "JOG_OPERATION_MOVE")]
+        stops = [r["t"] for r in received(app.trace_path, "JOG_OPERATION_STOP")]
         stalls.stop()
         assert len(moves) >= 3, "the start is re-sent while the key is held"
-        late = [(round(b - a, 3), round(stalls.during(a, b), 3)) for a, b in zip(moves, moves[1:]) if b - a > 0.2 + stalls.during(a, b)]
+        # The keepalive: no gap over 200 ms between two 0x2901 of one jog. Under load Pilot's
+        # presses can come further apart than the release timeout (each waits for the process to
+        # go idle, up to 1 s); the engine then rightly sees a release, sends 0x2902 and starts
+        # again on the next repeats. The gap across that stop is no keepalive gap.
+        late = [
+            (round(b - a, 3), round(stalls.during(a, b), 3))
+            for a, b in zip(moves, moves[1:])
+            if b - a > 0.2 + stalls.during(a, b) and not any(a <= s <= b for s in stops)
+        ]
         assert not late, f"0x2901 re-sent at least every 200 ms (gap, loops stalled): {late}"
+        # ...and a stop before the last key is only ever such a release: keys further apart than
+        # the release timeout just before it.
+        timeout = app.jog.timing.repeat_timeout
+        for s in [s for s in stops if keys_at[0] < s < last_key]:
+            before = [k for k in keys_at if k < s]
+            assert before and s - before[-1] >= timeout - 0.02, f"0x2902 at {s - keys_at[0]:.3f} s while the key was held"
         await pilot.pause(0.2)
         j1 = joints(app)
         assert j1[0] > j0[0] + 0.1 and j1[1:] == j0[1:]

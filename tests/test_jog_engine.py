@@ -237,3 +237,66 @@ def test_calibration_derivation_and_clamps():
     wild = timing_from_calibration(5.0, 2.0)
     assert wild.initial_window <= 1.5 and wild.repeat_timeout <= 0.6
     assert JogTiming(resend_interval=5).validated().resend_interval <= 0.2
+
+
+# -- a key that stops a jog only stops (issue 7, item 1) ------------------------------------------
+
+
+def test_other_key_that_stops_a_jog_is_consumed_and_latch_consumes_keys_until_quiet():
+    r = Rig()
+    assert r.e.other_key(100.0) is False  # idle: the key does its own action
+    r.hold(until=100.6)
+    assert r.e.other_key(100.61) is True  # it stopped the jog: nothing else
+    assert r.kinds()[-1] == "stop"
+    assert r.e.other_key(100.7) is True  # latched: still only stops (and extends the latch)
+    r.at(100.7 + T.quiet + 0.02)
+    assert r.e.state is JogState.IDLE
+    assert r.e.other_key(r.now) is False  # a fresh press after the latch cleared acts
+
+
+def test_other_key_while_armed_is_consumed():
+    r = Rig()
+    r.key(K1P, 100.0)
+    assert r.e.other_key(100.1) is True
+    assert r.e.state is JogState.LATCHED and r.sent == []
+
+
+# -- fresh press or auto-repeat (modals) ------------------------------------------------------------
+
+
+def test_repeat_filter_tells_fresh_presses_from_auto_repeat():
+    from pendant_tui.jog import RepeatFilter
+
+    f = RepeatFilter(JogTiming(initial_window=0.75, repeat_timeout=0.18))
+    assert f.feed("n", 10.0) is True  # the press that opened a modal
+    assert f.feed("n", 10.66) is False  # its first auto-repeat (X11 delay 660 ms)
+    assert f.feed("n", 10.70) is False
+    assert f.feed("n", 10.74) is False
+    assert f.feed("y", 10.76) is True  # another key is always a fresh press
+    assert f.feed("y", 11.30) is False  # ...and its own first repeat is not
+    assert f.feed("y", 12.00) is True  # quiet longer than the repeat timeout: pressed again
+
+
+# -- calibrated timings: initial delays up to 1 s, repeat 10..60 per second (item 4) ----------------
+
+
+@pytest.mark.parametrize("delay", [0.25, 0.66, 1.0])
+@pytest.mark.parametrize("rate", [10, 60])
+def test_calibrated_timing_jogs_and_releases(delay, rate):
+    interval = 1.0 / rate
+    timing = timing_from_calibration(delay, interval)
+    assert timing.initial_window > delay  # the first repeat still starts motion
+    r = Rig(timing)
+    last = r.hold(start=100.0, delay=delay, interval=interval, until=102.0)
+    starts = [s[0] for s in r.sent if s[1] == "start"]
+    assert starts and starts[0] == pytest.approx(100.0 + delay)
+    assert r.kinds().count("stop") == 0, "held at the terminal's own rate: no release seen"
+    assert all(b - a <= timing.resend_interval + 0.011 for a, b in zip(starts, starts[1:]))
+    r.at(103.0)
+    stops = [s[0] for s in r.sent if s[1] == "stop"]
+    assert len(stops) == 1 and last < stops[0] <= last + timing.repeat_timeout + 0.011
+    # A single press at that terminal never moves.
+    r2 = Rig(timing)
+    r2.key(K1P, 100.0)
+    r2.at(102.0)
+    assert r2.sent == []

@@ -173,6 +173,9 @@ class ConnectionBanner(Static):
         elif s.no_answer:
             secs = max(0, round((s.answer_deadline or time.monotonic()) - time.monotonic()))
             text, cls = t("conn.banner.no_answer", target=target_text(s), secs=secs), "-lost"
+        elif s.conn is Conn.CONNECTED and s.silent_since is not None:  # link up, controller silent
+            secs = round(time.monotonic() - s.silent_since)
+            text, cls = t("conn.banner.silent", target=target_text(s), secs=secs), "-lost"
         elif s.conn is Conn.SYNCING:
             text, cls = t("conn.banner.syncing", target=target_text(s)), "-connecting"
         else:
