@@ -329,6 +329,8 @@ class PendantApp(App):
             # The controller stopped answering: its watchdog may have stopped the axis long ago,
             # so nothing may go on looking (or being sent) as if it moved.
             self.jog.trigger("no answer", time.monotonic(), secs=f"{self.store.silent_for() or 0.0:.1f}")
+        elif s is not None and s.frozen_since is not None and (self.jog.moving or "frozen_since" in changed):
+            self.jog.trigger("positions frozen", time.monotonic())
         elif s is not None and self.jog.moving and self.store.jog_block_reason() is not None:
             self.jog.trigger("jogging not permitted", time.monotonic())
         if s is not None and "conn" in changed and s.conn.value == "connected" and s.synced_at and self._had_link:

@@ -156,6 +156,10 @@ STRINGS: dict[str, tuple[str, str]] = {
     "why.servo_not_running": ("Cannot jog: servo is not running yet (waiting for the controller).", "无法点动：伺服尚未运行（等待控制器）。"),
     "why.program_running": ("Cannot jog: a program is running. Press {key} to stop it.", "无法点动：程序正在运行。按 {key} 停止。"),
     "why.moving_home": ("Cannot jog: the robot is moving home. Press {key} to stop it.", "无法点动：机器人正在回零。按 {key} 停止。"),
+    "why.frozen": (
+        "Cannot jog: the positions stopped changing while the controller says the motors turn. Values shown are not live.",
+        "无法点动：控制器显示电机在转动，但位置不再变化。显示的数值不是实时的。",
+    ),
     "why.silent": ("Cannot jog: no answer from the controller for {secs} s. Values shown are not live.", "无法点动：控制器已 {secs} 秒无应答。显示的数值不是实时的。"),
     "why.no_axis": ("Cannot jog: this robot has no such axis.", "无法点动：机器人没有这个轴。"),
     "why.latched": ("Jog stopped: {reason}. Release all keys to jog again.", "点动已停止：{reason}。松开所有按键后才能再次点动。"),

@@ -91,6 +91,10 @@ class StoreState:
     # last answer; None while answers come. ``stale`` is true meanwhile (the link may stay up until
     # the heartbeat timeout, but nothing shown is live).
     silent_since: float | None = None
+    # Position answers come but have not changed for more than 3 poll periods while the controller's
+    # motor speeds (0x2A05, answered since) say something moves: the monotonic time of the last
+    # change; None otherwise. ``stale`` is true meanwhile.
+    frozen_since: float | None = None
     # A direct move the pendant started ("home"), while the controller runs it: what is moving when
     # run_status says "running" and no program was started. None otherwise.
     direct_move: str | None = None
@@ -194,7 +198,9 @@ class Store:
         self._outq: asyncio.Queue | None = None
         self._homing = False
         self._direct_move_at = 0.0
-        self._silenced = False  # ``stale`` was set because the position answers stopped
+        self._silenced = False  # ``stale`` was set because the position answers stopped (or froze)
+        self._pos_changed_at = 0.0  # when the joint position last changed
+        self._motor_at = 0.0  # when the last motor speed answer came
         self._pos_period = 0.0  # the positions poll period in force when the last poll ended
         self._asked: dict[str, tuple[Any, float]] = {}  # field -> (value asked for, when)
         self._handlers = self._build_handlers()
@@ -339,6 +345,7 @@ class Store:
             self._set("stale", True)
             self._set("answer_deadline", None)
             self._set("silent_since", None)
+            self._set("frozen_since", None)
             self._set("direct_move", None)
             self._silenced = False
             self._drain_outq()
@@ -528,11 +535,33 @@ class Store:
             now = time.monotonic()
             if last is not None and self.state.silent_since is None and now - last > limit:
                 self._set("silent_since", last)
-                if not self.state.stale:
-                    self._silenced = True
-                    self._set("stale", True)
-                self._flush()
+                self._mark_silenced()
+            changed = self._pos_changed_at
+            if (
+                self.state.frozen_since is None
+                and self.state.silent_since is None
+                and last is not None
+                and last - changed > limit  # answers kept coming, unchanged, for 3 periods...
+                and self._motor_at > changed + period  # ...a motor answer well after the last change
+                and last > self._motor_at  # (and a position answer after that one, still unchanged)
+                and _moving(self.state.motor_speed)  # says the motors turn
+            ):
+                self._set("frozen_since", changed)
+                self._mark_silenced()
             await asyncio.sleep(min(period / 4, 0.05))
+
+    def _mark_silenced(self) -> None:
+        if not self.state.stale:
+            self._silenced = True
+            self._set("stale", True)
+        self._flush()
+
+    def _unsilence(self) -> None:
+        """Answers (or changing positions, or motors at rest) are back: live again."""
+        if self.state.silent_since is None and self.state.frozen_since is None and self._silenced:
+            self._silenced = False
+            if self.state.conn is Conn.CONNECTED:
+                self._set("stale", False)
 
     def silent_for(self) -> float | None:
         """Seconds since the last position answer while the answers are overdue, else None."""
@@ -671,13 +700,13 @@ class Store:
             if coord == -1:
                 coord = self.state.coord if self.state.coord is not None else 0
             old = self.state.positions.get(coord)
-            self.state.positions_at = time.monotonic()
-            if self.state.silent_since is not None:  # answering again
-                self._set("silent_since", None)
-                if self._silenced:
-                    self._silenced = False
-                    if self.state.conn is Conn.CONNECTED:
-                        self._set("stale", False)
+            now = time.monotonic()
+            self.state.positions_at = now
+            if coord == 0 and old != pos:
+                self._pos_changed_at = now
+                self._set("frozen_since", None)
+            self._set("silent_since", None)  # answering again
+            self._unsilence()
             if old != pos:
                 self.state.positions = {**self.state.positions, coord: pos}
                 self._dirty.add("positions")
@@ -699,7 +728,11 @@ class Store:
         h[C("JOINTPARAMETER_RESPOND")] = joint_params
 
         def vel(p, _c, _r):
+            self._motor_at = time.monotonic()
             self._set("motor_speed", _floats(p.get("vel")))
+            if self.state.frozen_since is not None and not _moving(self.state.motor_speed):
+                self._set("frozen_since", None)  # at rest: unchanged positions are right
+                self._unsilence()
             self._set("motor_speed_max", _floats(p.get("maxVel")))
 
         h[C("CURRENTVEL_RESPOND")] = vel
@@ -948,6 +981,8 @@ class Store:
             return "why.no_answer"
         if s.silent_since is not None:
             return "why.silent"
+        if s.frozen_since is not None:
+            return "why.frozen"
         if s.stale or s.conn is Conn.SYNCING:
             return "why.syncing"
         if s.mode != 0:
@@ -963,6 +998,11 @@ class Store:
         if s.servo != 3:
             return "why.servo_not_running"
         return None
+
+
+def _moving(motor_speed: list[float] | None) -> bool:
+    """Motor speeds (rpm) that say something moves (not the noise of a motor at rest)."""
+    return bool(motor_speed) and any(abs(v) > 0.5 for v in motor_speed)
 
 
 def _text(p: dict, raw: Any) -> str:

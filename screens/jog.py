@@ -98,7 +98,7 @@ class AxisRow(Horizontal):
 class JogPage(PendantPage):
     PAGE_ID = "jog"
     TITLE_KEY = "page.jog"
-    WANTS = ("positions",)
+    WANTS = ("positions", "motor")  # motor speeds: a jog whose positions freeze while motors turn stops
 
     BINDINGS = [
         # Most page keys are in the on-page legend; the footer keeps bring-up keys, STOP and pages.

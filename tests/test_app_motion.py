@@ -325,3 +325,45 @@ async def test_go_home_shows_moving_home_not_the_last_program(tmp_path):
         text = await text_with(pilot, app, "Program Stopped")
         assert "Moving home" not in text and "MOVING HOME" not in text
         assert app.store.state.direct_move is None
+
+
+async def test_frozen_positions_while_the_motors_turn_stop_the_jog(tmp_path):
+    app = make_app(tmp_path, **LOADED_JOG)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await start_jog(pilot, app, presses=6)
+        await wait_for(pilot, lambda: app.store.state.motor_speed and any(abs(v) > 1 for v in app.store.state.motor_speed), 2.0, what="motor speed seen")
+        marks = []
+        app.store.subscribe(lambda changed: marks.append((app.store.state.frozen_since, app.store.state.stale)) if "frozen_since" in changed else None)
+        sim_call(app, app.simulator.sim.fault, "freeze", 3.0)
+        t0 = time.time()
+        deadline = time.monotonic() + 2.0
+        while time.monotonic() < deadline and app.jog.state is not JogState.LATCHED:
+            await pilot.press("q")
+        assert app.jog.state is JogState.LATCHED
+        assert app.jog.latch_reason == "positions frozen"
+        assert time.time() - t0 < 1.5
+        assert marks and marks[0][0] is not None and marks[0][1], "marked stale while frozen"
+        text = await text_with(pilot, app, "positions stopped changing")
+        flat = " ".join(text.split())  # the why line wraps at 80 columns
+        assert "Jog stopped: the positions stopped changing while the controller says the axis moves." in flat
+        # At rest (the watchdog stopped the axis), unchanged positions are right: live again.
+        await wait_for(pilot, lambda: app.store.state.live and app.store.state.frozen_since is None, 8.0, what="live again")
+
+
+async def test_no_false_frozen_on_go_home_start_and_arrival(tmp_path):
+    from screens.jog import ConfirmHome
+
+    app = make_app(tmp_path)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await bring_up(pilot, app)
+        sim = app.simulator.sim
+        sim_call(app, lambda: sim.robot(1).joints.__setitem__(0, 25.0))
+        seen = []
+        app.store.subscribe(lambda changed: seen.append(app.store.state.frozen_since) if "frozen_since" in changed else None)
+        await pilot.press("i")
+        await wait_for(pilot, lambda: isinstance(app.screen, ConfirmHome), what="confirmation")
+        await pilot.press("enter")
+        await wait_for(pilot, lambda: app.store.state.run_status == 2, 3.0, what="the move runs")
+        await wait_for(pilot, lambda: app.store.state.run_status == 0, 15.0, what="arrived")
+        await pilot.pause(1.0)
+        assert seen == [] and app.store.state.live

@@ -54,12 +54,13 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
 
     p = subparsers.add_parser("sim-fault", help="inject a fault into a running simulator",
                               description="drop: abort the pendant's connection; silence SECONDS (default 5): read and ignore "
-                              "everything; garbage: send random bytes and a bad-CRC frame; delay SECONDS (default 0.5; "
+                              "everything; freeze SECONDS (default 5): position answers keep the values of when it began while "
+                              "motion goes on; garbage: send random bytes and a bad-CRC frame; delay SECONDS (default 0.5; "
                               "0 ends it): every reply late; servo-error: every servo to error (2) with an error "
                               "message, until a fault reset; alarm TEXT: an error message; clear: end silence and delay.")
     p.add_argument("address", metavar="HOST:PORT", help=f"simulator control address (default port {DEFAULT_CONTROL_PORT})")
-    p.add_argument("kind", choices=["drop", "silence", "garbage", "delay", "servo-error", "alarm", "clear"])
-    p.add_argument("arg", nargs="*", help="SECONDS (0-3600) for silence/delay, TEXT for alarm")
+    p.add_argument("kind", choices=["drop", "silence", "freeze", "garbage", "delay", "servo-error", "alarm", "clear"])
+    p.add_argument("arg", nargs="*", help="SECONDS (0-3600) for silence/freeze/delay, TEXT for alarm")
     p.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for the answer (default 5)")
     p.set_defaults(handler=cmd_sim_fault)
 
@@ -112,7 +113,7 @@ def cmd_sim_io(args) -> int:
 
 def cmd_sim_fault(args) -> int:
     arg = " ".join(args.arg) if args.arg else None
-    if args.kind in ("silence", "delay"):
+    if args.kind in ("silence", "freeze", "delay"):
         try:
             arg = float(arg) if arg is not None else None
         except ValueError:

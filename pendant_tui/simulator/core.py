@@ -408,6 +408,8 @@ def position_inquire(sim, req: Request) -> None:
     asked = _int(req.get("coord"), -1)
     coord = r.coord if asked not in (0, 1, 2, 3) else asked
     pos, deg = wire_position(sim, robot, coord)
+    if sim.faults.freezing():  # fault "freeze": the answer of when it began, while motion goes on
+        pos, deg = sim.faults.frozen.setdefault((robot, coord), (pos, deg))
     sim.reply(req, "CURRENTPOS_RESPOND", {
         "configuration": 0, "coord": asked if asked in (-1, 0, 1, 2, 3) else -1, "curCoord": coord,
         "pos": pos, "posDeg": deg, "robot": robot, "tool": r.tool, "user": r.user,

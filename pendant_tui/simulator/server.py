@@ -617,7 +617,7 @@ class Simulator:
 
     # faults ---------------------------------------------------------------------------------------------
     def fault(self, kind: str, arg: Any = None) -> str:
-        """Inject a fault: drop | silence SECONDS | garbage | delay SECONDS | servo-error | alarm TEXT."""
+        """Inject a fault: drop | silence SECONDS | freeze SECONDS | garbage | delay SECONDS | servo-error | alarm TEXT."""
         kind = kind.strip().lower()
         if kind == "drop":
             if self.pendant is None:
@@ -639,6 +639,12 @@ class Simulator:
             bad[-1] ^= 0xFF
             self.pendant.send_raw(junk + bytes(bad))
             return "sent garbage"
+        if kind == "freeze":
+            # a hung position cache: answers keep coming, with the values of now, while motion goes on
+            seconds = _fault_seconds(kind, arg, 5.0)
+            self.faults.freeze_until = time.monotonic() + seconds
+            self.faults.frozen = {}
+            return f"positions frozen for {seconds:g}s"
         if kind == "delay":
             self.faults.delay = _fault_seconds(kind, arg, 0.5)
             return f"replies delayed by {self.faults.delay:g}s"
@@ -654,7 +660,7 @@ class Simulator:
         if kind == "clear":
             self.faults = _Faults()
             return "faults cleared"
-        raise ValueError(f"unknown fault {kind!r} (drop, silence, garbage, delay, servo-error, alarm, clear)")
+        raise ValueError(f"unknown fault {kind!r} (drop, silence, freeze, garbage, delay, servo-error, alarm, clear)")
 
 
 def _volts(value: Any) -> float:
@@ -680,9 +686,14 @@ class _Faults:
     def __init__(self) -> None:
         self.silence_until = 0.0
         self.delay = 0.0
+        self.freeze_until = 0.0
+        self.frozen: dict = {}  # (robot, coord) -> the position answer given when the freeze began
 
     def silent(self) -> bool:
         return self.silence_until > time.monotonic()
+
+    def freezing(self) -> bool:
+        return self.freeze_until > time.monotonic()
 
 
 def _open_trace(path):
