@@ -18,6 +18,7 @@ import select
 import signal
 import sys
 import time
+import weakref
 from typing import Any, Iterable
 
 from textual import events
@@ -148,7 +149,8 @@ class PendantApp(App):
         self.store: Store | None = None
         self.jog = JogEngine(self._jog_start, self._jog_stop, self.config.jog, on_change=self._jog_changed)
         self._repeats = RepeatFilter(self.config.jog)
-        self._fresh_event: tuple[int, bool] = (0, True)  # (id of the key event, fresh press?)
+        # key event -> fresh press? (events may queue: the app reads several before a modal gets one)
+        self._fresh: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self._pending: set[str] = set()
         self._paint_handle: asyncio.TimerHandle | None = None
         self._last_paint = 0.0
@@ -400,7 +402,7 @@ class PendantApp(App):
     async def on_event(self, event: events.Event) -> None:
         if isinstance(event, events.Key) and not event.is_forwarded:
             self._repeats.timing = self.jog.timing  # calibration may have changed it
-            self._fresh_event = (id(event), self._repeats.feed(event.key, event.time))
+            self._fresh[event] = self._repeats.feed(event.key, event.time)
             screen = self.screen
             handler = getattr(screen, "handle_jog_key", None)
             if handler is not None and handler(event):
@@ -414,8 +416,7 @@ class PendantApp(App):
 
     def key_fresh(self, event: events.Key) -> bool:
         """Is this key event a fresh press (not the auto-repeat of a key already held)?"""
-        eid, fresh = self._fresh_event
-        return fresh if eid == id(event) else True
+        return self._fresh.get(event, True)
 
     def _stop_keys(self) -> set[str]:
         return self._app_keys("stop", "space")

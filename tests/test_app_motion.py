@@ -208,25 +208,33 @@ async def test_leaving_teach_mode_asks_and_names_the_mode(tmp_path):
 async def test_a_held_key_never_confirms_the_mode_change(tmp_path):
     from screens.jog import ConfirmModal
 
+    def key(name: str, at: float) -> None:  # a key event read by the terminal at ``at``
+        ev = events.Key(name, name)
+        ev.time = at
+        app.post_message(ev)
+
     app = make_app(tmp_path, preset="idle")
     async with app.run_test(size=(80, 24)) as pilot:
         await until_live(pilot, app)
         t = time.time()
-        # n held: its auto-repeats reach the modal it opened; y held (a jog key) while it opens.
-        await pilot.press("n")
+        # n held: its auto-repeats (after the initial delay, then every 30 ms) reach the modal it opened.
+        t0 = time.monotonic()
+        key("n", t0)
         await wait_for(pilot, lambda: isinstance(app.screen, ConfirmModal), what="confirmation")
-        await hold(pilot, "n", 4)
+        for i in range(4):
+            key("n", t0 + 0.5 + 0.03 * i)
+        await pilot.pause(0.2)
         assert isinstance(app.screen, ConfirmModal), "the opening key's auto-repeat answered"
         app.pop_screen()
-        await pilot.press("y")
-        app.screen.action_leave_teach(2)  # opened (palette) while y keeps repeating
+        await pilot.pause(app.jog.timing.initial_window + 0.1)
+        # y (a jog key) held while the modal opens (from the palette): its repeats are no answer.
+        t1 = time.monotonic()
+        key("y", t1)
+        await pilot.pause(0.05)
+        app.screen.action_leave_teach(2)
         await wait_for(pilot, lambda: isinstance(app.screen, ConfirmModal), what="confirmation")
-        now = time.monotonic()
         for i in range(4):
-            ev = events.Key("y", "y")
-            ev.time = now + 0.03 * i
-            app.post_message(ev)
-            await asyncio.sleep(0.03)
+            key("y", t1 + 0.5 + 0.03 * i)
         await pilot.pause(0.2)
         assert isinstance(app.screen, ConfirmModal)
         assert not received(app.trace_path, "OPERATION_MODE_SET", since=t)
