@@ -49,6 +49,10 @@ STRINGS: dict[str, tuple[str, str]] = {
         "Connected to {target}, but the controller has not answered for {secs} s. Values shown are not live; jogging is stopped.",
         "已连接 {target}，但控制器已 {secs} 秒无应答。显示的数值不是实时的；点动已停止。",
     ),
+    "conn.banner.frozen": (
+        "Connected to {target}, but its positions stopped changing while its motors turn. Values shown are not live; jogging is stopped.",
+        "已连接 {target}，但电机转动时位置不再变化。显示的数值不是实时的；点动已停止。",
+    ),
     "conn.stale": ("stale", "过期"),
     # status bar labels
     "sb.robot": ("Robot", "机器人"),

@@ -110,6 +110,8 @@ def link_item(s: StoreState) -> tuple[str, str, str]:
         link = t("st.link.no_answer", target=s.target)
     elif s.silent_since is not None and s.conn is Conn.CONNECTED:  # link up, controller silent
         link = t("st.link.silent", target=s.target, secs=f"{time.monotonic() - s.silent_since:.0f}")
+    elif s.frozen_since is not None and s.conn is Conn.CONNECTED:
+        link = t("st.link.frozen", target=s.target)
     return t("st.link"), link, "bold green" if s.live else "bold white on red"
 
 
@@ -509,6 +511,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "st.link": ("Link", "连接"),
     "st.link.live": ("{target}, live", "{target}，实时"),
     "st.link.silent": ("{target}, no answer for {secs} s: not live", "{target}，{secs} 秒无应答：非实时"),
+    "st.link.frozen": ("{target}, positions not changing while motors turn: not live", "{target}，电机转动但位置不变：非实时"),
     "st.link.syncing": ("{target}, reading state", "{target}，读取状态中"),
     "st.link.no_answer": ("{target}, connected, no answer", "{target}，已连接，无应答"),
     "st.link.connecting": ("connecting to {target}", "正在连接 {target}"),

@@ -221,6 +221,7 @@ async def test_a_held_key_never_confirms_the_mode_change(tmp_path):
         t0 = time.monotonic()
         key("n", t0)
         await wait_for(pilot, lambda: isinstance(app.screen, ConfirmModal), what="confirmation")
+        await asyncio.sleep(max(0.0, t0 + 0.5 - time.monotonic()))  # no event from the future
         for i in range(4):
             key("n", t0 + 0.5 + 0.03 * i)
         await pilot.pause(0.2)
@@ -233,6 +234,7 @@ async def test_a_held_key_never_confirms_the_mode_change(tmp_path):
         await pilot.pause(0.05)
         app.screen.action_leave_teach(2)
         await wait_for(pilot, lambda: isinstance(app.screen, ConfirmModal), what="confirmation")
+        await asyncio.sleep(max(0.0, t1 + 0.5 - time.monotonic()))
         for i in range(4):
             key("y", t1 + 0.5 + 0.03 * i)
         await pilot.pause(0.2)

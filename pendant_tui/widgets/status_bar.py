@@ -176,6 +176,8 @@ class ConnectionBanner(Static):
         elif s.conn is Conn.CONNECTED and s.silent_since is not None:  # link up, controller silent
             secs = round(time.monotonic() - s.silent_since)
             text, cls = t("conn.banner.silent", target=target_text(s), secs=secs), "-lost"
+        elif s.conn is Conn.CONNECTED and s.frozen_since is not None:
+            text, cls = t("conn.banner.frozen", target=target_text(s)), "-lost"
         elif s.conn is Conn.SYNCING:
             text, cls = t("conn.banner.syncing", target=target_text(s)), "-connecting"
         else:
