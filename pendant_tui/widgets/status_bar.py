@@ -137,7 +137,9 @@ class StatusBar(Static):
 
         l2 = Text(no_wrap=True, overflow="ellipsis")
         prog = value_name("run", s.run_status)
-        if s.job:
+        if s.run_status == 2 and s.direct_move:  # a direct move the pendant started: no program runs
+            prog = t("run." + s.direct_move)
+        elif s.job:
             prog += f" {s.job}"
             if s.line is not None:
                 prog += f":{s.line}"
@@ -186,6 +188,11 @@ class ConnectionBanner(Static):
         elif s.no_answer:
             secs = max(0, round((s.answer_deadline or time.monotonic()) - time.monotonic()))
             text, cls = t("conn.banner.no_answer", target=target_text(s), secs=secs), "-lost"
+        elif s.conn is Conn.CONNECTED and s.silent_since is not None:  # link up, controller silent
+            secs = round(time.monotonic() - s.silent_since)
+            text, cls = t("conn.banner.silent", target=target_text(s), secs=secs), "-lost"
+        elif s.conn is Conn.CONNECTED and s.frozen_since is not None:
+            text, cls = t("conn.banner.frozen", target=target_text(s)), "-lost"
         elif s.conn is Conn.SYNCING:
             text, cls = t("conn.banner.syncing", target=target_text(s)), "-connecting"
         else:
