@@ -47,9 +47,9 @@ async def test_palette_lists_every_pages_actions_and_opens_the_page_first(tmp_pa
     app = make_app(tmp_path, start_page="messages", preset="idle")
     async with app.run_test(size=(100, 30)) as pilot:
         await until_live(pilot, app)
-        await _palette(pilot, app, "servo")  # a Jog page action, asked for on Messages
-        text = await text_with(pilot, app, "Jog: Servo ready / servo off")
-        assert "Jog: Servo ready / servo off" in text
+        await _palette(pilot, app, "servo ready")  # a Jog page action, asked for on Messages
+        text = await text_with(pilot, app, "Jog: Servo ready")
+        assert "Jog: Servo ready (does nothing when already ready or running)" in text
         await pilot.press("enter")
         await wait_for(pilot, lambda: app.current_mode == "jog", what="the Jog page opened")
         await wait_for(pilot, lambda: app.store.state.servo == 1, what="servo ready, run on the Jog page")
@@ -60,13 +60,13 @@ async def test_palette_finds_an_action_by_its_name_in_the_other_language(tmp_pat
     async with app.run_test(size=(100, 30)) as pilot:
         await until_live(pilot, app)
         await _palette(pilot, app, "使能")  # Chinese for the deadman, the UI in English
-        text = await text_with(pilot, app, "Jog: Deadman enable on / off")
-        assert "使能开关 接通 / 断开" in text  # the name that matched is shown too
+        text = await text_with(pilot, app, "Jog: Deadman on")
+        assert "使能接通" in text  # the name that matched is shown too
         await pilot.press("escape")
         await pilot.press("ctrl+l")
         await _palette(pilot, app, "deadman")  # and English in the Chinese UI
-        text = await text_with(pilot, app, "点动：使能开关 接通 / 断开")
-        assert "Deadman enable on / off" in text
+        text = await text_with(pilot, app, "点动：使能接通")
+        assert "Deadman on" in text
 
 
 def test_palette_has_every_binding_of_the_app_and_every_page(tmp_path):
@@ -113,7 +113,10 @@ async def test_a_cannot_jog_flash_goes_when_it_is_no_longer_true(tmp_path):
         assert "Cannot jog: servo is stopped" in await text_with(pilot, app, "Cannot jog: servo is stopped")
         await pilot.press("v")
         await wait_for(pilot, lambda: app.store.state.servo == 1, what="servo ready")
-        text = await text_with(pilot, app, "Cannot jog: deadman is off", timeout=1.5)
+        await pilot.pause(0.1)
+        assert "servo is stopped" not in screen_text(app), "the flash went with its reason"
+        # v says what it did for a moment; then the line gives the reason that holds now
+        text = await text_with(pilot, app, "Cannot jog: deadman is off", timeout=3.0)
         assert "Cannot jog: deadman is off" in text and "servo is stopped" not in text
         assert app.jog.starts_sent == 0
 
