@@ -26,7 +26,7 @@ import math
 import re
 from typing import Annotated, Any
 
-from pydantic import Field, ValidationInfo, field_validator, model_validator
+from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from .base import (
     Bool,
@@ -397,7 +397,10 @@ class Instruction(Payload):
             d.update(extra)
         try:
             return cls.model_validate(d, context={"inbound": True})
-        except Exception as exc:  # a tail that does not fit the model
+        except ValidationError as exc:  # a bad number, a tail that does not fit the model
+            problem = PayloadError.from_validation_error(exc, "")
+            raise ListingError(f"cannot read {line!r}: {str(problem).lstrip(': ')}", ["listing"]) from None
+        except Exception as exc:
             raise ListingError(f"cannot read {text!r}: {exc}", ["listing"]) from None
 
     # -- convenience constructors ---------------------------------------------------------------
