@@ -21,9 +21,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--config", help="config file (TOML)")
     parser.add_argument("--language", choices=["en", "zh"], default=None, help="UI language")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    from . import cli_protocol
+    from . import cli_jobs, cli_protocol
 
     cli_protocol.add_commands(sub)
+    cli_jobs.add_commands(sub)
     try:
         from .simulator import cli as sim_cli
     except ImportError:  # simulator not built yet

@@ -305,7 +305,22 @@ def parse_job_listing(text: str, *, framed: bool = True) -> list[Instruction]:
             body = body[1:]
         if body and body[-1][1].upper() == "END":
             body = body[:-1]
-    out: list[Instruction] = []
+    return [ins for _, ins in _parse_lines(body)]
+
+
+def listing_lines(text: str) -> list[tuple[int, Instruction]]:
+    """As :func:`parse_job_listing` (framed), with each instruction's line number in ``text``."""
+    body: list[tuple[int, str]] = []
+    for n, raw in enumerate(text.split("\n"), 1):
+        line = raw.strip()
+        if line and not line.startswith(";"):
+            body.append((n, line))
+    parse_job_listing(text)  # the frame checks and their errors, said once
+    return _parse_lines(body[1:-1])
+
+
+def _parse_lines(body: Sequence[tuple[int, str]]) -> list[tuple[int, Instruction]]:
+    out: list[tuple[int, Instruction]] = []
     for n, line in body:
         if line.upper() in ("NOP", "END"):
             raise ListingError(f"line {n}: {line.upper()} may only be the first (NOP) or last (END) line", ["listing"])
@@ -316,7 +331,7 @@ def parse_job_listing(text: str, *, framed: bool = True) -> list[Instruction]:
         problem = _number_problem(ins)
         if problem:
             raise ListingError(f"line {n}: {problem}", ["listing"])
-        out.append(ins)
+        out.append((n, ins))
     return out
 
 
@@ -389,6 +404,7 @@ __all__ = [
     "invert",
     "job_file_listing",
     "job_instructions",
+    "listing_lines",
     "parse_job_listing",
     "same_listing",
 ]

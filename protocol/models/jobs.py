@@ -16,6 +16,61 @@ from .variables import edit_time
 JOB_SUFFIXES = (".JBR", ".JBP", ".JBPG")
 
 
+#: The largest job file the pendant sends (a listing of ~100,000 lines; controllers hold less).
+MAX_JOB_BYTES = 8 * 1024 * 1024
+#: The vendor pendant's name rule, said the way a refusal says it.
+NAME_RULE = "a job name starts with a letter or a Chinese character, has 2-30 characters, and no path characters"
+_PATH_CHARS = set('/\\:*?"<>|')
+
+
+def _cjk(c: str) -> bool:
+    return "\u4e00" <= c <= "\u9fff" or "\u3400" <= c <= "\u4dbf"
+
+
+def job_name_problem(name: str) -> str | None:
+    """Why ``name`` (without its suffix) is not a job name the vendor pendant would create, or None.
+
+    The text names the rule: starts with a letter or a Chinese character, 2-30 characters,
+    letters, digits, ``_``, ``-`` and Chinese characters only (no path characters, no ``..``)."""
+    if not name:
+        return f"the name is empty: {NAME_RULE}"
+    bad_path = sorted({c for c in name if c in _PATH_CHARS})
+    if bad_path or ".." in name:
+        what = " ".join(repr(c) for c in bad_path) if bad_path else "'..'"
+        return f"{name!r} contains {what}: no path characters (/ \\ : * ? \" < > | ..)"
+    if any(ord(c) < 32 or ord(c) == 127 for c in name):
+        return f"{name!r} contains a control character: {NAME_RULE}"
+    if not 2 <= len(name) <= 30:
+        return f"{name!r} has {len(name)} characters: a job name has 2-30"
+    first = name[0]
+    if not ((first.isascii() and first.isalpha()) or _cjk(first)):
+        return f"{name!r} starts with {first!r}: a job name starts with a letter or a Chinese character"
+    odd = [c for c in name if not ((c.isascii() and (c.isalnum() or c in "_-")) or _cjk(c))]
+    if odd:
+        return f"{name!r} contains {odd[0]!r}: only letters, digits, '_', '-' and Chinese characters"
+    return None
+
+
+def propose_copy_name(name: str, taken: set[str] | frozenset[str] = frozenset()) -> str:
+    """The name a copy of ``name`` gets: ``Q1_1``, ``Q1_2``... (the first one not ``taken``),
+    cut so it stays within 30 characters."""
+    n = 1
+    while True:
+        tail = f"_{n}"
+        candidate = name[: 30 - len(tail)] + tail
+        if candidate not in taken:
+            return candidate
+        n += 1
+
+
+def split_job_name(name: str, default_suffix: str = ".JBR") -> tuple[str, str]:
+    """``Q1`` / ``Q1.JBP`` -> (``Q1``, ``.JBP``); the suffix is upper-cased when it is a job suffix."""
+    stem, dot, ext = name.rpartition(".")
+    if dot and "." + ext.upper() in JOB_SUFFIXES:
+        return stem, "." + ext.upper()
+    return name, default_suffix
+
+
 def create_time() -> str:
     """0x3113's ``time`` (``JAN 24 18:32:12:2018`` in the spec)."""
     return datetime.now().strftime("%b %d %H:%M:%S:%Y").upper()
@@ -42,8 +97,13 @@ class JobFileSum(Payload):
 
 
 class JobFileEntry(Payload):
+    """One job file; ``size`` (bytes) and ``time`` (``YYYY-MM-DD HH:MM:SS``, last change) when the
+    controller says (the simulator does; the spec's example has name and MD5 only)."""
+
     name: Str = ""
     MD5: Str = Field("", validation_alias=AliasChoices("MD5", "md5"))
+    size: Int | None = None
+    time: Str | None = None
 
     @property
     def stem(self) -> str:
@@ -142,6 +202,11 @@ class PositionEdit(Payload):
 
 
 __all__ = [
+    "MAX_JOB_BYTES",
+    "NAME_RULE",
+    "job_name_problem",
+    "propose_copy_name",
+    "split_job_name",
     "EraseInstruction",
     "InsertInstruction",
     "JOB_SUFFIXES",
