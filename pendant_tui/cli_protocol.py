@@ -664,7 +664,7 @@ async def _jobs(host: str, port: int, timeout: float) -> Any:
 
 
 def job_rows(reply: Any) -> list[dict[str, Any]]:
-    """The multi-frame 0x5532 reply as rows ``{robot, name, MD5[, size]}``; odd entries are skipped."""
+    """The multi-frame 0x5532 reply as rows ``{robot, name, MD5[, size, time]}``; odd entries are skipped."""
     rows: list[dict[str, Any]] = []
     parts = reply.get("parts", []) if isinstance(reply, dict) else []
     for part in parts if isinstance(parts, list) else []:
@@ -677,8 +677,9 @@ def job_rows(reply: Any) -> list[dict[str, Any]]:
             if not isinstance(entry, dict) or not entry.get("name"):
                 continue
             row = {"robot": robot, "name": str(entry["name"]), "MD5": str(entry.get("MD5", entry.get("md5", "")))}
-            if "size" in entry:
-                row["size"] = entry["size"]
+            for key in ("size", "time"):  # where the controller says (the simulator does)
+                if key in entry:
+                    row[key] = entry[key]
             rows.append(row)
     return rows
 

@@ -56,9 +56,11 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
                               description="drop: abort the pendant's connection; silence SECONDS (default 5): read and ignore "
                               "everything; garbage: send random bytes and a bad-CRC frame; delay SECONDS (default 0.5; "
                               "0 ends it): every reply late; servo-error: every servo to error (2) with an error "
-                              "message, until a fault reset; alarm TEXT: an error message; clear: end silence and delay.")
+                              "message, until a fault reset; alarm TEXT: an error message; wrong-edit: the next job edit "
+                              "(0x3121-0x3123) lands one line off, for testing a verification; clear: end silence, delay "
+                              "and a pending wrong-edit.")
     p.add_argument("address", metavar="HOST:PORT", help=f"simulator control address (default port {DEFAULT_CONTROL_PORT})")
-    p.add_argument("kind", choices=["drop", "silence", "garbage", "delay", "servo-error", "alarm", "clear"])
+    p.add_argument("kind", choices=["drop", "silence", "garbage", "delay", "servo-error", "alarm", "wrong-edit", "clear"])
     p.add_argument("arg", nargs="*", help="SECONDS (0-3600) for silence/delay, TEXT for alarm")
     p.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for the answer (default 5)")
     p.set_defaults(handler=cmd_sim_fault)

@@ -6,7 +6,7 @@ line::
 
     {"op": "din", "port": 3, "value": 1}        -> {"ok": true, "result": "DIN 3 = 1"}
     {"op": "ain", "port": 1, "value": 2.5}
-    {"op": "fault", "kind": "silence", "arg": 2}  (kinds: drop, silence, garbage, delay, servo-error, alarm, clear)
+    {"op": "fault", "kind": "silence", "arg": 2}  (kinds: drop, silence, garbage, delay, servo-error, alarm, wrong-edit, clear)
     {"op": "status"}                            -> {"ok": true, "result": {...}}
 errors: {"ok": false, "error": "DIN port 40 does not exist (1..16)"}
 """

@@ -119,14 +119,10 @@ def log_files(state_dir: Path | str, num: int = 100) -> list[str]:
 
 
 def append_log(state_dir: Path | str, text: str) -> None:
-    """One line in the controller log (``log/logInfo.0``), which the log list offers for download."""
-    d = Path(state_dir) / "log"
-    try:
-        d.mkdir(parents=True, exist_ok=True)
-        with open(d / "logInfo.0", "a", encoding="utf-8") as fh:
-            fh.write(time.strftime("%Y-%m-%d %H:%M:%S ") + text.rstrip("\n") + "\n")
-    except OSError:
-        log.warning("cannot write the controller log in %s", d)
+    """One line in the controller log (``log/logInfo.0``, rotated: logs.py), which the log list offers."""
+    from .logs import append
+
+    append(state_dir, text)
 
 
 def config_payload(state_dir) -> dict:

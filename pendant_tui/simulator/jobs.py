@@ -18,9 +18,11 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import math
 import os
 import re
+import time
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +30,8 @@ from . import refusals as codes
 from .jobfile import Job, JobFormatError, coerce_var, normalize, var_type
 from .refusals import Refusal, guard, request_robot
 from .registry import handles
+
+log = logging.getLogger("pendant.sim.jobs")
 
 SUFFIXES = ("JBR", "JBP", "JBPG")
 MAX_ROBOTS = 4
@@ -80,6 +84,7 @@ class JobStore:
         self.root.mkdir(parents=True, exist_ok=True)
         self.open_job: dict[int, tuple[str, str]] = {}  # robot -> (name, suffix)
         self._cache: dict[Path, tuple[tuple[int, int], Job]] = {}  # path -> ((mtime_ns, size), job)
+        self._md5: dict[Path, tuple[tuple[int, int], str]] = {}  # path -> ((mtime_ns, size), MD5)
         self.main_job: dict[int, str] = {}
         meta = self.root / "mainjob.json"
         if meta.exists():
@@ -108,7 +113,28 @@ class JobStore:
         )
 
     def listing(self, robot: int) -> list[dict]:
-        return [{"name": p.name, "MD5": md5_hex(p.read_bytes())} for p in self.files(robot)]
+        """The job list entries: name, MD5, and (beyond the spec's example) size and file time."""
+        out = []
+        for p in self.files(robot):
+            try:
+                st = p.stat()
+            except OSError:
+                continue  # deleted meanwhile
+            stamp = (st.st_mtime_ns, st.st_size)
+            hit = self._md5.get(p)
+            if hit is None or hit[0] != stamp:
+                try:
+                    hit = (stamp, md5_hex(p.read_bytes()))
+                except OSError:
+                    continue
+                self._md5[p] = hit
+            out.append({
+                "name": p.name,
+                "MD5": hit[1],
+                "size": st.st_size,
+                "time": time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(st.st_mtime)),
+            })
+        return out
 
     def load(self, robot: int, name: str, suffix: str = "JBR") -> Job:
         p = self.path(robot, name, suffix)
@@ -292,6 +318,7 @@ def _create(sim, req):
     robot = _robot(sim, req)
     name, sfx = split_name(_get(req, "jobName", "jobname", "name"), _suffix(req))
     store(sim).create(robot, name, sfx, created=str(_get(req, "time", default="") or ""))
+    log.info("robot %d: job %s.%s created", robot, name, sfx)
 
 
 @handles("JOBFILE_OPEN")
@@ -309,6 +336,7 @@ def _delete(sim, req):
     name, sfx = split_name(_get(req, "jobfilename", "jobName", "jobname", "name"), _suffix(req))
     _guard_not_running(sim, robot, name)
     store(sim).delete(robot, name, sfx)
+    log.info("robot %d: job %s.%s deleted", robot, name, sfx)
 
 
 @handles("JOBFILE_RENAME")
@@ -319,6 +347,7 @@ def _rename(sim, req):
     new, _ = split_name(_get(req, "newname", "newjobName"), sfx)
     _guard_not_running(sim, robot, old)
     store(sim).rename(robot, old, new, sfx)
+    log.info("robot %d: job %s.%s renamed to %s", robot, old, sfx, new)
 
 
 @handles("JOBFILE_COPY")
@@ -328,6 +357,7 @@ def _copy(sim, req):
     old, sfx = split_name(_get(req, "oldjobName", "oldjobname", "lastname"), _suffix(req))
     new, _ = split_name(_get(req, "newjobName", "newjobname", "newname"), sfx)
     store(sim).copy(robot, old, new, sfx)
+    log.info("robot %d: job %s.%s copied to %s", robot, old, sfx, new)
 
 
 @handles("JOBFILE_EMPTY")
@@ -350,6 +380,7 @@ def _main_set(sim, req):
     raw = _get(req, "jobName", "jobname", default="") or ""
     name = split_name(raw)[0] if str(raw).strip() else ""
     store(sim).set_main(robot, name)
+    log.info("robot %d: main job %s", robot, name or "(none)")
     sim.push("JOBFILE_MAINJOB_RESPOND", _main_payload(sim, robot))
 
 
@@ -416,12 +447,27 @@ def _editable(sim, req) -> Job:
     return job
 
 
+def _wrong(sim, job: Job, line: int, insert: bool) -> int:
+    """The wrong-edit fault (pendant sim-fault wrong-edit): this one edit lands a line off."""
+    faults = getattr(sim, "faults", None)
+    if not getattr(faults, "wrong_edit", 0):
+        return line
+    faults.wrong_edit -= 1
+    last = job.line_count if insert else job.line_count - 1
+    wrong = line + 1 if line + 1 <= last else line - 1
+    if wrong < 2:
+        return line  # a one-line job has nowhere else to put it: the fault waits for the next edit
+    log.warning("fault wrong-edit: job %s line %d edited as line %d", job.name, line, wrong)
+    return wrong
+
+
 @handles("JOB_INSERT_INSTR")
 @_guarded
 def _insert(sim, req):
     job = _editable(sim, req)
     instr = _cmd(req)
     line = min(max(_pos(req), 2), job.line_count)  # between NOP and END
+    line = _wrong(sim, job, line, insert=True)
     job.instructions.insert(line - 2, instr)
     store(sim).save(job)
 
@@ -433,6 +479,7 @@ def _modify(sim, req):
     line = _pos(req)
     if job.instruction_at(line) is None:
         raise JobError(f"job {job.name} has no instruction on line {line}", f"作业 {job.name} 第{line}行无指令", codes.JOB_BAD_EDIT)
+    line = _wrong(sim, job, line, insert=False)
     job.instructions[line - 2] = _cmd(req)
     store(sim).save(job)
 
@@ -444,6 +491,7 @@ def _erase(sim, req):
     line = _pos(req)
     if job.instruction_at(line) is None:
         raise JobError(f"job {job.name} has no instruction on line {line}", f"作业 {job.name} 第{line}行无指令", codes.JOB_BAD_EDIT)
+    line = _wrong(sim, job, line, insert=False)
     del job.instructions[line - 2]
     store(sim).save(job)
 

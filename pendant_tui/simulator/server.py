@@ -199,6 +199,10 @@ class Simulator:
 
     async def _start(self) -> None:
         cfg = self.config
+        from . import logs
+
+        self._log_handler = logs.attach(self.state_dir, asyncio.get_running_loop())
+        self.save_state()  # the configuration files 0x5507 lists exist from the start, not from the first stop
         self.motion = MotionEngine(self)
         self.motion.start()
         if cfg.trace:
@@ -261,6 +265,11 @@ class Simulator:
         if self._trace is not None:
             self._trace.close()
             self._trace = None
+        log.info("simulator stopping")
+        from . import logs
+
+        logs.detach(getattr(self, "_log_handler", None))  # before a temporary state dir goes
+        self._log_handler = None
         if self._tmp_state is not None:
             shutil.rmtree(self._tmp_state, ignore_errors=True)
         self._stopped.set()
@@ -651,10 +660,15 @@ class Simulator:
             text = str(arg or "simulated alarm")
             self.message("error", 3001, text, text, robot=self.current_robot)
             return f"alarm: {text}"
+        if kind in ("wrong-edit", "wrong_edit"):
+            # the next instruction edit (0x3121-0x3123) lands a line off: what a verification must catch
+            self.faults.wrong_edit += 1
+            log.warning("fault: the next job edit will be applied one line off")
+            return "the next job edit will be applied one line off"
         if kind == "clear":
             self.faults = _Faults()
             return "faults cleared"
-        raise ValueError(f"unknown fault {kind!r} (drop, silence, garbage, delay, servo-error, alarm, clear)")
+        raise ValueError(f"unknown fault {kind!r} (drop, silence, garbage, delay, servo-error, alarm, wrong-edit, clear)")
 
 
 def _volts(value: Any) -> float:
@@ -680,6 +694,7 @@ class _Faults:
     def __init__(self) -> None:
         self.silence_until = 0.0
         self.delay = 0.0
+        self.wrong_edit = 0  # edits still to apply one line off
 
     def silent(self) -> bool:
         return self.silence_until > time.monotonic()
