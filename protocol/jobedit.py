@@ -183,19 +183,15 @@ def _middle(a: Sequence[Any], b: Sequence[Any], ka: Sequence[Any], kb: Sequence[
         return [("insert", 0, j) for j in range(m)]
     if m == 0:
         return [("delete", i, -1) for i in range(n)]
-    upper_script = _difflib_script(a, b)
-    upper = len(upper_script)
-    k = max(abs(n - m), 8)
+    upper = max(n, m)  # modify the overlap, insert or delete the rest: always possible
+    k = min(max(abs(n - m), 8), upper)
     while True:
-        k = min(k, upper)
         if (n + 1) * (2 * k + 1) > BAND_BUDGET:
-            return upper_script
+            return _difflib_script(a, b)
         result = _band(a, b, ka, kb, k)
         if result is not None:
             return result
-        if k >= upper:  # the band holds every script of cost <= upper: cannot happen, but be safe
-            return upper_script
-        k *= 2
+        k = min(2 * k, upper)  # at k = upper the band is the whole table: it always succeeds
 
 
 def _band(a: Sequence[Any], b: Sequence[Any], ka: Sequence[Any], kb: Sequence[Any], k: int) -> list[tuple[str, int, int]] | None:
