@@ -426,7 +426,8 @@ def test_put_then_jobs_shows_its_md5_and_get_returns_the_same_bytes(sim, tmp_pat
     listed = pendant("jobs", f"127.0.0.1:{sim.port}", "--json")
     assert listed.returncode == 0, listed.stderr
     rows = json.loads(listed.stdout)
-    assert {"robot": 1, "name": "CLI1.JBR", "MD5": md5} in rows
+    row = next(r for r in rows if r["name"] == "CLI1.JBR")
+    assert (row["robot"], row["MD5"], row["size"]) == (1, md5, len(data))  # the simulator also lists size and time
 
     table = pendant("jobs", f"127.0.0.1:{sim.port}", "--robot", "1")
     assert table.returncode == 0, table.stderr
