@@ -36,9 +36,10 @@ a second shell, put/get reach the file port and sim-io/sim-fault the control por
     parser.add_argument("--sim-file-port", type=int, default=None, metavar="PORT",
                         help="embedded simulator: file port for put/get (default: any free port)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    from . import cli_protocol
+    from . import cli_jobs, cli_protocol
 
     cli_protocol.add_commands(sub)
+    cli_jobs.add_commands(sub)
     try:
         from .simulator import cli as sim_cli
     except ImportError:  # simulator not built yet
