@@ -326,7 +326,8 @@ class ParamStore:
             self._timer.cancel()
             self._timer = None
         self._compact_at = None
-        if not force and not self._journal_lines and self._entries() == self._count:
+        written = self.sim.persist.file("params").exists()  # a new state dir gets the file at once
+        if not force and written and not self._journal_lines and self._entries() == self._count:
             return
         self.sim.persist.save("params", {f"0x{k:04X}": v for k, v in sorted(self.values.items())})
         try:
