@@ -40,15 +40,23 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--jog-timeout", metavar="SECONDS", type=float, default=0.4,
                    help="jog watchdog: an axis stops this long after its last 0x2901 (default 0.4)")
     p.add_argument("--language", default="en", choices=["en", "zh"], help="language of pushed messages")
+    p.add_argument("--io", metavar="BOARDS", default="16/16/4/4",
+                   help="IO boards: DIN/DOUT/AIN/AOUT port counts per board, comma-separated, up to 4 boards (0-32 "
+                   "ports of a kind each), then optionally virtual:DIN/DOUT for virtual IO (default 16/16/4/4)")
+    p.add_argument("--wire", metavar="DOUT:DIN[:DELAY]", action="append", default=[],
+                   help="DOUT drives DIN DELAY seconds after it changes (e.g. 5:7:0.3, gripper valve -> closed sensor; "
+                   "!7 inverts); repeatable")
     p.add_argument("-v", "--verbose", action="store_true", help="debug logging (also words the simulator ignores or cannot answer)")
     p.set_defaults(handler=cmd_sim)
 
-    p = subparsers.add_parser("sim-io", help="set a simulator input (or output) from outside",
-                              description="Set DIN/AIN (or DOUT/AOUT) on a running simulator through its control port.")
+    p = subparsers.add_parser("sim-io", help="set or read a simulator input or output from outside",
+                              description="Set DIN/AIN (or DOUT/AOUT) on a running simulator through its control port; "
+                              "without VALUE print the port's value (what the pendant or a job wrote), without PORT "
+                              "every port of the kind.")
     p.add_argument("address", metavar="HOST:PORT", help=f"simulator control address (default port {DEFAULT_CONTROL_PORT})")
     p.add_argument("kind", choices=["din", "dout", "ain", "aout"])
-    p.add_argument("port", type=int, help="IO port number, from 1")
-    p.add_argument("value", help="0/1 for digital, volts for analog")
+    p.add_argument("port", type=int, nargs="?", help="IO port number, from 1")
+    p.add_argument("value", nargs="?", help="0/1 (or on/off) for digital, volts for analog")
     p.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for the answer (default 5)")
     p.set_defaults(handler=cmd_sim_io)
 
@@ -102,11 +110,15 @@ def _control(args, payload: dict) -> int:
 
 
 def cmd_sim_io(args) -> int:
-    try:
-        value = float(args.value)
-    except ValueError:
-        print(f"pendant sim-io: value {args.value!r} is not a number", file=sys.stderr)
-        return 2
+    if args.value is None:
+        return _control(args, {"op": args.kind, "port": args.port})
+    value: object = args.value  # digital: 0/1/on/off, read by the simulator
+    if args.kind in ("ain", "aout"):
+        try:
+            value = float(args.value)
+        except ValueError:
+            print(f"pendant sim-io: value {args.value!r} is not a number", file=sys.stderr)
+            return 2
     return _control(args, {"op": args.kind, "port": args.port, "value": value})
 
 
@@ -135,7 +147,7 @@ def cmd_sim(args) -> int:
         host=args.host, port=args.port, file_port=args.file_port, control_port=control,
         state_dir=args.state_dir or default_state_dir(), trace=args.trace, robots=args.robots,
         robot_type=args.robot_type, external_axes=args.external_axes, preset=args.preset,
-        jog_timeout=args.jog_timeout, language=args.language,
+        jog_timeout=args.jog_timeout, language=args.language, io=args.io, wires=tuple(args.wire),
     )
     try:
         return asyncio.run(_run(config))
@@ -147,13 +159,19 @@ def cmd_sim(args) -> int:
         return 3
 
 
+def _io_text(sim) -> str:
+    io = sim.io_functions
+    text = ",".join("/".join(str(n) for n in b) for b in io.layout.boards) + (" + virtual IO" if io.simu_num else "")
+    return text + "".join(f", wire {w.text()}" for w in io.wires)
+
+
 async def _run(config) -> int:
     from . import Simulator
 
     sim = Simulator(config)
     await sim.start()
     print(f"pendant sim: listening on {config.host}:{sim.port} (files {sim.file_port}, control 127.0.0.1:{sim.control_port}); "
-          f"{config.robots} x {config.robot_type}, preset {config.preset}; state in {sim.state_dir}", flush=True)
+          f"{config.robots} x {config.robot_type}, preset {config.preset}; IO {_io_text(sim)}; state in {sim.state_dir}", flush=True)
     loop = asyncio.get_running_loop()
     done = asyncio.Event()
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):  # SIGHUP: the terminal went away

@@ -7,6 +7,8 @@ line::
     {"op": "din", "port": 3, "value": 1}        -> {"ok": true, "result": "DIN 3 = 1"}
     {"op": "ain", "port": 1, "value": 2.5}
     {"op": "fault", "kind": "silence", "arg": 2}  (kinds: drop, silence, garbage, delay, servo-error, alarm, clear)
+    {"op": "dout", "port": 5}                   -> {"ok": true, "result": 1}   (no value: a read)
+    {"op": "wire", "dout": 5, "din": 7, "delay": 0.3}   (DOUT 5 drives DIN 7 0.3 s later; "invert": true)
     {"op": "status"}                            -> {"ok": true, "result": {...}}
 errors: {"ok": false, "error": "DIN port 40 does not exist (1..16)"}
 """
@@ -30,13 +32,18 @@ def execute(sim: "Simulator", request: Any) -> Any:
         raise ValueError("a control request is a JSON object with an 'op'")
     op = str(request.get("op", "")).lower()
     if op in ("din", "dout", "ain", "aout"):
+        values = getattr(sim.io, op)
+        if request.get("port") is None and request.get("value") is None:
+            return list(values)  # read every port of the kind
         try:
             port = int(request["port"])
         except (KeyError, TypeError, ValueError):
             raise ValueError(f"{op}: 'port' must be a port number") from None
         value = request.get("value")
-        if value is None:
-            raise ValueError(f"{op}: 'value' is missing")
+        if value is None:  # a read: what the controller has now (outputs the pendant or a job wrote)
+            if not 1 <= port <= len(values):
+                raise ValueError(f"{op.upper()} port {port} does not exist (1..{len(values)})")
+            return values[port - 1]
         setter = {"din": sim.set_din, "dout": sim.set_dout, "ain": sim.set_ain, "aout": sim.set_aout}[op]
         try:
             setter(port, value)
@@ -44,6 +51,8 @@ def execute(sim: "Simulator", request: Any) -> Any:
             raise ValueError(f"{op}: bad value {value!r}: {exc}") from None
         current = getattr(sim.io, op)[port - 1]
         return f"{op.upper()} {port} = {current}"
+    if op in ("wire", "unwire", "wires"):
+        return _wiring(sim, op, request)
     if op == "fault":
         return sim.fault(str(request.get("kind", "")), request.get("arg"))
     if op == "status":
@@ -59,12 +68,37 @@ def execute(sim: "Simulator", request: Any) -> Any:
                          "joints": [round(x, 4) for x in r.joints], "run_status": r.run_status}
                 for i, r in sim.robots.items()
             },
-            "io": {"din": sim.io.din, "dout": sim.io.dout, "ain": sim.io.ain, "aout": sim.io.aout},
+            "io": {"din": sim.io.din, "dout": sim.io.dout, "ain": sim.io.ain, "aout": sim.io.aout,
+                   "boards": sim.io_functions.io_type()["portNum"], "wires": [w.text() for w in sim.io_functions.wires]},
             "messages": [m["data"] for m in sim.messages[-10:]],
             "ticks": sim.motion.ticks if sim.motion else 0,
             "tick_seconds": sim.motion.tick_seconds if sim.motion else 0.0,
         }
-    raise ValueError(f"unknown op {op!r} (din, dout, ain, aout, fault, status)")
+    raise ValueError(f"unknown op {op!r} (din, dout, ain, aout, wire, unwire, wires, fault, status)")
+
+
+def _wiring(sim: "Simulator", op: str, request: dict) -> Any:
+    """``wire`` {dout, din, delay, invert}: DOUT drives DIN after delay s; ``unwire`` {dout}; ``wires``."""
+    from .iofunc import MAX_WIRE_DELAY, Wire
+
+    f = sim.io_functions
+    if op == "wires":
+        return [w.text() for w in f.wires]
+    try:
+        dout = int(request["dout"])
+    except (KeyError, TypeError, ValueError):
+        raise ValueError(f"{op}: 'dout' must be a port number") from None
+    if op == "unwire":
+        return f"{f.remove_wires(dout)} wire(s) from DOUT {dout} removed"
+    try:
+        din = int(request["din"])
+        delay = float(request.get("delay", 0) or 0)
+    except (KeyError, TypeError, ValueError):
+        raise ValueError("wire: 'din' must be a port number and 'delay' a number of seconds") from None
+    if not 0 <= delay <= MAX_WIRE_DELAY:
+        raise ValueError(f"wire: the delay must be 0-{MAX_WIRE_DELAY:g} s, not {delay:g}")
+    w = f.add_wire(Wire(dout, din, delay, bool(request.get("invert"))))
+    return f"DOUT {w.dout} drives DIN {w.din}{' inverted' if w.invert else ''} after {w.delay:g} s"
 
 
 class ControlServer:

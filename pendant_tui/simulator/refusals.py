@@ -7,7 +7,7 @@ its subclasses; each module's guard catches only its own class.
 
 Message codes (the ``code`` of 0x2B03/0x2B04/0x2B05). Like core.py's (1101 servo, 1401 speed, 3102
 axis...), a code names one kind of problem; the thousands say the area: 61xx job files, 62xx
-running jobs, 63xx variables and calibration, 64xx crafts (pallet, weld).
+running jobs, 63xx variables and calibration, 64xx crafts (pallet, weld), 65xx IO.
 """
 
 from __future__ import annotations
@@ -40,6 +40,10 @@ CALIBRATED = 6350  #: info: a tool calibrated (the text gives its TCP error)
 # --- crafts (crafts.py)
 CRAFT_REFUSED = 6401  #: a pallet request with an invalid payload
 WELD_REFUSED = 6402  #: a weld operation of an unknown type
+# --- IO (iofunc.py)
+IO_REFUSED = 6501  #: an IO write, port name or IO function setting refused (no such port, bad value...)
+IO_SAFETY = 6502  #: safety monitoring (0x2F31) stopped a robot: safety screen or IO quick stop
+IO_MESSAGE = 6550  #: info: a message triggered by an input or output (0x2F41/0x2F44)
 
 #: every code above with its meaning (for docs, and to keep them distinct: see tests)
 CODES: dict[int, str] = {

@@ -732,6 +732,11 @@ def _finish(sim, robot: int, run: JobRun, how: str = "stopped") -> None:
     _log(sim, f"robot {robot}: job {run.job.name or '(no file)'} {how} at line {run.line} after {run.run_time:.1f} s")
     if not run.trial and _servo(sim, robot) == SERVO_RUNNING and _mode(sim, robot) != MODE_TEACH:
         _set_servo(sim, robot, SERVO_READY)
+    io_functions = getattr(sim, "io_functions", None)
+    if io_functions is not None and not run.trial:  # IO reset on stop (0x2F0D), by how the run stopped
+        cause = "mode" if run.mode != _mode(sim, robot) else {"stopped by an error": "error", "stopped": "stop"}.get(how)
+        if cause is not None:
+            io_functions.job_stopped(robot, cause)
 
 
 def _arc_off(sim, robot: int) -> None:

@@ -65,6 +65,9 @@ class SimConfig:
     jog_timeout: float = 0.4
     language: str = "en"
     link_timeout: float = 6.0
+    #: IO boards "DIN/DOUT/AIN/AOUT,...[,virtual:DIN/DOUT]" (iofunc.parse_io) and wires "DOUT:DIN[:DELAY]"
+    io: str = "16/16/4/4"
+    wires: tuple = ()
 
 
 def respond_word(code: int) -> int | None:
@@ -130,7 +133,7 @@ def _register_handler_modules() -> None:
     Done here rather than in the package ``__init__`` so that ``pendant send`` and friends do not
     pay for importing the whole simulator just to list its sub-commands.
     """
-    from . import core, crafts, files, jobs  # noqa: F401
+    from . import core, crafts, files, iofunc, jobs  # noqa: F401
 
 
 class Simulator:
@@ -173,7 +176,10 @@ class Simulator:
         self.deadman = 0
         self.current_robot = 1
         self.multi_mode = 0
-        self.io = IOState()
+        from .iofunc import IoFunctions
+
+        self.io_functions = IoFunctions(self)  # boards, names, wiring, IO function settings (iofunc.py)
+        self.io: IOState = self.io_functions.make_io()
         self.params = ParamStore(self)
         self.motion: MotionEngine | None = None  # made in start(): needs the loop
         self.messages: list[dict[str, Any]] = []  # every message pushed, newest last (for tests/demos)
@@ -188,6 +194,7 @@ class Simulator:
         self._stopped = asyncio.Event()
         self._load_state()
         self.io.on_change(self._io_changed)
+        self.io.on_change(self.io_functions.on_io_change)
 
     # lifecycle ------------------------------------------------------------------------------------------
     async def start(self) -> None:
@@ -225,12 +232,14 @@ class Simulator:
             for i, r in self.robots.items():
                 r.servo = SERVO_RUNNING if i == self.current_robot else SERVO_READY
             self.deadman = 1
+        self.io_functions.start()
         log.info(
             "simulator listening on %s:%s (files %s, control %s), %d x %s, state in %s",
             cfg.host, self.port, self.file_port, self.control_port, cfg.robots, cfg.robot_type, self.state_dir,
         )
 
     async def stop(self) -> None:
+        self.io_functions.stop()
         if self.motion is not None:
             await self.motion.close()
         self.save_state()
@@ -336,6 +345,7 @@ class Simulator:
             return
         r.servo = value
         self.push("SERVO_STATUS_RESPOND", {"mode": self.multi_mode, "robot": robot, "status": value})
+        self.io_functions.on_state_change()  # status-indication outputs follow
 
     def set_deadman(self, value: int) -> None:
         value = 1 if value else 0
@@ -366,6 +376,7 @@ class Simulator:
         for i, r in self.robots.items():
             if r.servo == SERVO_RUNNING:
                 self.set_servo(i, SERVO_READY)
+        self.io_functions.on_state_change()
 
     def set_speed(self, robot: int, speed: int) -> None:
         """Speed 1-100 % or 101/102/103 inching; pushes 0x2603. Raises ValueError for other values."""
@@ -425,6 +436,7 @@ class Simulator:
         if r.run_status != status:
             r.run_status = status
             self.push("PROGRAMRUN_STATUS_RESPOND", {"robot": robot, "status": status})
+            self.io_functions.on_state_change()
 
     # IO -------------------------------------------------------------------------------------------------
     def set_din(self, port: int, value: Any) -> None:
@@ -658,10 +670,17 @@ class Simulator:
 
 
 def _volts(value: Any) -> float:
+    from protocol.models.io import ANALOG_MAX, ANALOG_MIN
+
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"an analog value must be a number of volts, not {value!r}") from None
     # NaN/inf would go out as NaN/Infinity, which is not JSON: no controller sends that
-    v = float(value)
     if not math.isfinite(v):
         raise ValueError(f"an analog value must be a finite number of volts, not {value!r}")
+    if not ANALOG_MIN <= v <= ANALOG_MAX:
+        raise ValueError(f"{v:g} V is outside the analog range {ANALOG_MIN:g}..{ANALOG_MAX:g} V")
     return v
 
 

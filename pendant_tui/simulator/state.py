@@ -165,6 +165,13 @@ class IOState:
             out = list(values)
         return out
 
+    def resize(self, din: int, dout: int, ain: int, aout: int) -> None:
+        """New port counts (0x2F21 virtual IO on/off): values of the ports that remain are kept."""
+        for kind, n, zero in (("din", din, 0), ("dout", dout, 0), ("ain", ain, 0.0), ("aout", aout, 0.0)):
+            values = getattr(self, kind)
+            setattr(self, kind, (values + [zero] * n)[:n])
+        self._notify()
+
     def on_change(self, callback: Callable[[str, int, Any], None]) -> None:
         self._listeners.append(callback)
 
