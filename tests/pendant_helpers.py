@@ -158,11 +158,11 @@ class LoopStalls:
 SIM_HOST = "127.0.0.1"
 
 
-async def start_sim(state_dir, preset: str = "ready"):
-    """A real simulator on ephemeral loopback ports, its state in ``state_dir``."""
+async def start_sim(state_dir, preset: str = "ready", **config):
+    """A real simulator on ephemeral loopback ports, its state in ``state_dir`` (``config``: more SimConfig fields)."""
     from pendant_tui.simulator.server import SimConfig, Simulator
 
-    sim = Simulator(SimConfig(port=0, file_port=0, control_port=None, state_dir=state_dir, preset=preset))
+    sim = Simulator(SimConfig(**{"port": 0, "file_port": 0, "control_port": None, "state_dir": state_dir, "preset": preset, **config}))
     await sim.start()
     return sim
 
