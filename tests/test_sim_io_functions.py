@@ -283,7 +283,7 @@ async def test_a_damaged_io_settings_file_is_ignored_part_by_part(tmp_path):
     import json
 
     (tmp_path / "io_settings.json").write_text(json.dumps({
-        "simuNum": "yes", "names": {"din": ["ok", 5], "nope": ["x"]},
+        "simuNum": "yes", "names": {"din": ["ok", 5, "third"], "nope": ["x"]},
         "reset": {"1/1": {"robot": 1, "type": 1, "enable": [1], "value": [7]}},
         "status_outputs": {"runOut": 3}, "messages": {"din": {"enable": "all"}},
     }))
@@ -291,7 +291,7 @@ async def test_a_damaged_io_settings_file_is_ignored_part_by_part(tmp_path):
     c, _ = await connect(sim)
     try:
         assert (await c.request("IO_TYPE_INQUIRE"))["simuNum"] == 0
-        assert (await c.request("DIN_ANNOTATION_NAME_INQUIRE"))["name"][:2] == ["ok", ""]
+        assert (await c.request("DIN_ANNOTATION_NAME_INQUIRE"))["name"][:3] == ["ok", "", "third"]
         assert (await c.request("IO_CONTROL_IORESET_INQUIRE", {"robot": 1, "type": 1}))["enable"] == [0] * 16
         assert (await c.request("IO_CONTROL_OUTPUT_INQUIRE"))["runOut"] == 3
         assert (await c.request("DIN_TRIGGER_MSG_INQUIRE"))["enable"] == [0] * 32

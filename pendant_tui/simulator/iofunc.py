@@ -247,7 +247,8 @@ class IoFunctions:
                     log.warning("io_settings.json %s ignored: %s", key, exc)
         names = data.get("names")
         if isinstance(names, dict):
-            out["names"] = {k: [str(x)[:IO_NAME_MAX] for x in v if isinstance(x, str)]
+            # a damaged entry becomes "" (dropping it would shift every later name to the wrong port)
+            out["names"] = {k: [x[:IO_NAME_MAX] if isinstance(x, str) else "" for x in v]
                             for k, v in names.items() if k in IO_KINDS and isinstance(v, list)}
         for key, cls in (("reset", IoReset), ("safety", IoSafeCheck)):
             section = data.get(key)
@@ -594,8 +595,9 @@ class IoFunctions:
             for w in self.wires:
                 if w.dout == port:
                     self._drive(w, int(value))
-        if kind in ("din", "dout"):
-            on, level, text = IoTriggerMessages.inbound(self.trigger_messages(kind)).entry(port)
+        stored = self.settings.get("messages", {}).get(kind) if kind in ("din", "dout") else None
+        if stored:
+            on, level, text = IoTriggerMessages.model_construct(**stored).entry(port)
             if on and int(value) == level and text:
                 self.sim.message("info", codes.IO_MESSAGE, text, text)
         if kind == "din":
