@@ -162,9 +162,10 @@ async def test_safety_screen_pauses_and_quick_stop_stops_with_a_servo_error(iosi
     defaults = await c.request("IO_SAFE_CHECK_INQUIRE", {"robot": 1})
     assert defaults["safeScreen"]["enable"] is False and defaults["quickStop"]["shieldTime"] == 30
     pushes.items.clear()  # the reply above is an IO_SAFE_CHECK_RESPOND too
-    await c.send("IO_SAFE_CHECK_SET", {"robot": 1, "safeScreen": {"enable": True, "port1": 5, "value1": 1, "port2": 0, "value2": 1},
-                                       "quickStop": {"enable": True, "port1": 6, "value1": 1, "port2": 0, "value2": 1,
-                                                     "time": 60, "shieldFlag1": False, "shieldFlag2": False, "shieldTime": 30}})
+    screen = {"enable": True, "port1": 5, "value1": 1, "port2": 0, "value2": 1}
+    quick = {"enable": True, "port1": 6, "value1": 1, "port2": 0, "value2": 1, "time": 60, "shieldFlag1": False,
+             "shieldFlag2": False, "shieldTime": 30}
+    await c.send("IO_SAFE_CHECK_SET", {"robot": 1, "safeScreen": screen, "quickStop": quick})
     stored = await pushes.wait("IO_SAFE_CHECK_RESPOND")
     assert stored["safeScreen"]["port1"] == 5 and stored["quickStop"]["port1"] == 6
     await c.send("IO_CONTROL_OUTPUT_SET", {"outPut": [{"quickStopOut1": 12}]})

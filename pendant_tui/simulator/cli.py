@@ -171,7 +171,8 @@ async def _run(config) -> int:
     sim = Simulator(config)
     await sim.start()
     print(f"pendant sim: listening on {config.host}:{sim.port} (files {sim.file_port}, control 127.0.0.1:{sim.control_port}); "
-          f"{config.robots} x {config.robot_type}, preset {config.preset}; IO {_io_text(sim)}; state in {sim.state_dir}", flush=True)
+          f"{config.robots} x {config.robot_type}, preset {config.preset}; IO {_io_text(sim)}; state in {sim.state_dir}",
+          flush=True)
     loop = asyncio.get_running_loop()
     done = asyncio.Event()
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):  # SIGHUP: the terminal went away

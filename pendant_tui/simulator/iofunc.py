@@ -288,7 +288,8 @@ class IoFunctions:
         n = len(getattr(self.sim.io, kind))
         slots = max(IO_NAME_SLOTS, n)
         if len(names) > slots:
-            raise IoRefused(f"{len(names)} names for {n} {KIND_UPPER[kind]} ports (at most {slots})", f"名称数量{len(names)}超过{slots}")
+            raise IoRefused(f"{len(names)} names for {n} {KIND_UPPER[kind]} ports (at most {slots})",
+                            f"名称数量{len(names)}超过{slots}")
         for i, text in enumerate(names, 1):
             if len(text) > IO_NAME_MAX:
                 raise IoRefused(f"the name of {KIND_UPPER[kind]} {i} is {len(text)} characters long (at most {IO_NAME_MAX})",
@@ -414,7 +415,8 @@ class IoFunctions:
     def reset_table(self, robot: int, rtype: int) -> dict[str, Any]:
         n = max(16, len(self.sim.io.dout))
         stored = self.settings.get("reset", {}).get(f"{robot}/{rtype}", {})
-        return {"robot": robot, "type": rtype, "enable": _pad(stored.get("enable", []), n, 0), "value": _pad(stored.get("value", []), n, 0)}
+        return {"robot": robot, "type": rtype, "enable": _pad(stored.get("enable", []), n, 0),
+                "value": _pad(stored.get("value", []), n, 0)}
 
     def set_reset(self, payload: Any) -> int:
         try:
@@ -508,15 +510,16 @@ class IoFunctions:
                     paused = runner.pause(sim, robot)
                     if sim.motion is not None:
                         sim.motion.stop(robot, "safety screen")
-                    sim.message("warning", codes.IO_SAFETY,
-                                f"safety screen: DIN {port} = {level}: robot {robot} stopped" + (", job paused" if paused else ""),
-                                f"安全光幕：数字输入{port}={level}，机器人{robot}已停止" + ("，作业已暂停" if paused else ""), robot=robot)
+                    en = f"safety screen: DIN {port} = {level}: robot {robot} stopped" + (", job paused" if paused else "")
+                    zh = f"安全光幕：数字输入{port}={level}，机器人{robot}已停止" + ("，作业已暂停" if paused else "")
+                    sim.message("warning", codes.IO_SAFETY, en, zh, robot=robot)
                 else:
                     runner.stop(sim, robot)
                     if sim.motion is not None:
                         sim.motion.stop(robot, "IO quick stop")
                     sim.set_servo(robot, SERVO_ERROR)
-                    sim.message("error", codes.IO_SAFETY, f"IO quick stop: DIN {port} = {level}: robot {robot} stopped, servo error",
+                    sim.message("error", codes.IO_SAFETY,
+                                f"IO quick stop: DIN {port} = {level}: robot {robot} stopped, servo error",
                                 f"IO急停：数字输入{port}={level}，机器人{robot}已停止", robot=robot)
         for key in [k for k in self._tripped if k not in seen]:
             del self._tripped[key]
@@ -545,9 +548,11 @@ class IoFunctions:
         for port in range(1, len(doc["enable"]) + 1):
             on, _, text = msgs.entry(port)
             if on and port > n:
-                raise IoRefused(f"enable.{port - 1}: {KIND_UPPER[kind]} {port} does not exist (1..{n})", f"{KIND_ZH[kind]}{port}不存在")
+                raise IoRefused(f"enable.{port - 1}: {KIND_UPPER[kind]} {port} does not exist (1..{n})",
+                                f"{KIND_ZH[kind]}{port}不存在")
             if on and not text.strip():
-                raise IoRefused(f"msg.{port - 1}: {KIND_UPPER[kind]} {port} is enabled without a message", f"{KIND_ZH[kind]}{port}已启用但没有消息")
+                raise IoRefused(f"msg.{port - 1}: {KIND_UPPER[kind]} {port} is enabled without a message",
+                                f"{KIND_ZH[kind]}{port}已启用但没有消息")
         self.settings.setdefault("messages", {})[kind] = doc
         self.save()
 
@@ -731,8 +736,7 @@ def ain_inquire(sim, req: Request) -> None:
 
 #: kind -> (SET, INQUIRE, RESPOND) of the IO names
 NAME_WORDS = {
-    kind: (f"{kind.upper()}_ANNOTATION_NAME_SET", f"{kind.upper()}_ANNOTATION_NAME_INQUIRE", f"{kind.upper()}_ANNOTATION_NAME_RESPOND")
-    for kind in IO_KINDS
+    kind: tuple(f"{kind.upper()}_ANNOTATION_NAME_{w}" for w in ("SET", "INQUIRE", "RESPOND")) for kind in IO_KINDS
 }
 _NAME_KIND = {word: kind for kind, words in NAME_WORDS.items() for word in words}
 
@@ -784,7 +788,8 @@ def reset_inquire(sim, req: Request) -> None:
     p = _obj(req)
     f = functions(sim)
     try:
-        q = IoReset.strict({"robot": 1, "type": 1, **{k: v for k, v in p.items() if k in ("robot", "type")}, "enable": [], "value": []})
+        which = {k: v for k, v in p.items() if k in ("robot", "type")}
+        q = IoReset.strict({"robot": 1, "type": 1, **which, "enable": [], "value": []})
     except PayloadError as exc:
         raise IoRefused(str(exc), str(exc)) from None
     sim.reply(req, "IO_CONTROL_IORESET_RESPOND", f.reset_table(f._robot(q.robot), q.type))
@@ -814,7 +819,8 @@ def safety_set(sim, req: Request) -> None:
     sim.push("IO_SAFE_CHECK_RESPOND", f.safety(robot))
 
 
-_MSG_WORDS = {"IN_TRIGGER_MSG_SET": ("din", "DIN_TRIGGER_MSG_RESPOND"), "DOUT_TRIGGER_MSG_SET": ("dout", "DOUT_TRIGGER_MSG_RESPOND"),
+_MSG_WORDS = {"IN_TRIGGER_MSG_SET": ("din", "DIN_TRIGGER_MSG_RESPOND"),
+              "DOUT_TRIGGER_MSG_SET": ("dout", "DOUT_TRIGGER_MSG_RESPOND"),
               "DIN_TRIGGER_MSG_INQUIRE": ("din", "DIN_TRIGGER_MSG_RESPOND"),
               "DOUT_TRIGGER_MSG_INQUIRE": ("dout", "DOUT_TRIGGER_MSG_RESPOND")}
 
