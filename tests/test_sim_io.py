@@ -96,6 +96,9 @@ async def test_virtual_io_switch_persists(tmp_path):
     await pushes.wait("GPIO_DIN_RESPOND", lambda p: len(p["status"]) == 32)
     await c.send("IO_TYPE_SET", {"simuNum": 2}, validate=False)
     await refused(pushes, "simuNum")
+    # the serial module alone leaves the virtual board as it is
+    await c.send("IO_TYPE_SET", {"serialAnalog": {"type": "DAC_ANAIO", "port": 2, "baudRate": 9600}})
+    assert (await pushes.wait("IO_TYPE_RESPOND"))["simuNum"] == 1
     await c.close()
     await sim.stop()
     sim = await start_sim(tmp_path)

@@ -1,7 +1,7 @@
 """Protocol-faithful controller simulator (imports ``protocol`` only).
 
 ``Simulator(SimConfig(...))`` runs in the caller's event loop; ``EmbeddedSimulator`` runs it in a
-thread of its own. Creating a Simulator registers every handler module (core, jobs, files, crafts).
+thread of its own. Creating a Simulator registers every handler module (core, jobs, files, crafts, iofunc).
 """
 
 from __future__ import annotations

@@ -124,7 +124,7 @@ class SerialAnalog(Payload):
 class IoTypeSet(Payload):
     """0x2F21: how many virtual IO boards to use (``simuNum``) and the serial analog module."""
 
-    simuNum: Annotated[Int, Range(0, 1)] = 0
+    simuNum: Annotated[Int, Range(0, 1)] | None = None  # None: left as it is
     serialAnalog: SerialAnalog | None = None
 
 
