@@ -35,8 +35,7 @@ GEN_2403 = "24.03"
 GEN_OTHER = "other"  # answers, but not as RTL-22.07, and not recognisably as RTL-24.03
 GEN_NONE = "none"  # no answer to either version word
 
-#: The RTL-24.03 words the probe and the simulator's 24.03 mode need (../shared/rtl2403-notes.md
-#: §1.1-1.5). Not part of CATALOG: that is RTL-22.07, where these numbers mean nothing.
+#: The RTL-24.03 words the probe and the simulator's 24.03 mode need (docs/generation.md). Not part of CATALOG: that is RTL-22.07, where these numbers mean nothing.
 RTL2403 = Catalog(
     [
         Command(0x1010, "SYSTEM_VERSION_INQUIRE", "system", "上位机查询当前系统版本号", "Query the system version (RTL-24.03)",

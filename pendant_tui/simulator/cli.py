@@ -211,12 +211,7 @@ async def _run(config, quiet: bool = False) -> int:
 
     sim = Simulator(config)
     await sim.start()
-    print(f"pendant sim: listening on {config.host}:{sim.port} (files {sim.file_port}, control 127.0.0.1:{sim.control_port}); "
-          f"{config.robots} x {config.robot_type}, preset {config.preset}; IO {_io_text(sim)}; state in {sim.state_dir}"
-          + (f"; RTL-{config.generation} mode (version and heartbeat only)" if config.generation != "22.07" else ""), flush=True)
-    warning = None if quiet else exposure_warning(config.host, sim.port, sim.file_port)
-    if warning:
-        print(warning, file=sys.stderr, flush=True)
+    # Handlers before the "listening" line: a script that reads it and signals at once must get a clean stop.
     loop = asyncio.get_running_loop()
     done = asyncio.Event()
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):  # SIGHUP: the terminal went away
@@ -224,6 +219,12 @@ async def _run(config, quiet: bool = False) -> int:
             loop.add_signal_handler(sig, done.set)
         except (NotImplementedError, RuntimeError):  # pragma: no cover - non-Unix
             pass
+    print(f"pendant sim: listening on {config.host}:{sim.port} (files {sim.file_port}, control 127.0.0.1:{sim.control_port}); "
+          f"{config.robots} x {config.robot_type}, preset {config.preset}; IO {_io_text(sim)}; state in {sim.state_dir}"
+          + (f"; RTL-{config.generation} mode (version and heartbeat only)" if config.generation != "22.07" else ""), flush=True)
+    warning = None if quiet else exposure_warning(config.host, sim.port, sim.file_port)
+    if warning:
+        print(warning, file=sys.stderr, flush=True)
     await done.wait()
     print("pendant sim: stopping", flush=True)
     await sim.stop()

@@ -1,5 +1,5 @@
 """``pendant sim --generation 24.03``: a controller of the renumbered RTL-24.03 protocol, as far as a
-pendant's generation probe can tell (../shared/rtl2403-notes.md §1.1-1.3).
+pendant's generation probe can tell (docs/generation.md).
 
 It answers the version word (0x1010 -> 0x1011) and the heartbeat (0x1200 -> 0x1201) and every other
 word, our RTL-22.07 ones included, with the 0x1110 "no such command" push, as such a controller
