@@ -181,6 +181,7 @@ class Store:
         *,
         label: str | None = None,
         client_factory: Callable[..., Any] | None = None,
+        domains: tuple[type, ...] | None = None,
     ) -> None:
         self.config = config or Config()
         self.host = host
@@ -212,6 +213,34 @@ class Store:
         self._pos_period = 0.0  # the positions poll period in force when the last poll ended
         self._asked: dict[str, tuple[Any, float]] = {}  # field -> (value asked for, when)
         self._handlers = self._build_handlers()
+        self.domains: list[Any] = []
+        self._poll_owner: dict[str, Any] = {}  # poll kind -> the domain that polls it
+        from .domains import DEFAULT_DOMAINS
+
+        for cls in DEFAULT_DOMAINS if domains is None else domains:
+            self._add_domain(cls(self))
+
+    def _add_domain(self, domain: Any) -> None:
+        """Wire a domain in: ``store.<NAME>``, its handlers (after any the core has for a word),
+        its poll kinds (``want`` works for them), its state fields (unique across the store)."""
+        name = domain.NAME
+        if not name or hasattr(self, name):
+            raise ValueError(f"domain name {name!r} is empty or taken")
+        taken = set(vars(self.state)) | {f for d in self.domains for f in d.field_names()}
+        clash = taken.intersection(domain.field_names())
+        if clash:
+            raise ValueError(f"domain {name!r} state fields already used: {sorted(clash)}")
+        setattr(self, name, domain)
+        self.domains.append(domain)
+        for code, fn in domain.handlers().items():
+            before = self._handlers.get(code)
+            self._handlers[code] = fn if before is None else _chain(before, fn)
+        for kind in domain.POLLS:
+            if kind in self._interest_changed:
+                raise ValueError(f"poll kind {kind!r} of domain {name!r} is taken")
+            self._poll_owner[kind] = domain
+            self._interest[kind] = set()
+            self._interest_changed[kind] = asyncio.Event()
 
     # ------------------------------------------------------------------ observation API
     def subscribe(self, callback: Listener) -> Callable[[], None]:
@@ -230,7 +259,7 @@ class Store:
         self._interest_changed[kind].set()
 
     def unwant(self, kind: str | None, owner: object) -> None:
-        for k in [kind] if kind else POLL_KINDS:
+        for k in [kind] if kind else list(self._interest):
             self._interest[k].discard(id(owner))
             self._interest_changed[k].set()
 
@@ -354,7 +383,8 @@ class Store:
                 self._set("stale", False)
                 self._set("synced_at", time.monotonic())
                 self._flush()
-                pollers = [asyncio.create_task(self._poller(k), name=f"poll-{k}") for k in ("positions", "motor", "counters", "state")]
+                kinds = ("positions", "motor", "counters", "state", *self._poll_owner)
+                pollers = [asyncio.create_task(self._poller(k), name=f"poll-{k}") for k in kinds]
                 pollers.append(asyncio.create_task(self._silence_watch(), name="silence-watch"))
                 pollers.append(asyncio.create_task(self._read_limits(), name="limits"))
                 await self._lost.wait()
@@ -368,6 +398,8 @@ class Store:
             if self._closing:
                 return
             self._set("stale", True)
+            for d in self.domains:
+                d.link_lost()
             self._set("answer_deadline", None)
             self._set("silent_since", None)
             self._set("frozen_since", None)
@@ -546,10 +578,15 @@ class Store:
         await asyncio.gather(*(self._ask(n, p) for n, p in per_robot))
         await self._poll_positions()
         self._flush()
+        for d in self.domains:  # each domain's connect-time queries, in order
+            await d.sync()
+            self._flush()
 
     def _period(self, kind: str) -> float | None:
         p = self.config.poll
         wanted = bool(self._interest.get(kind))
+        if kind in self._poll_owner:
+            return self._poll_owner[kind].period(kind, wanted)
         if kind == "positions":
             return 1.0 / max(p.positions_hz, 0.5) if wanted else p.background_positions_s
         if kind == "motor":
@@ -591,6 +628,8 @@ class Store:
                 await self._ask("CYCLE_COUNT_INQUIRE", {"robot": self.state.robot}, timeout=1.0)
                 await self._ask("RUNNING_TIME_INQUIRE", {"robot": self.state.robot}, timeout=1.0)
                 await self._ask("INSTRUCTION_SHOW_INQUIRE", {}, timeout=1.0)
+            elif kind in self._poll_owner:
+                await self._poll_owner[kind].poll(kind)
             elif kind == "state":
                 r = {"robot": self.state.robot}
                 for n, p in (("SERVO_STATUS_INQUIRE", r), ("OPERATION_MODE_INQUIRE", None), ("DEADMAN_STATUS_INQUIRE", None), ("PROGRAMRUN_STATUS_INQUIRE", r)):
@@ -979,6 +1018,9 @@ class Store:
         if self._homing or self.state.run_status in (1, 2):
             self._queue("STOP_JOB_RUN", {"robot": self.state.robot})
             self._homing = False
+        for d in self.domains:  # motion a domain started (a go-to point...)
+            for name, payload in d.stop():
+                self._queue(name, payload)
         return ok
 
     async def stop_all_now(self, timeout: float = 0.5) -> None:
@@ -993,6 +1035,9 @@ class Store:
                 await asyncio.wait_for(stop_all(), timeout)
             if self._homing or self.state.run_status in (1, 2):
                 await asyncio.wait_for(self._send_now("STOP_JOB_RUN", {"robot": self.state.robot}), timeout)
+            for d in self.domains:
+                for name, payload in d.stop():
+                    await asyncio.wait_for(self._send_now(name, payload), timeout)
         except Exception:
             pass
 
@@ -1109,6 +1154,19 @@ class Store:
 def _moving(motor_speed: list[float] | None) -> bool:
     """Motor speeds (rpm) that say something moves (not the noise of a motor at rest)."""
     return bool(motor_speed) and any(abs(v) > 0.5 for v in motor_speed)
+
+
+def _chain(first: Callable, second: Callable) -> Callable:
+    """Two handlers of one word (the core's and a domain's): both run, a failing one alone fails."""
+
+    def both(p, code, raw):
+        for fn in (first, second):
+            try:
+                fn(p, code, raw)
+            except Exception:  # a malformed payload must never take the pendant down
+                pass
+
+    return both
 
 
 def _text(p: dict, raw: Any) -> str:

@@ -1,0 +1,130 @@
+"""Store domains (pendant_tui/domains): a domain plugged into the core gets its words, its
+connect-time queries, its polls at the rate a page asks for, a say in STOP, and the link's end,
+without any line in the core. Against the real simulator over loopback."""
+
+from __future__ import annotations
+
+import asyncio
+import time
+from dataclasses import dataclass, field
+
+import pytest
+
+from pendant_helpers import received
+from pendant_tui.config import Config
+from pendant_tui.domains import Domain, Poll
+from pendant_tui.simulator.server import EmbeddedSimulator, SimConfig
+from pendant_tui.store import Store
+
+
+@dataclass
+class SpeedProbeState:
+    probe_speed: int | None = None  # the domain's own copy of the speed, from SPEED_RESPOND
+    probe_polls: list[float] = field(default_factory=list)
+    probe_synced: bool = False
+    probe_lost: int = 0
+
+
+class SpeedProbe(Domain):
+    """A small domain: reads SPEED_RESPOND beside the core, asks the speed at sync and on its poll."""
+
+    NAME = "probe"
+    STATE = SpeedProbeState
+    POLLS = {"probe": Poll(fast=0.1, background=None)}
+
+    def handlers(self):
+        from protocol.catalog import CATALOG
+
+        return {CATALOG.code("SPEED_RESPOND"): self._speed}
+
+    def _speed(self, p, _code, _raw):
+        self.set("probe_speed", int(p["speed"]))
+
+    async def sync(self):
+        await self.ask("SPEED_INQUIRE", {"robot": self.robot})
+        self.set("probe_synced", True)
+
+    async def poll(self, kind):
+        self.state.probe_polls.append(time.monotonic())
+        await self.ask("SPEED_INQUIRE", {"robot": self.robot}, timeout=1.0)
+
+    def link_lost(self):
+        self.set("probe_lost", self.state.probe_lost + 1)
+
+    def stop(self):
+        return [("STOP_JOB_RUN", {"robot": self.robot})]
+
+
+async def _until(cond, timeout=5.0, what="condition"):
+    deadline = time.monotonic() + timeout
+    while not cond():
+        assert time.monotonic() < deadline, what
+        await asyncio.sleep(0.02)
+
+
+async def test_a_domain_gets_its_words_sync_polls_stop_and_link_loss(tmp_path):
+    trace = tmp_path / "trace.jsonl"
+    sim = EmbeddedSimulator(SimConfig(port=0, file_port=0, control_port=None, trace=str(trace)))
+    host, port = await asyncio.to_thread(sim.start)
+    store = Store(host, port, Config(), label="simulator", domains=(SpeedProbe,))
+    changes: list[set[str]] = []
+    store.subscribe(changes.append)
+    try:
+        await store.start()
+        await _until(lambda: store.state.live, what="live")
+        probe = store.probe
+        assert probe.state.probe_synced and probe.state.probe_speed == 10
+        assert store.state.speed == 10, "the core still handles the word the domain also reads"
+        assert any("probe_speed" in c for c in changes), "listeners hear the domain's fields"
+        # No page wants the kind: no background rate, no poll.
+        await asyncio.sleep(0.4)
+        assert probe.state.probe_polls == []
+        owner = object()
+        store.want("probe", owner)
+        await asyncio.sleep(1.0)
+        n = len(probe.state.probe_polls)
+        assert 7 <= n <= 12, f"polled at the fast rate while wanted: {n} in 1 s"
+        store.unwant("probe", owner)
+        await asyncio.sleep(0.3)
+        n = len(probe.state.probe_polls)
+        await asyncio.sleep(0.4)
+        assert len(probe.state.probe_polls) == n, "unwanted: polls stop"
+        # A pushed change reaches the domain.
+        store.set_speed(30)
+        await _until(lambda: probe.state.probe_speed == 30, what="pushed speed in the domain")
+        # STOP asks every domain what to stop.
+        t0 = time.time()
+        store.stop_all()
+        await _until(lambda: received(trace, "STOP_JOB_RUN", since=t0), what="the domain's stop word sent")
+        # The link drops: the domain hears it.
+        await asyncio.to_thread(sim.stop)
+        await _until(lambda: probe.state.probe_lost >= 1, what="link_lost")
+    finally:
+        await store.close()
+        await asyncio.to_thread(sim.stop)
+
+
+def test_domain_names_fields_and_poll_kinds_must_not_clash():
+    @dataclass
+    class Clash:
+        servo: int = 0  # the core's field
+
+    class Bad(Domain):
+        NAME = "bad"
+        STATE = Clash
+
+    with pytest.raises(ValueError, match="servo"):
+        Store("127.0.0.1", 1, Config(), domains=(Bad,))
+
+    class Taken(Domain):
+        NAME = "state"  # store.state exists
+
+    with pytest.raises(ValueError, match="taken"):
+        Store("127.0.0.1", 1, Config(), domains=(Taken,))
+
+    class SamePoll(Domain):
+        NAME = "samepoll"
+        POLLS = {"positions": Poll(0.1)}
+
+    with pytest.raises(ValueError, match="positions"):
+        Store("127.0.0.1", 1, Config(), domains=(SamePoll,))
