@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import asyncio
 import dataclasses
+import logging
 import os
 import select
 import signal
@@ -32,8 +33,10 @@ from textual.screen import Screen
 from . import glyphs, i18n
 from .config import Config, ConfigError, load as load_config
 from .i18n import t
-from .jog import JogEngine, JogState, RepeatFilter
+from .jog import JogEngine, JogKey, JogState, RepeatFilter
 from .store import Conn, Store
+
+_hold_log = logging.getLogger("pendant.hold")
 
 PAINT_HZ = 20.0  # repaint at most this often (telemetry may arrive faster)
 
@@ -209,7 +212,9 @@ class PendantApp(App):
         self.sim_config = sim_config
         self.simulator: Any = None
         self.store: Store | None = None
+        # The one hold-to-run engine: every held motion of every page (jog, go to a point...).
         self.jog = JogEngine(self._jog_start, self._jog_stop, self.config.jog, on_change=self._jog_changed)
+        self.jog.on_hold = self._hold_logged
         self._repeats = RepeatFilter(self.config.jog)
         # key event -> fresh press? (events may queue: the app reads several before a modal gets one)
         self._fresh: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -415,8 +420,8 @@ class PendantApp(App):
             self.jog.trigger("no answer", time.monotonic(), secs=f"{self.store.silent_for() or 0.0:.1f}")
         elif s is not None and s.frozen_since is not None and (self.jog.moving or "frozen_since" in changed):
             self.jog.trigger("positions frozen", time.monotonic())
-        elif s is not None and self.jog.moving and self.store.jog_block_reason() is not None:
-            self.jog.trigger("jogging not permitted", time.monotonic())
+        elif s is not None and self.jog.moving and self._hold_refusal() is not None:
+            self.jog.trigger("jogging not permitted" if isinstance(self.jog.key, JogKey) else "not permitted", time.monotonic())
         if s is not None and "conn" in changed and s.conn.value == "connected" and s.synced_at and self._had_link:
             self.notify(t("conn.restored"), severity="information", timeout=4)
         if s is not None and "conn" in changed and s.conn.value == "connected":
@@ -499,16 +504,50 @@ class PendantApp(App):
         if isinstance(event, events.Key) and not event.is_forwarded:
             self._repeats.timing = self.jog.timing  # calibration may have changed it
             self._fresh[event] = self._repeats.feed(event.key, event.time)
-            screen = self.screen
-            handler = getattr(screen, "handle_jog_key", None)
-            if handler is not None and handler(event):
-                return  # a jog key on the jog page: the engine has it
+            if self._hold_key(event):
+                return  # a hold key of the page on screen: the engine has it
             if event.key not in self._stop_keys() | self._app_keys("quit", "ctrl+q"):
                 if self.jog.other_key(time.monotonic(), event.time):
                     # It stopped a jog (or the latch is on): it only stops. Its own action needs
                     # a fresh press once the latch has cleared.
                     return
         await super().on_event(event)
+
+    def _hold_key(self, event: events.Key) -> bool:
+        """A key the page on screen holds a motion with (``hold_motion``) goes to the one engine."""
+        screen = self.screen
+        get = getattr(screen, "hold_motion", None)
+        if get is None or getattr(screen, "too_small", False):
+            return False
+        motion = get(event)
+        if motion is None:
+            return False
+        self.jog.inching = motion.inching
+        self.jog.key_event(motion.identity, time.monotonic(), event.time, permitted=motion.blocked is None, motion=motion)
+        fed = getattr(screen, "hold_fed", None)
+        if fed is not None:
+            fed(motion)
+        return True
+
+    def _hold_refusal(self) -> str | None:
+        """Why the held motion may no longer move (its own ``check``; a jog: the store's reason)."""
+        m = self.jog.motion
+        if m is not None and m.check is not None:
+            return m.check()
+        if isinstance(self.jog.key, JogKey) and self.store is not None:
+            return self.store.jog_block_reason()
+        return None
+
+    def _hold_logged(self, what: str, name: str, reason: str) -> None:
+        """A held motion that a trigger stopped goes in the message log (why did it stop?);
+        starts and releases only in the debug log (a jog is many of them)."""
+        _hold_log.debug("hold %s: %s %s", what, name, reason)
+        log = getattr(self, "message_log", None)
+        if what == "stop" and reason not in ("released", "new press") and log is not None:
+            from .messagelog import LogEntry
+
+            why = t("reason." + reason, **self.jog.last_stop_args) if "reason." + reason in i18n.STRINGS else reason
+            log.add(LogEntry(time.time(), "info", t("hold.stopped", name=name, reason=why), source="pendant"))
 
     def key_fresh(self, event: events.Key) -> bool:
         """Is this key event a fresh press (not the auto-repeat of a key already held)?"""
@@ -592,6 +631,15 @@ class PendantApp(App):
         if hasattr(screen, "apply_language"):
             screen.apply_language()
         self._store_changed({"*"})
+
+
+#: The app's own UI strings (registered here so i18n.py stays out of every page's diff).
+STRINGS: dict[str, tuple[str, str]] = {
+    "hold.stopped": ("{name} stopped: {reason}", "{name} 已停止：{reason}"),
+    "reason.not permitted": ("the motion is no longer permitted", "不再允许该运动"),
+}
+for _k, _v in STRINGS.items():
+    i18n.STRINGS.setdefault(_k, _v)
 
 
 from textual.scrollbar import ScrollBarRender as _ScrollBarRender  # noqa: E402

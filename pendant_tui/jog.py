@@ -1,12 +1,19 @@
-"""Hold-to-jog engine: turns key presses (the only signal a terminal gives) into jog start/stop.
+"""Hold-to-run engine: turns key presses (the only signal a terminal gives) into held motion.
+
+Every held motion of the pendant goes through this one engine and its one set of stop triggers:
+jogging an axis, going to a point, trial-running a job, inching a weld wire. A page says what a
+key holds by implementing ``hold_motion(event) -> HoldMotion | None`` on its screen; the app
+feeds the motion to the engine (``key_event(..., motion=...)``). ``HoldMotion.send()`` starts or
+keeps the motion alive and is re-sent every ``resend_interval`` while the key auto-repeats;
+``HoldMotion.stop()`` runs on release and on every stop trigger below.
 
 Terminals report no key release. Holding a key produces one press, an initial delay, then
 auto-repeats, so "released" can only be inferred from repeats stopping. The engine (see
 docs/architecture.md, "Jogging without key-release events"):
 
 - continuous mode: the first press arms; a repeat of the same key within ``initial_window``
-  starts motion (``start(axis, direction)``); every repeat extends the deadline by
-  ``repeat_timeout``; a missed deadline means released -> ``stop(axis)``. While moving the
+  starts motion (``motion.send()``); every repeat extends the deadline by
+  ``repeat_timeout``; a missed deadline means released -> ``motion.stop()``. While moving the
   start command is re-sent every ``resend_interval`` from ``tick`` (the controller's watchdog
   stops the axis when that stream ends).
 - inching mode: a press after quiet makes one step (one start, then stop when the key goes
@@ -29,7 +36,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import Enum
-from typing import Callable
+from typing import Callable, Hashable
 
 
 class JogState(str, Enum):
@@ -91,8 +98,37 @@ class JogKey:
     direction: int  # +1 / -1
 
 
+@dataclass(frozen=True, eq=False)
+class HoldMotion:
+    """What a held key moves. ``send()`` starts it or keeps it alive (called again every
+    ``resend_interval`` while held); ``stop()`` ends it (release, or any stop trigger). Both are
+    called synchronously from the engine and must not block (queue a request, never await).
+
+    ``name`` is shown and logged ("J1 +", "go to GP0003"). ``key`` tells one hold from another
+    (the same key on the same thing is one hold; default: the name). ``blocked``: the reason it
+    may not move now (i18n id or text): the key is still a hold key (it stops a motion of another
+    key and starts nothing), and the page shows the reason. ``inching``: one step per press.
+    ``check``: asked on every store change while it moves; a reason (not None) stops it at once
+    (the engine's own triggers, a lost or silent link, frozen positions, stop it anyway)."""
+
+    name: str
+    send: Callable[[], object]
+    stop: Callable[[], object]
+    key: Hashable = None
+    blocked: str | None = None
+    inching: bool = False
+    check: Callable[[], str | None] | None = None
+
+    @property
+    def identity(self) -> Hashable:
+        return self.name if self.key is None else self.key
+
+
 class JogEngine:
-    """State machine; ``start``/``stop`` are called synchronously and must not block."""
+    """State machine; ``send``/``stop`` are called synchronously and must not block.
+
+    ``start``/``stop`` given to the constructor are the default motion for a bare ``JogKey``
+    (``key_event(key)`` without ``motion``): ``start(axis, direction)``, ``stop(axis)``."""
 
     def __init__(
         self,
@@ -106,14 +142,19 @@ class JogEngine:
         self._stop = stop
         self.timing = (timing or JogTiming()).validated()
         self.on_change = on_change
+        #: (what, name, reason): "start" when a hold starts moving, "stop" (reason: "released",
+        #: "new press" or the trigger) when it stops; for the owner's log.
+        self.on_hold: Callable[[str, str, str], None] | None = None
         self.state = JogState.IDLE
-        self.key: JogKey | None = None  # key armed / moving / inching
+        self.key: Hashable | None = None  # hold armed / moving / inching (a JogKey for a jog)
+        self.motion: HoldMotion | None = None  # what that hold moves
         self.inching = False  # set by the owner from the controller speed (101..103)
         self.deadline = 0.0  # ARMED: end of the initial window; MOVING/INCHING: release deadline
         self.latch_until = 0.0
         self.latch_reason = ""
         self.latch_args: dict = {}  # values for the reason's text ({"secs": "0.4"})
         self.last_stop_reason = ""  # why the last jog in motion was stopped by a trigger
+        self.last_stop_args: dict = {}  # its text's values
         self.last_key_time = -1e9
         self.last_send = 0.0
         self._prev_event_time = -1e9
@@ -135,10 +176,27 @@ class JogEngine:
         self.timing = timing.validated()
 
     # -- inputs --------------------------------------------------------------------------
-    def key_event(self, key: JogKey, now: float, event_time: float | None = None, *, permitted: bool = True) -> None:
-        """A jog key press or auto-repeat. ``event_time``: when the terminal input was read."""
+    @property
+    def motion_name(self) -> str:
+        return self.motion.name if self.motion is not None and self.key is not None else ""
+
+    def key_event(
+        self,
+        key: Hashable,
+        now: float,
+        event_time: float | None = None,
+        *,
+        permitted: bool = True,
+        motion: HoldMotion | None = None,
+    ) -> None:
+        """A hold key press or auto-repeat. ``event_time``: when the terminal input was read.
+
+        ``motion`` says what the key moves (default: a jog of ``key``, a ``JogKey``, through the
+        constructor's ``start``/``stop``); ``key`` tells holds apart."""
         self._now = now
         t = self.timing
+        if motion is None:
+            motion = self._jog_motion(key)
         et = now if event_time is None else event_time
         if now - et > t.stale:
             self._record_key(et)
@@ -156,7 +214,7 @@ class JogEngine:
                 return
             if now > self.deadline:
                 # The release deadline passed before this event was handled: it is a new press.
-                self._send_stop()
+                self._send_stop("new press")
                 self._set(JogState.IDLE)
             else:
                 if gap < t.burst_gap:
@@ -177,27 +235,28 @@ class JogEngine:
             if not same:
                 self.trigger("another key", now)
                 return
-            self._send_stop()
+            self._send_stop("new press")
             self._set(JogState.IDLE)
         if not permitted:
             self.key = None
             self._set(JogState.IDLE)
             return
         if self.inching:
-            self.key = key
+            self.key, self.motion = key, motion
             self._burst = 0
-            self._send_start()
+            self._send_start(first=True)
             self.deadline = now + max(t.repeat_timeout, t.initial_window)
             self._set(JogState.INCHING)
             return
         if self.state is JogState.ARMED and same and now <= self.deadline:
             self._burst = 0
-            self._send_start()
+            self.motion = motion  # what the key holds now (the page may have changed since the press)
+            self._send_start(first=True)
             self.deadline = now + t.repeat_timeout
             self._set(JogState.MOVING)
             return
         # IDLE, or ARMED with another key / after the window: (re-)arm, nothing moves yet.
-        self.key = key
+        self.key, self.motion = key, motion
         self._burst = 0
         self.deadline = now + t.initial_window
         self._set(JogState.ARMED)
@@ -225,7 +284,8 @@ class JogEngine:
         was_moving = self.moving
         if was_moving:
             self.last_stop_reason = reason
-            self._send_stop()
+            self.last_stop_args = dict(args)
+            self._send_stop(reason)
         # Idle: nothing to stop and no hold in progress (the trigger may be the page key itself).
         if was_moving or self.state in (JogState.ARMED, JogState.LATCHED):
             self.key = None
@@ -243,14 +303,14 @@ class JogEngine:
         t = self.timing
         if self.state is JogState.MOVING:
             if now > self.deadline:
-                self._send_stop()
+                self._send_stop("released")
                 self.key = None
                 self._set(JogState.IDLE)
             elif now - self.last_send >= t.resend_interval:
                 self._send_start()
         elif self.state is JogState.INCHING:
             if now > self.deadline:
-                self._send_stop()
+                self._send_stop("released")
                 self.key = None
                 self._set(JogState.IDLE)
         elif self.state is JogState.ARMED:
@@ -279,22 +339,41 @@ class JogEngine:
         self._prev_event_time = et
         self.last_key_time = max(self.last_key_time, et)
 
-    def _send_start(self) -> None:
-        assert self.key is not None
+    def _jog_motion(self, key: JogKey) -> HoldMotion:
+        return HoldMotion(
+            f"J{key.axis} {'+' if key.direction > 0 else '-'}",
+            lambda: self._start(key.axis, key.direction),
+            lambda: self._stop(key.axis),
+            key=key,
+        )
+
+    def _send_start(self, first: bool = False) -> None:
+        assert self.key is not None and self.motion is not None
         self.last_send = self._now
         self.starts_sent += 1
-        self._start(self.key.axis, self.key.direction)
+        self.motion.send()
+        if first and self.on_hold is not None:
+            self.on_hold("start", self.motion.name, "")
 
-    def _send_stop(self) -> None:
-        axis = self.key.axis if self.key else None
+    def _send_stop(self, reason: str) -> None:
         self.stops_sent += 1
-        self._stop(axis)
+        if self.motion is not None and self.key is not None:
+            self.motion.stop()
+            if self.on_hold is not None:
+                self.on_hold("stop", self.motion.name, reason)
+        else:
+            self._stop(None)
 
     def _set(self, state: JogState) -> None:
         changed = state is not self.state
         self.state = state
         if changed and self.on_change is not None:
             self.on_change(self)
+
+
+#: The one engine under the name its callers use for any held motion.
+HoldEngine = JogEngine
+HoldState = JogState
 
 
 class RepeatFilter:

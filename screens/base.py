@@ -165,6 +165,19 @@ class PendantPage(Screen):
     def on_store_change(self, changed: frozenset[str] | set[str]) -> None:
         """Override: update the body in place. ``"*" in changed`` means everything."""
 
+    # ------------------------------------------------------------------ held motion
+    # A page with held motion (hold G to go to a point, hold to trial-run a job) defines
+    #     def hold_motion(self, event) -> HoldMotion | None
+    # (pendant_tui/jog.py): the app asks it for every key before any binding and feeds what it
+    # returns to the one hold-to-run engine; None means the key is no hold key here.
+
+    def hold_fed(self, motion) -> None:
+        """After the engine took a hold key: a refused hold says why (a page may show it in place)."""
+        from pendant_tui.jog import JogState
+
+        if motion.blocked is not None and self.app.jog.state is not JogState.LATCHED:
+            self.app.notify(t(motion.blocked), severity="warning", timeout=3)
+
 
 class PendantFooter(Footer):
     """The footer, never clipped mid-key: page keys that do not fit the width are left out (the

@@ -1,8 +1,9 @@
 """Jog page: hold-to-jog axis keys, frame / speed / tool / user / mode / servo / deadman keys,
 a live axis table with soft-limit bars, and why jogging is impossible when it is.
 
-Axis keys go straight to the app's JogEngine (``handle_jog_key``, called by the app before any
-binding); every other key stops a jog first (the app does that too). Widgets are updated in
+Axis keys are held motions: ``hold_motion`` (asked by the app before any binding) names the jog
+of the key's axis and the app feeds it to the one hold-to-run engine (pendant_tui/jog.py);
+every other key stops a jog first (the app does that too). Widgets are updated in
 place from the store at the app's paint rate; rows repaint only when their text changes.
 """
 
@@ -24,7 +25,7 @@ from pendant_tui import i18n
 from pendant_tui.axes import MAX_ROWS, TOOL, Axis, axis_layout, key_rows, state_layout
 from pendant_tui.glyphs import g
 from pendant_tui.i18n import t, value_name
-from pendant_tui.jog import MAX_INITIAL_WINDOW, JogEngine, JogKey, JogState, jog_keymap, timing_from_calibration
+from pendant_tui.jog import MAX_INITIAL_WINDOW, HoldMotion, JogEngine, JogKey, JogState, jog_keymap, timing_from_calibration
 from pendant_tui.widgets.status_bar import speed_text
 from screens.base import PendantPage
 
@@ -196,27 +197,41 @@ class JogPage(PendantPage):
         return min(max(width - 60, BAR_WIDTH), 61)
 
     # ------------------------------------------------------------------ key path
-    def handle_jog_key(self, event: events.Key) -> bool:
-        """Called by the app for every key before bindings; True = it was a jog key."""
+    def hold_motion(self, event: events.Key) -> HoldMotion | None:
+        """An axis key is the jog of its row's axis (None: not an axis key here)."""
         jk = self._keys.get(event.key)
         if jk is None or self.app.screen is not self or self.too_small:
-            return False  # too small: the key is "another key" (it stops a jog, never starts one)
+            return None  # too small: the key is "another key" (it stops a jog, never starts one)
         store = self.store
-        engine: JogEngine = self.app.jog
-        now = time.monotonic()
         reason = store.jog_block_reason() if store is not None else "why.disconnected"
-        engine.inching = bool(store and store.state.inching)
         # A key pair moves the axis of its row; a pair with no row sends nothing (axis 0 is
         # never permitted, and still stops a jog of another key).
         row = self._key_rows().get(jk.axis)
         if row is None:
             reason = reason or "why.no_axis"
-        engine.key_event(JogKey(row.wire if row else 0, jk.direction), now, event.time, permitted=reason is None)
-        if reason is not None and engine.state is not JogState.LATCHED:
+        wire, direction = (row.wire if row else 0), jk.direction
+        app = self.app
+
+        def send() -> None:
+            if app.store is not None:
+                app.store.jog(wire, direction)
+
+        def stop() -> None:
+            if app.store is not None:
+                app.store.jog_stop(wire)
+
+        name = f"{row.name if row else '?'} {'+' if direction > 0 else '-'}"
+        return HoldMotion(name, send, stop, key=JogKey(wire, direction), blocked=reason,
+                          inching=bool(store and store.state.inching),
+                          check=lambda: app.store.jog_block_reason() if app.store is not None else "why.disconnected")
+
+    def hold_fed(self, motion: HoldMotion) -> None:
+        """After the engine took the key: say why it cannot move (unless the latch says more)."""
+        reason = motion.blocked
+        if reason is not None and self.app.jog.state is not JogState.LATCHED:
             # "no such axis" stays true whatever the store says; the store's reasons can pass
             self._flash(self._why_text(reason), reason=None if reason == "why.no_axis" else reason)
         self._update_rows()
-        return True
 
     def jog_changed(self, engine: JogEngine) -> None:
         self._update_head()
@@ -268,7 +283,7 @@ class JogPage(PendantPage):
         s = self.store.state
         if st is not JogState.LATCHED and s.direct_move and s.run_status == 2:
             return t("jog.moving_home")  # a direct move the pendant started (space stops it)
-        if st in (JogState.MOVING, JogState.INCHING) and engine.key:
+        if st in (JogState.MOVING, JogState.INCHING) and isinstance(engine.key, JogKey):
             wire = engine.key.axis
             name = next((r.name for r in self._layout() if r.wire == wire), f"E{wire - 7}" if wire >= 8 else str(wire))
             return t("jog.state." + st.value, axis=name, dir="+" if engine.key.direction > 0 else "-")
@@ -365,8 +380,9 @@ class JogPage(PendantPage):
             plus = self._axis_keys.get(JogKey(pair, 1), "?") if pair else ""
             minus = self._axis_keys.get(JogKey(pair, -1), "?") if pair else ""
             line = Text(no_wrap=True, overflow="ellipsis")
-            moving = engine.moving and engine.key is not None and engine.key.axis == ax.wire
-            armed = engine.state is JogState.ARMED and engine.key is not None and engine.key.axis == ax.wire
+            mine = isinstance(engine.key, JogKey) and engine.key.axis == ax.wire
+            moving = engine.moving and mine
+            armed = engine.state is JogState.ARMED and mine
             line.append((f"{plus}/{minus}" if pair else "").ljust(7), "bold")
             line.append(f"{ax.name:<5}", "bold cyan" if pair else "dim cyan")
             if tool:
