@@ -20,7 +20,7 @@ import signal
 import sys
 import time
 import weakref
-from typing import Any, Iterable
+from typing import TYPE_CHECKING, Any, Iterable
 
 from textual import events
 from textual.app import App
@@ -37,6 +37,9 @@ from .jog import JogEngine, JogKey, JogState, RepeatFilter
 from .store import Conn, Store
 
 _hold_log = logging.getLogger("pendant.hold")
+
+if TYPE_CHECKING:
+    from .widgets.confirm import Confirm
 
 PAINT_HZ = 20.0  # repaint at most this often (telemetry may arrive faster)
 
@@ -542,12 +545,9 @@ class PendantApp(App):
         """A held motion that a trigger stopped goes in the message log (why did it stop?);
         starts and releases only in the debug log (a jog is many of them)."""
         _hold_log.debug("hold %s: %s %s", what, name, reason)
-        log = getattr(self, "message_log", None)
-        if what == "stop" and reason not in ("released", "new press") and log is not None:
-            from .messagelog import LogEntry
-
+        if what == "stop" and reason not in ("released", "new press"):
             why = t("reason." + reason, **self.jog.last_stop_args) if "reason." + reason in i18n.STRINGS else reason
-            log.add(LogEntry(time.time(), "info", t("hold.stopped", name=name, reason=why), source="pendant"))
+            self.log_pendant(t("hold.stopped", name=name, reason=why))
 
     def key_fresh(self, event: events.Key) -> bool:
         """Is this key event a fresh press (not the auto-repeat of a key already held)?"""
@@ -566,11 +566,49 @@ class PendantApp(App):
     def on_resize(self, event: events.Resize) -> None:
         self.jog.trigger("resize", time.monotonic())
 
+    # ---------------------------------------------------------------- confirmations
+    def confirm(self, question: str, on_yes, *, on_no=None, log: str | None = None) -> "Confirm":
+        """Ask before a dangerous action (widgets/confirm.py): ``y`` runs ``on_yes()``, any other
+        key (or STOP) ``on_no()`` if given. Both outcomes go in the message log, named by ``log``
+        (default: the question), so what was confirmed is on record."""
+        from .widgets.confirm import Confirm
+
+        modal = Confirm(question)
+        what = log or question
+
+        def done(yes: bool | None) -> None:
+            key = "confirm.log.yes" if yes else ("confirm.log.stop" if modal.answered_by == "stop" else "confirm.log.no")
+            self.log_pendant(t(key, what=what), "info")
+            if yes:
+                on_yes()
+            elif on_no is not None:
+                on_no()
+
+        self.push_screen(modal, done)
+        return modal
+
+    def log_pendant(self, text: str, kind: str = "info") -> None:
+        """An entry of the pendant's own in the message log (never fails: the log must not)."""
+        log = getattr(self, "message_log", None)
+        if log is None:
+            return
+        from .messagelog import LogEntry
+
+        try:
+            log.add(LogEntry(time.time(), kind, text, source="pendant"))
+        except Exception:
+            pass
+
     # ---------------------------------------------------------------- actions
     def action_stop(self) -> None:
         self.jog.stop(time.monotonic())
         if self.store is not None:
             self.store.stop_all()
+        from .widgets.confirm import Confirm
+
+        for screen in self.screen_stack:  # STOP also answers "no" to an open question
+            if isinstance(screen, Confirm):
+                screen.cancel("stop")
         screen = self.screen
         if hasattr(screen, "stopped"):
             screen.stopped()
@@ -637,6 +675,9 @@ class PendantApp(App):
 STRINGS: dict[str, tuple[str, str]] = {
     "hold.stopped": ("{name} stopped: {reason}", "{name} 已停止：{reason}"),
     "reason.not permitted": ("the motion is no longer permitted", "不再允许该运动"),
+    "confirm.log.yes": ("Confirmed: {what}", "已确认：{what}"),
+    "confirm.log.no": ("Cancelled: {what}", "已取消：{what}"),
+    "confirm.log.stop": ("Cancelled by STOP: {what}", "已被停止键取消：{what}"),
 }
 for _k, _v in STRINGS.items():
     i18n.STRINGS.setdefault(_k, _v)

@@ -237,13 +237,13 @@ STRINGS: dict[str, tuple[str, str]] = {
     "bring.on_off": ("on/off", "开/关"),
     "bring.not_connected": ("Not sent: not connected to the controller.", "未发送：未连接控制器。"),
     "mode.confirm": (
-        "Switch from {current} to {mode} mode? Jogging is only possible in teach mode. y = switch to {mode}, any other key = stay in {current}.",
-        "从{current}切换到{mode}模式？只有示教模式才能点动。y = 切换到{mode}，其他键 = 保持{current}。",
+        "Switch from {current} to {mode} mode? Jogging is only possible in teach mode.",
+        "从{current}切换到{mode}模式？只有示教模式才能点动。",
     ),
     "jog.moving_home": ("MOVING HOME", "正在回零"),
     "jog.home.confirm": (
-        "Move robot {robot} to its home position? It moves on its own: keep clear. Enter = go, any other key = cancel. Space stops.",
-        "让机器人 {robot} 回到原点？机器人将自动运动：请远离。Enter = 执行，其他键 = 取消。空格键停止。",
+        "Move robot {robot} to its home position? It moves on its own: keep clear.",
+        "让机器人 {robot} 回到原点？机器人将自动运动：请远离。",
     ),
     "jog.home.sent": ("Go home sent. Press space to stop.", "已发送回零。按空格键停止。"),
     "jog.stopped": ("All motion stopped.", "所有运动已停止。"),
@@ -284,7 +284,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "form.err.floats": ("'{item}' is not a number (numbers separated by spaces)", "'{item}' 不是数字（以空格分隔的数字）"),
     "form.err.readonly": ("cannot be edited here", "此处不可编辑"),
     # confirmations (pendant_tui/widgets/confirm.py)
-    "confirm.keys": ("y = yes, any other key = no", "y = 是，其他任意键 = 否"),
+    "confirm.keys": ("y = yes, any other key = no, space = STOP", "y = 是，其他任意键 = 否，空格 = 停止"),
     "confirm.held": ("A key is still held: release it, then press y or another key.", "仍有按键被按住：请松开，再按 y 或其他键。"),
     # big tables (pendant_tui/widgets/table.py)
     "table.filter": ("Filter", "筛选"),

@@ -509,13 +509,12 @@ class JogPage(PendantPage):
             return
         cur_name = value_name("mode", current).upper()
 
-        def done(go: bool | None) -> None:
-            if go:
-                self._sent(self.store.set_mode(mode), t("bring.mode_sent", mode=name))
-            else:
-                self._flash(t("bring.mode_kept", mode=cur_name))
-
-        self.app.push_screen(ConfirmModal(t("mode.confirm", mode=name, current=cur_name), ("y",)), done)
+        self.app.confirm(
+            t("mode.confirm", mode=name, current=cur_name),
+            lambda: self._sent(self.store.set_mode(mode), t("bring.mode_sent", mode=name)),
+            on_no=lambda: self._flash(t("bring.mode_kept", mode=cur_name)),
+            log=t("mode.confirm.log", mode=name, current=cur_name),
+        )
 
     def action_servo(self) -> None:
         """v: servo ready (idempotent: ready or running stays as it is)."""
@@ -565,48 +564,16 @@ class JogPage(PendantPage):
             self._flash(self._why_text(reason), reason=reason)
             return
 
-        def done(go: bool | None) -> None:
-            if go and self.store.jog_block_reason() is None:
+        def go() -> None:
+            if self.store.jog_block_reason() is None:  # still true after the question?
                 self.store.go_home()
                 self._flash(t("jog.home.sent"), 4.0)
 
-        self.app.push_screen(ConfirmHome(self.store.state.robot), done)
+        robot = self.store.state.robot
+        self.app.confirm(t("jog.home.confirm", robot=robot), go, log=t("jog.home.log", robot=robot))
 
     def action_calibrate(self) -> None:
         self.app.push_screen(CalibrationScreen())
-
-
-class ConfirmModal(ModalScreen[bool]):
-    """A question that names what will happen: a confirm key says yes, any other key no.
-
-    The auto-repeat of a key already held when it opened (the key that opened it, a held jog key)
-    is no answer: only a fresh press counts (the app's ``key_fresh``)."""
-
-    DEFAULT_CSS = """
-    ConfirmModal { align: center middle; }
-    ConfirmModal > Static { width: 70; max-width: 95%; height: auto; padding: 1 2; border: heavy $warning; background: $surface; }
-    """
-
-    def __init__(self, text: str, confirm_keys: tuple[str, ...] = ("y",)) -> None:
-        super().__init__()
-        self.text = text
-        self.confirm_keys = confirm_keys
-
-    def compose(self) -> ComposeResult:
-        yield Static(self.text)
-
-    def on_key(self, event: events.Key) -> None:
-        event.stop()
-        fresh = getattr(self.app, "key_fresh", None)
-        if fresh is not None and not fresh(event):
-            return  # a held key repeating
-        self.dismiss(event.key in self.confirm_keys)
-
-
-class ConfirmHome(ConfirmModal):
-    def __init__(self, robot: int) -> None:
-        super().__init__(t("jog.home.confirm", robot=robot), ("enter",))
-        self.robot = robot
 
 
 class CalibrationScreen(ModalScreen[None]):
@@ -716,6 +683,8 @@ def measure_repeat(times: list[float]) -> tuple[float, float] | None:
 
 STRINGS: dict[str, tuple[str, str]] = {
     "jog.value.base": ("Base pose", "基座位姿"),
+    "mode.confirm.log": ("switch from {current} to {mode} mode", "从{current}切换到{mode}模式"),
+    "jog.home.log": ("move robot {robot} home", "机器人 {robot} 回原点"),
     "jog.tool_note": ("Tool frame: keys move along TX..TC; values are the base pose (X..C).",
                       "工具坐标系：按键沿 TX..TC 移动；数值为基座位姿（X..C）。"),
     "why.no_axis.which": ("Cannot jog: no axis on this key (this robot: {axes}).", "无法点动：此按键没有轴（本机器人：{axes}）。"),

@@ -50,7 +50,7 @@ async def test_go_home_asks_first_and_space_stops_it(tmp_path):
     import time as _time
 
     from pendant_helpers import received
-    from screens.jog import ConfirmHome
+    from pendant_tui.widgets.confirm import Confirm
 
     app = make_app(tmp_path)
     async with app.run_test(size=(80, 24)) as pilot:
@@ -58,15 +58,17 @@ async def test_go_home_asks_first_and_space_stops_it(tmp_path):
         sim = app.simulator
         sim.call(lambda: sim.sim.robot(1).joints.__setitem__(0, 60.0))  # away from home
         await pilot.press("i")
-        await wait_for(pilot, lambda: isinstance(app.screen, ConfirmHome), what="confirmation")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="confirmation")
         assert "home position" in screen_text(app)
-        await pilot.press("n")  # anything but Enter cancels
+        await pilot.press("enter")  # Enter no longer confirms a go-home: only y does, like every confirmation
         await pilot.pause(0.2)
         assert not received(app.trace_path, "GO_HOME")
         await pilot.press("i")
-        await wait_for(pilot, lambda: isinstance(app.screen, ConfirmHome), what="confirmation")
-        await pilot.press("enter")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="confirmation")
+        await pilot.press("y")
         await wait_for(pilot, lambda: app.store.state.run_status == 2, 3.0, what="homing")
+        logged = [e.text for e in app.message_log.entries if e.source == "pendant"]
+        assert logged[-2:] == ["Cancelled: move robot 1 home", "Confirmed: move robot 1 home"], logged
         t = _time.time()
         await pilot.press("space")
         await wait_for(pilot, lambda: app.store.state.run_status == 0, 3.0, what="stopped")

@@ -6,7 +6,7 @@ from pendant_helpers import make_app, screen_text, text_with, until_live, wait_f
 
 
 async def test_idle_to_servo_running_through_the_ui(tmp_path):
-    from screens.jog import ConfirmModal
+    from pendant_tui.widgets.confirm import Confirm
 
     app = make_app(tmp_path, start_page="status", preset="idle")
     async with app.run_test(size=(80, 24)) as pilot:
@@ -19,7 +19,7 @@ async def test_idle_to_servo_running_through_the_ui(tmp_path):
         assert "Cannot jog: servo is stopped. Press v for servo ready." in text
         # Mode switch (teach -> run -> teach) through the page keys: leaving teach asks first.
         await pilot.press("n")
-        await wait_for(pilot, lambda: isinstance(app.screen, ConfirmModal), what="confirmation")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="confirmation")
         await pilot.press("y")
         await wait_for(pilot, lambda: app.store.state.mode == 2, what="run mode")
         text = await text_with(pilot, app, "Mode RUN", "not in teach mode")

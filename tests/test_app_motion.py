@@ -181,7 +181,7 @@ async def test_deadman_key_says_what_is_missing(tmp_path):
 
 
 async def test_leaving_teach_mode_asks_and_names_the_mode(tmp_path):
-    from screens.jog import ConfirmModal
+    from pendant_tui.widgets.confirm import Confirm
 
     app = make_app(tmp_path, preset="idle")
     async with app.run_test(size=(80, 24)) as pilot:
@@ -190,23 +190,23 @@ async def test_leaving_teach_mode_asks_and_names_the_mode(tmp_path):
         await pilot.press("m")  # teach already: nothing to do, and it says so
         assert "Already in teach mode." in await text_with(pilot, app, "Already in teach mode.")
         await pilot.press("n")
-        await wait_for(pilot, lambda: isinstance(app.screen, ConfirmModal), what="confirmation")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="confirmation")
         text = await text_with(pilot, app, "to RUN mode?")
         assert "Switch from TEACH to RUN mode?" in text
         await pilot.press("z")  # anything else cancels
-        await wait_for(pilot, lambda: not isinstance(app.screen, ConfirmModal), what="cancelled")
+        await wait_for(pilot, lambda: not isinstance(app.screen, Confirm), what="cancelled")
         await pilot.pause(0.3)
         assert not received(app.trace_path, "OPERATION_MODE_SET", since=t)
         assert app.store.state.mode == 0
         await pilot.press("M")
-        await wait_for(pilot, lambda: isinstance(app.screen, ConfirmModal), what="confirmation")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="confirmation")
         assert "to REMOTE mode?" in await text_with(pilot, app, "to REMOTE mode?")
         await pilot.press("y")
         await wait_for(pilot, lambda: app.store.state.mode == 1, what="remote mode")
 
 
 async def test_a_held_key_never_confirms_the_mode_change(tmp_path):
-    from screens.jog import ConfirmModal
+    from pendant_tui.widgets.confirm import Confirm
 
     def key(name: str, at: float) -> None:  # a key event read by the terminal at ``at``
         ev = events.Key(name, name)
@@ -220,12 +220,12 @@ async def test_a_held_key_never_confirms_the_mode_change(tmp_path):
         # n held: its auto-repeats (after the initial delay, then every 30 ms) reach the modal it opened.
         t0 = time.monotonic()
         key("n", t0)
-        await wait_for(pilot, lambda: isinstance(app.screen, ConfirmModal), what="confirmation")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="confirmation")
         await asyncio.sleep(max(0.0, t0 + 0.5 - time.monotonic()))  # no event from the future
         for i in range(4):
             key("n", t0 + 0.5 + 0.03 * i)
         await pilot.pause(0.2)
-        assert isinstance(app.screen, ConfirmModal), "the opening key's auto-repeat answered"
+        assert isinstance(app.screen, Confirm), "the opening key's auto-repeat answered"
         app.pop_screen()
         await pilot.pause(app.jog.timing.initial_window + 0.1)
         # y (a jog key) held while the modal opens (from the palette): its repeats are no answer.
@@ -233,12 +233,12 @@ async def test_a_held_key_never_confirms_the_mode_change(tmp_path):
         key("y", t1)
         await pilot.pause(0.05)
         app.screen.action_leave_teach(2)
-        await wait_for(pilot, lambda: isinstance(app.screen, ConfirmModal), what="confirmation")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="confirmation")
         await asyncio.sleep(max(0.0, t1 + 0.5 - time.monotonic()))
         for i in range(4):
             key("y", t1 + 0.5 + 0.03 * i)
         await pilot.pause(0.2)
-        assert isinstance(app.screen, ConfirmModal)
+        assert isinstance(app.screen, Confirm)
         assert not received(app.trace_path, "OPERATION_MODE_SET", since=t)
         await pilot.pause(app.jog.timing.initial_window + 0.1)  # let go, then press y afresh
         await pilot.press("y")
@@ -309,7 +309,7 @@ async def test_calibration_with_long_initial_delay(tmp_path, delay, rate):
 
 
 async def test_go_home_shows_moving_home_not_the_last_program(tmp_path):
-    from screens.jog import ConfirmHome
+    from pendant_tui.widgets.confirm import Confirm
 
     app = make_app(tmp_path)
     async with app.run_test(size=(80, 24)) as pilot:
@@ -323,8 +323,8 @@ async def test_go_home_shows_moving_home_not_the_last_program(tmp_path):
         sim_call(app, displace)
         await pilot.pause(0.3)
         await pilot.press("i")
-        await wait_for(pilot, lambda: isinstance(app.screen, ConfirmHome), what="confirmation")
-        await pilot.press("enter")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="confirmation")
+        await pilot.press("y")
         await wait_for(pilot, lambda: app.store.state.run_status == 2, 3.0, what="the move runs")
         text = await text_with(pilot, app, "Moving home", "MOVING HOME")
         top = "\n".join(text.splitlines()[:2])
@@ -361,7 +361,7 @@ async def test_frozen_positions_while_the_motors_turn_stop_the_jog(tmp_path):
 
 
 async def test_no_false_frozen_on_go_home_start_and_arrival(tmp_path):
-    from screens.jog import ConfirmHome
+    from pendant_tui.widgets.confirm import Confirm
 
     app = make_app(tmp_path)
     async with app.run_test(size=(80, 24)) as pilot:
@@ -371,8 +371,8 @@ async def test_no_false_frozen_on_go_home_start_and_arrival(tmp_path):
         seen = []
         app.store.subscribe(lambda changed: seen.append(app.store.state.frozen_since) if "frozen_since" in changed else None)
         await pilot.press("i")
-        await wait_for(pilot, lambda: isinstance(app.screen, ConfirmHome), what="confirmation")
-        await pilot.press("enter")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="confirmation")
+        await pilot.press("y")
         await wait_for(pilot, lambda: app.store.state.run_status == 2, 3.0, what="the move runs")
         await wait_for(pilot, lambda: app.store.state.run_status == 0, 15.0, what="arrived")
         await pilot.pause(1.0)

@@ -1,18 +1,17 @@
-"""The one confirmation for dangerous actions (overwrite a point, leave teach mode, delete a job...).
+"""The one confirmation for dangerous actions (overwrite a point, leave teach mode, go home...).
 
-``Confirm(question)`` names what will happen; ``y`` confirms, any other key cancels. It is
-dismissed with True/False. A key that was already auto-repeating when it opened (a held J6+
-``y``, or any held jog key) is ignored until it has been quiet: a repeat is never an answer.
+``Confirm(question)`` names what will happen; ``y`` confirms, any other key cancels; space is
+STOP (the app's priority binding: it stops all motion and cancels, ``cancel("stop")``). It is
+dismissed with True/False. Pages do not push it themselves: ``app.confirm(question, on_yes,
+on_no=None, log=...)`` does, and logs what was confirmed or cancelled in the message log.
 
-Repeat detection works without key-release events: the app passes the last key it saw before
-opening (``held=(key, time)``); while events of that same key keep arriving less than ``quiet``
-seconds apart they are taken as the same hold and ignored. ``quiet`` must exceed the terminal's
-initial repeat delay (up to 1 s), since the first repeat comes only after it.
+A key that was already auto-repeating when it opened (a held J6+ ``y``, the key that opened it)
+is never an answer. The app knows each key event's freshness (``app.key_fresh(event)``: its
+``RepeatFilter`` sees every key, including the ones before the modal opened); the modal asks it.
+An app without ``key_fresh`` (a bare Textual app) takes every key as fresh.
 """
 
 from __future__ import annotations
-
-import time
 
 from rich.text import Text
 from textual import events
@@ -22,9 +21,6 @@ from textual.widgets import Static
 
 from ..i18n import t
 
-#: Longer than any initial repeat delay a terminal uses (X11: 660 ms; calibration accepts up to 1 s).
-DEFAULT_QUIET = 1.1
-
 
 class Confirm(ModalScreen[bool]):
     DEFAULT_CSS = """
@@ -32,12 +28,12 @@ class Confirm(ModalScreen[bool]):
     Confirm > Static { width: 72; max-width: 95%; height: auto; padding: 1 2; border: heavy $warning; background: $surface; }
     """
 
-    def __init__(self, question: str, *, held: tuple[str, float] | None = None, quiet: float = DEFAULT_QUIET) -> None:
+    def __init__(self, question: str) -> None:
         super().__init__()
         self.question = question
-        self.quiet = quiet
-        self._held_key, self._held_at = held if held else (None, 0.0)
-        self.ignored = 0  # repeats of a held key that were not taken as an answer
+        self.ignored = 0  # auto-repeats of a held key that were not taken as an answer
+        self.answer: bool | None = None
+        self.answered_by = ""  # the key that answered, or "stop"
 
     def compose(self) -> ComposeResult:
         yield Static(self._text())
@@ -54,11 +50,20 @@ class Confirm(ModalScreen[bool]):
     def on_key(self, event: events.Key) -> None:
         event.stop()
         event.prevent_default()
-        now = event.time if getattr(event, "time", None) else time.monotonic()
-        if event.key == self._held_key and now - self._held_at < self.quiet:
-            # Same key, still coming faster than a person presses: the hold that was on before.
-            self._held_at = now
+        fresh = getattr(self.app, "key_fresh", None)
+        if fresh is not None and not fresh(event):
+            # A key that was already held (its auto-repeat): no answer, and say why nothing happens.
             self.ignored += 1
             self.query_one(Static).update(self._text())
             return
-        self.dismiss(event.key == "y")
+        self._answer(event.key == "y", event.key)
+
+    def cancel(self, by: str = "stop") -> None:
+        """Cancel from outside (STOP)."""
+        self._answer(False, by)
+
+    def _answer(self, yes: bool, by: str) -> None:
+        if self.answer is not None:
+            return  # one answer only (a key and STOP in the same frame)
+        self.answer, self.answered_by = yes, by
+        self.dismiss(yes)
