@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from protocol import CATALOG, ControllerClient
+from protocol import jobfiles
 from protocol.filetransfer import download, upload
 from protocol.instructions import ListingError
 from protocol.jobedit import (
@@ -150,25 +151,22 @@ def _robot(args) -> int:
 
 
 def new_name(text: str) -> tuple[str, str]:
-    """A name for a job to be made: the vendor's rule (exit 2 naming the rule)."""
-    stem, suffix = split_job_name(text.strip())
-    problem = job_name_problem(stem)
-    if problem:
-        raise CliError(f"job name refused: {problem}", EXIT_INPUT)
-    return stem, suffix
+    """A name for a job to be made: the vendor's rule (exit 2 naming the rule; protocol.jobfiles)."""
+    try:
+        return jobfiles.new_name(text)
+    except jobfiles.JobFileProblem as exc:
+        raise CliError(str(exc), EXIT_INPUT) from None
 
 
 def existing_name(text: str) -> tuple[str, str]:
-    """A name of a job that exists: only what could reach outside the job folder is refused
-    (a job another tool created may break the vendor's rule; it can still be shown or removed)."""
-    stem, suffix = split_job_name(text.strip())
-    if not stem or any(c in stem for c in '/\\:*?"<>|\x00') or ".." in stem:
-        raise CliError(f"job name {text!r} is not allowed: no path characters (/ \\ : * ? \" < > | ..)", EXIT_INPUT)
-    return stem, suffix
+    """A name of a job that exists: only path characters are refused (protocol.jobfiles)."""
+    try:
+        return jobfiles.existing_name(text)
+    except jobfiles.JobFileProblem as exc:
+        raise CliError(str(exc), EXIT_INPUT) from None
 
 
-def _file_name(stem: str, suffix: str) -> str:
-    return stem + suffix
+_file_name = jobfiles.file_name
 
 
 def _check_port(port: int) -> int:
@@ -230,7 +228,7 @@ class Session:
         return rows
 
     def file_path(self, name: str) -> str:
-        return f"job/R{self.robot}/{name}"
+        return jobfiles.job_path(self.robot, name)
 
     async def download(self, name: str) -> bytes:
         return await download(self.host, self.file_port, self.file_path(name), timeout=self.timeout)
@@ -251,9 +249,7 @@ def _say(text: str) -> None:
     sys.stdout.flush()
 
 
-def _named(stem: str, suffix: str) -> str:
-    # The spec's words carry the bare name; another suffix travels with the name (Q1.JBP).
-    return stem if suffix == ".JBR" else stem + suffix
+_named = jobfiles.word_name  # the spec's words carry the bare name; another suffix travels with it
 
 
 # ------------------------------------------------------------------ management
@@ -509,10 +505,7 @@ def cmd_pull(args) -> int:
     return asyncio.run(_pull(args, _local_dir(args.dir, create=True)))
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.pendant-tmp")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
+_write_atomic = jobfiles.write_atomic
 
 
 async def _pull(args, d: Path) -> int:
@@ -552,8 +545,7 @@ async def _pull(args, d: Path) -> int:
     return EXIT_FAIL if bad else 0
 
 
-def _safe_local(name: str) -> bool:
-    return bool(name) and "/" not in name and "\\" not in name and "\x00" not in name and name not in (".", "..")
+_safe_local = jobfiles.safe_local_name
 
 
 def cmd_push(args) -> int:
@@ -570,10 +562,9 @@ def cmd_push(args) -> int:
         if p.stat().st_size > MAX_JOB_BYTES:
             raise CliError(f"{p.name} is over {MAX_JOB_BYTES // (1024 * 1024)} MiB, more than a job can be; nothing pushed", EXIT_INPUT)
         data = p.read_bytes()
-        try:
-            data.decode("utf-8")
-        except UnicodeDecodeError as exc:
-            raise CliError(f"{p.name} is not UTF-8 text (byte {exc.start}): not a job file; nothing pushed", EXIT_INPUT) from None
+        problem = jobfiles.job_bytes_problem(p.name, data)
+        if problem:
+            raise CliError(f"{problem}; nothing pushed", EXIT_INPUT)
         files.append((stem + "." + ext.upper(), data))
     if not files:
         raise CliError(f"no job files (.JBR, .JBP, .JBPG) in {d}", EXIT_INPUT)

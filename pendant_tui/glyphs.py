@@ -41,6 +41,9 @@ GLYPHS: dict[str, tuple[str, str]] = {
     "kind.warning": ("▲", "!"),
     "kind.info": ("●", "i"),
     "kind.link": ("⇄", "~"),
+    # the Programs page's job list
+    "job.running": ("▶", ">"),
+    "job.main": ("★", "*"),
     # Textual's own: the command palette's search icon (two cells)
     "search": ("🔎", "> "),
 }

@@ -20,7 +20,10 @@ from __future__ import annotations
 
 import asyncio
 import hashlib
-from typing import Any
+from typing import Any, Callable
+
+#: ``progress(done_bytes, total_bytes)``: called as chunks go out / come in (the page's progress bar).
+Progress = Callable[[int, int], None]
 
 from .catalog import CATALOG
 from .frames import Frame, FrameDecoder, encode_frame
@@ -148,9 +151,11 @@ async def _answer(link: "_Link", reply: str, what: str, name: str, timeout: floa
 
 
 async def upload(
-    host: str, file_port: int, name: str, data: bytes, *, timeout: float = 5.0, ack_wait: float = 1.0
+    host: str, file_port: int, name: str, data: bytes, *, timeout: float = 5.0, ack_wait: float = 1.0,
+    progress: Progress | None = None,
 ) -> str:
-    """Send ``data`` as file ``name``; returns its hex MD5. Raises a TransferError on failure."""
+    """Send ``data`` as file ``name``; returns its hex MD5. Raises a TransferError on failure.
+    Cancelling the task sends 0x5525 and closes the link: the controller keeps its old file."""
     data = bytes(data)
     link = await _Link.open(host, file_port, timeout)
     try:
@@ -163,6 +168,8 @@ async def upload(
             link.send("UPLOAD_FILE_DATA", data[i : i + CHUNK])
             if i % (CHUNK * 16) == 0:
                 await link.writer.drain()
+                if progress is not None:
+                    progress(i, len(data))
         link.send("UPLOAD_FILE_FINISH", {"finish": True})
         await link.writer.drain()
         try:
@@ -180,7 +187,15 @@ async def upload(
         except TransferInterrupted as exc:
             if "closed the connection" not in str(exc):
                 raise
+        if progress is not None:
+            progress(len(data), len(data))
         return hashlib.md5(data).hexdigest()
+    except asyncio.CancelledError:
+        try:
+            link.send("SEND_INTERRUPT", {})
+        except OSError:
+            pass
+        raise
     except OSError as exc:
         if isinstance(exc, TransferError):
             raise
@@ -189,8 +204,11 @@ async def upload(
         await link.close()
 
 
-async def download(host: str, file_port: int, name: str, *, timeout: float = 5.0) -> bytes:
-    """Fetch file ``name`` (e.g. ``job/R1/Q1.JBR``); returns its bytes. Raises a TransferError."""
+async def download(
+    host: str, file_port: int, name: str, *, timeout: float = 5.0, progress: Progress | None = None
+) -> bytes:
+    """Fetch file ``name`` (e.g. ``job/R1/Q1.JBR``); returns its bytes. Raises a TransferError.
+    Cancelling the task sends 0x5525 (the controller stops sending)."""
     link = await _Link.open(host, file_port, timeout)
     try:
         link.send("REQUEST_DOWNLOAD_FILE", {"name": name})
@@ -208,6 +226,8 @@ async def download(host: str, file_port: int, name: str, *, timeout: float = 5.0
             f = await link.next(timeout, f"download of {name} ({len(buf)} of {size} bytes)")
             if f.command == C("DOWNLOAD_FILE_DATA"):
                 buf += f.data
+                if progress is not None:
+                    progress(len(buf), size)
             elif f.command == C("SEND_INTERRUPT"):
                 raise _interrupted(f, name)
         if len(buf) != size:
