@@ -168,6 +168,9 @@ async def upload(
             link.send("UPLOAD_FILE_DATA", data[i : i + CHUNK])
             if i % (CHUNK * 16) == 0:
                 await link.writer.drain()
+                # drain() does not yield while the socket takes everything: without this a large
+                # upload holds the event loop (a frozen screen, a cancel key read only at the end)
+                await asyncio.sleep(0)
                 if progress is not None:
                     progress(i, len(data))
         link.send("UPLOAD_FILE_FINISH", {"finish": True})
@@ -222,10 +225,14 @@ async def download(
         except (TypeError, ValueError):
             raise TransferRefused(f"the controller announced {name} without a usable size") from None
         buf = bytearray()
+        chunks = 0
         while len(buf) < size:
             f = await link.next(timeout, f"download of {name} ({len(buf)} of {size} bytes)")
             if f.command == C("DOWNLOAD_FILE_DATA"):
                 buf += f.data
+                chunks += 1
+                if chunks % 16 == 0:
+                    await asyncio.sleep(0)  # a reader with data at hand never yields: let the loop run
                 if progress is not None:
                     progress(len(buf), size)
             elif f.command == C("SEND_INTERRUPT"):

@@ -504,6 +504,10 @@ class JobsDomain(Domain):
             except asyncio.CancelledError:
                 self.set("jobs_busy", "")
                 await self.refresh(quiet=True)
+                row = self.row(name, robot)
+                if row is not None and row.md5.lower() == md5:
+                    # the cancel came after the last byte and the finish: the controller has it all
+                    return self._outcome(True, t("jobs.import.too_late", name=name, size=len(data), md5=md5[:8]))
                 return self._outcome(False, t("jobs.import.cancelled", name=name))
             except TransferError as exc:
                 self.set("jobs_busy", "")
@@ -589,6 +593,8 @@ STRINGS: dict[str, tuple[str, str]] = {
                           "机器人{robot}：{n} 个已导出到 {path}，{same} 个已是最新，{bad} 个未写入"),
     "jobs.import.cancelled": ("import of {name} cancelled: the controller keeps {name} as it was",
                               "已取消导入 {name}：控制器上的 {name} 保持原样"),
+    "jobs.import.too_late": ("the cancel came too late: {name} was already imported ({size} bytes, MD5 {md5} verified)",
+                             "取消太晚：{name} 已导入（{size} 字节，MD5 {md5} 已校验）"),
     "jobs.import.failed": ("import of {name} failed: {why}", "导入 {name} 失败：{why}"),
     "jobs.import.unlisted": ("{name} uploaded but not in the job list", "{name} 已上传但不在作业列表中"),
     "jobs.import.md5": ("{name}: the job list shows MD5 {got}, the file is {want}: not verified",
