@@ -140,3 +140,39 @@ async def test_empty_table_says_so():
         assert foot(app) == "no points"
         await pilot.press("enter", "down")
         assert app.activated == []
+
+
+def test_a_right_aligned_chinese_cell_is_padded_by_cells_not_characters():
+    from rich.cells import cell_len
+
+    from pendant_tui.widgets.table import _fit
+
+    cell = _fit("大小", 7, "right")
+    assert cell.plain == "   大小" and cell_len(cell.plain) == 7
+
+
+async def test_the_filter_line_shows_what_is_typed_and_its_key_is_labelled():
+    from textual.app import App
+    from textual.widgets import Input
+
+    from pendant_tui.widgets.table import BigTable, Column, Row
+
+    class One(App):
+        def compose(self):
+            yield BigTable([Column("a", "A", flex=True)])
+
+        def localize_bindings(self, node):  # what PendantApp does: binding descriptions are i18n ids
+            from pendant_tui.app import PendantApp
+
+            PendantApp.localize_bindings(self, node)
+
+    app = One()
+    async with app.run_test(size=(40, 10)) as pilot:
+        table = app.query_one(BigTable)
+        table.rows = [Row(i, (f"row {i}",)) for i in range(20)]
+        table.focus()
+        await pilot.press("slash", "1", "5")
+        box = table.query_one(Input)
+        assert box.region.height == 1 and box.styles.border_top[0] in ("", "none")
+        assert box.value == "15" and [r.cells[0] for r in table.view] == ["row 15"]
+        assert any(b.description == "Filter" for bs in table._bindings.key_to_bindings.values() for b in bs)

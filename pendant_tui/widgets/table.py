@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Sequence
 
+from rich.cells import cell_len
 from rich.segment import Segment
 from rich.style import Style
 from rich.text import Text
@@ -72,7 +73,8 @@ def _fit(text: str, width: int, align: str) -> Text:
     cell = Text(text, no_wrap=True, overflow="ellipsis")
     cell.truncate(width, overflow="ellipsis", pad=True)
     if align == "right" and cell.cell_len <= width:
-        cell = Text(text.rjust(width), no_wrap=True)
+        # pad by cells, not characters: a Chinese header is two cells a character
+        cell = Text(" " * (width - cell_len(text)) + text, no_wrap=True)
         cell.truncate(width, overflow="ellipsis")
     return cell
 
@@ -154,7 +156,8 @@ class BigTable(Vertical):
     DEFAULT_CSS = """
     BigTable { height: 1fr; }
     BigTable > .bt-head { height: 1; text-style: bold; }
-    BigTable > .bt-filter { height: 1; border: none; padding: 0; display: none; }
+    BigTable > .bt-filter { display: none; }
+    BigTable > .bt-filter, BigTable > .bt-filter:focus { height: 1; border: none; padding: 0 1; }
     BigTable > .bt-filter.-open { display: block; }
     BigTable > .bt-foot { height: 1; color: $text-muted; }
     """
@@ -193,6 +196,8 @@ class BigTable(Vertical):
         yield Static(classes="bt-foot")
 
     def on_mount(self) -> None:
+        if hasattr(self.app, "localize_bindings"):  # the footer shows "Filter", not its i18n id
+            self.app.localize_bindings(self)
         self.relabel()
         self._rebuild(repaint_all=True)
 
