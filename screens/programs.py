@@ -546,6 +546,10 @@ class ProgramsPage(PendantPage):
         self.store_changed(ALL)
 
     def action_refresh(self) -> None:
+        # ctrl+r is also the app's "retry now": while the link is down it keeps that meaning here
+        if not self.store.state.connected:
+            self.app.action_retry()
+            return
         self._run(self.dom.refresh())
 
     def action_cancel(self) -> None:
