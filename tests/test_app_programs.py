@@ -364,3 +364,98 @@ async def test_logs_and_configuration_files_listed_and_viewed_with_search(tmp_pa
         await type_text(pilot, "listening")
         await pilot.pause(0.2)
         assert table.view and all("listening" in r.cells[1] for r in table.view)
+
+
+async def test_clear_all_confirms_twice_and_a_no_keeps_every_job(tmp_path):
+    app = make_app(tmp_path, start_page="programs", preset="idle")
+    async with app.run_test(size=(100, 30)) as pilot:
+        await ready(pilot, app)
+        d = job_dir(app)
+        d.mkdir(parents=True, exist_ok=True)
+        for n in ("Q1", "Q2"):
+            (d / f"{n}.JBR").write_text("NOP\nEND\n")
+        await pilot.press("ctrl+r")
+        await wait_for(pilot, lambda: {"Q1.JBR", "Q2.JBR"} <= set(names(app)), what="listed")
+        t0 = time.time()
+        await pilot.press("x")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="first question")
+        assert "ALL 2 jobs" in app.screen.question
+        await pilot.press("y")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm) and "Really" in app.screen.question, what="second question")
+        await pilot.press("n")
+        await pilot.pause(0.3)
+        assert not received(app.trace_path, "JOBFILE_EMPTY", since=t0) and len(list(d.glob("*.JBR"))) == 2
+        await pilot.press("x")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="first question")
+        await pilot.press("y")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm) and "Really" in app.screen.question, what="second question")
+        await pilot.press("y")
+        await wait_for(pilot, lambda: not names(app), what="list empty")
+        assert not list(d.glob("*.JBR"))
+
+
+async def test_the_robot_selector_shows_each_robots_jobs(tmp_path):
+    app = make_app(tmp_path, start_page="programs", preset="idle")
+    app.sim_config.robots = 2
+    async with app.run_test(size=(100, 30)) as pilot:
+        await ready(pilot, app)
+        for robot, name in ((1, "ONE"), (2, "TWO")):
+            d = job_dir(app, robot)
+            d.mkdir(parents=True, exist_ok=True)
+            (d / f"{name}.JBR").write_text("NOP\nEND\n")
+        await pilot.press("ctrl+r")
+        await wait_for(pilot, lambda: names(app) == ["ONE.JBR"], what="robot 1's job")
+        assert "robot 1 of 2" in str(page(app).query_one("#pg-head").render())
+        await pilot.press("o")
+        await wait_for(pilot, lambda: names(app) == ["TWO.JBR"], what="robot 2's job")
+        assert "robot 2 of 2" in str(page(app).query_one("#pg-head").render())
+        # an action on the robot shown goes to that robot
+        await pilot.press("n")
+        await type_text(pilot, "R2JOB")
+        await pilot.press("enter")
+        await wait_for(pilot, lambda: "R2JOB.JBR" in names(app), what="created on robot 2")
+        assert (job_dir(app, 2) / "R2JOB.JBR").is_file() and not (job_dir(app, 1) / "R2JOB.JBR").exists()
+
+
+async def test_enter_opens_the_job_in_the_editor_or_says_it_is_not_there_yet(tmp_path):
+    from pendant_tui.app import PAGES, page_class
+
+    app = make_app(tmp_path, start_page="programs", preset="idle")
+    async with app.run_test(size=(100, 30)) as pilot:
+        await ready(pilot, app)
+        d = job_dir(app)
+        d.mkdir(parents=True, exist_ok=True)
+        (d / "Q1.JBR").write_text("NOP\nEND\n")
+        await pilot.press("ctrl+r")
+        await select(pilot, app, "Q1.JBR")
+        page(app).table.focus()
+        await pilot.press("enter")
+        await pilot.pause(0.3)
+        if "editor" in PAGES and page_class("editor") is not None:
+            await wait_for(pilot, lambda: getattr(app.screen, "PAGE_ID", "") == "editor", what="editor shown")
+            assert app.store.jobs.state.jobs_opened == (1, "Q1.JBR")
+        else:
+            assert "not available yet" in line(app) and "Q1.JBR" in line(app)
+
+
+async def test_a_closed_file_port_is_said_and_the_list_and_actions_still_work(tmp_path):
+    import socket
+
+    app = make_app(tmp_path, start_page="programs", preset="idle")
+    async with app.run_test(size=(100, 30)) as pilot:
+        await ready(pilot, app)
+        with socket.socket() as s:  # a port nobody listens on
+            s.bind(("127.0.0.1", 0))
+            closed = s.getsockname()[1]
+        app.store.jobs.file_port = closed
+        d = job_dir(app)
+        d.mkdir(parents=True, exist_ok=True)
+        (d / "Q1.JBR").write_text("NOP\nEND\n")
+        await pilot.press("ctrl+r")
+        await wait_for(pilot, lambda: "Q1.JBR" in names(app), what="listed")
+        out = await app.store.jobs.export_job("Q1.JBR", tmp_path / "Q1.JBR", 1)
+        assert not out.ok and "cannot connect to the file port" in out.text and not (tmp_path / "Q1.JBR").exists()
+        await pilot.pause(0.1)
+        assert "cannot connect to the file port" in line(app)
+        out = await app.store.jobs.create("Q2", 1)
+        assert out.ok and (d / "Q2.JBR").is_file()
