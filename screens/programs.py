@@ -255,7 +255,7 @@ class ProgramsPage(PendantPage):
         Binding("c", "copy", "pg.act.copy.short", id="programs.copy"),
         Binding("r", "rename", "pg.act.rename.short", id="programs.rename"),
         Binding("delete", "delete", "pg.act.delete.short", id="programs.delete"),
-        Binding("asterisk", "main", "pg.act.main.short", id="programs.main"),
+        Binding("asterisk", "main", "pg.act.main.short", key_display="*", id="programs.main"),
         Binding("e", "export", "pg.act.export.short", id="programs.export"),
         Binding("i", "import", "pg.act.import.short", id="programs.import"),
         Binding("a", "export_all", "pg.act.export_all.short", show=False, id="programs.export_all"),
