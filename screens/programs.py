@@ -180,13 +180,16 @@ class FilePicker(ModalScreen):
     FilePicker #fp-title { height: auto; text-style: bold; }
     """
 
+    LOG_COUNTS = (5, 30, 100)  # 0x5542 asks for the newest 5, 30 or 100
+
     def __init__(self, page: "ProgramsPage") -> None:
         super().__init__()
         self.page = page
+        self.logs = 30
 
     def compose(self) -> ComposeResult:
         with Vertical():
-            yield Static(t("pg.files.title"), id="fp-title")
+            yield Static(t("pg.files.title", n=self.logs), id="fp-title")
             yield BigTable([Column("kind", "Kind", "类别", width=8), Column("path", "File", "文件", flex=True)],
                            id="fp-list", empty=t("pg.files.none"))
 
@@ -196,7 +199,8 @@ class FilePicker(ModalScreen):
 
     async def _load(self) -> None:
         dom = self.page.store.jobs
-        await dom.load_files(30)
+        self.query_one("#fp-title", Static).update(t("pg.files.title", n=self.logs))
+        await dom.load_files(self.logs)
         rows = [Row(p, (t("pg.files.log"), p)) for p in dom.state.jobs_logs]
         rows += [Row(p, (t("pg.files.config"), p)) for p in dom.state.jobs_configs]
         table = self.query_one(BigTable)
@@ -223,6 +227,10 @@ class FilePicker(ModalScreen):
         if event.key == "escape" and not table.filter_text:
             event.stop()
             self.dismiss(None)
+        elif event.key == "n":
+            event.stop()
+            self.logs = self.LOG_COUNTS[(self.LOG_COUNTS.index(self.logs) + 1) % len(self.LOG_COUNTS)]
+            self.run_worker(self._load(), exclusive=True)
         elif event.key == "e" and table.selected_key:
             event.stop()
             path = table.selected_key
@@ -629,7 +637,8 @@ STRINGS: dict[str, tuple[str, str]] = {
     "pg.confirm.overwrite_local": ("{path} exists. Overwrite the local file?", "{path} 已存在。覆盖本地文件？"),
     "pg.confirm.overwrite_all": ("{n} file(s) in {path} exist. Overwrite those that differ?", "{path} 中已有 {n} 个文件。覆盖不同的文件？"),
     "pg.confirm.overwrite_job": ("Robot {robot} has a job {name}. Replace it with the local file?", "机器人{robot}已有作业 {name}。用本地文件替换？"),
-    "pg.files.title": ("Logs and configuration files (enter view, e export, esc back)", "日志和配置文件（enter 查看，e 导出，esc 返回）"),
+    "pg.files.title": ("Logs (newest {n}; n: 5/30/100) and configuration files: enter view, e export, esc back",
+                       "日志（最新 {n} 个；n：5/30/100）和配置文件：enter 查看，e 导出，esc 返回"),
     "pg.files.none": ("reading the file lists...", "正在读取文件列表..."),
     "pg.files.log": ("log", "日志"),
     "pg.files.config": ("config", "配置"),

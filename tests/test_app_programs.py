@@ -355,6 +355,12 @@ async def test_logs_and_configuration_files_listed_and_viewed_with_search(tmp_pa
                        what="a log listed")
         keys = [r.key for r in app.screen.query_one(BigTable).rows]
         assert any(k.startswith("config/") for k in keys)
+        asked = lambda: [r["payload"].get("num") for r in received(app.trace_path, "LOGFILE_LIST_INQUIRE")]  # noqa: E731
+        assert asked()[-1] == 30
+        await pilot.press("n")  # the newest 100 logs
+        await wait_for(pilot, lambda: asked()[-1] == 100, what="100 logs asked for")
+        await wait_for(pilot, lambda: app.screen.query_one(BigTable).rows, what="listed again")
+        keys = [r.key for r in app.screen.query_one(BigTable).rows]
         app.screen.query_one(BigTable).select(next(k for k in keys if k.startswith("log/")))
         await pilot.press("enter")
         await wait_for(pilot, lambda: isinstance(app.screen, TextViewer), timeout=8, what="viewer")
