@@ -703,22 +703,18 @@ async def _jobs(host: str, port: int, args: argparse.Namespace) -> Any:
 
 
 def job_rows(reply: Any) -> list[dict[str, Any]]:
-    """The multi-frame 0x5532 reply as rows ``{robot, name, MD5[, size, time]}``; odd entries are skipped."""
+    """The multi-frame 0x5532 reply as rows ``{robot, name, MD5[, size, time]}``, parsed by
+    ``protocol.jobfiles.parse_job_list`` (the Programs page's parser); odd entries are skipped."""
+    from protocol.jobfiles import parse_job_list
+
     rows: list[dict[str, Any]] = []
-    parts = reply.get("parts", []) if isinstance(reply, dict) else []
-    for part in parts if isinstance(parts, list) else []:
-        if not isinstance(part, dict):
-            continue
-        robot = part.get("robot", 1)
-        for entry in part.get("jobfilelist") or []:
-            if isinstance(entry, str):
-                entry = {"name": entry}
-            if not isinstance(entry, dict) or not entry.get("name"):
-                continue
-            row = {"robot": robot, "name": str(entry["name"]), "MD5": str(entry.get("MD5", entry.get("md5", "")))}
-            for key in ("size", "time"):  # where the controller says (the simulator does)
-                if key in entry:
-                    row[key] = entry[key]
+    for robot, entries in parse_job_list(reply)[0].items():
+        for r in entries:
+            row: dict[str, Any] = {"robot": robot, "name": r.name, "MD5": r.md5}
+            if r.size is not None:  # where the controller says (the simulator does)
+                row["size"] = r.size
+            if r.time is not None:
+                row["time"] = r.time
             rows.append(row)
     return rows
 

@@ -465,3 +465,16 @@ async def test_a_closed_file_port_is_said_and_the_list_and_actions_still_work(tm
         assert "cannot connect to the file port" in line(app)
         out = await app.store.jobs.create("Q2", 1)
         assert out.ok and (d / "Q2.JBR").is_file()
+
+
+async def test_chinese_and_background_job_names_are_created_with_their_type(tmp_path):
+    app = make_app(tmp_path, start_page="programs", preset="idle")
+    async with app.run_test(size=(100, 30)) as pilot:
+        await ready(pilot, app)
+        for name in ("焊接1", "BG1.JBP", "GB1.JBPG"):
+            out = await app.store.jobs.create(name, 1)
+            assert out.ok, out.text
+        await pilot.pause(0.3)
+        rows = {r.cells[1]: r.cells[2] for r in page(app).table.rows}
+        assert rows == {"焊接1.JBR": "program", "BG1.JBP": "local bg", "GB1.JBPG": "global bg"}
+        assert {p.name for p in job_dir(app).iterdir() if not p.name.startswith(".")} >= set(rows)
