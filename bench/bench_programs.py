@@ -32,7 +32,6 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 from pendant_tui.app import PendantApp  # noqa: E402
 from pendant_tui.config import Config  # noqa: E402
 from pendant_tui.simulator.server import SimConfig  # noqa: E402
-from protocol.client import ControllerClient  # noqa: E402
 from protocol.filetransfer import download, upload  # noqa: E402
 
 

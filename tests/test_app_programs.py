@@ -100,7 +100,9 @@ async def test_create_copy_rename_main_delete_in_the_list_and_on_disk(tmp_path):
         await wait_for(pilot, lambda: app.store.jobs.state.jobs_main.get(1) == "Q2", what="main job Q2")
         row = next(r for r in page(app).table.rows if r.cells[1] == "Q2.JBR")
         assert row.cells[0] == "★"
-        assert app.simulator.sim and app.simulator.call(lambda: __import__("pendant_tui.simulator.jobs", fromlist=["x"]).store(app.simulator.sim).main_job.get(1)) == "Q2"
+        from pendant_tui.simulator import jobs as sim_jobs
+
+        assert app.simulator.call(lambda: sim_jobs.store(app.simulator.sim).main_job.get(1)) == "Q2"  # the controller's own
 
         # delete: the confirmation names the job; "n" keeps it, "y" deletes
         await select(pilot, app, "Q1.JBR")
