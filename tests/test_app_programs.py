@@ -25,7 +25,8 @@ def page(app):
 def names(app) -> list[str]:
     from screens.programs import ProgramsPage
 
-    scr = app.get_screen("programs") if not isinstance(app.screen, ProgramsPage) else app.screen
+    # The page under a modal (a confirmation) is still in the screen stack.
+    scr = next(s for s in reversed(app.screen_stack) if isinstance(s, ProgramsPage))
     return [r.cells[1] for r in scr.table.rows]
 
 
@@ -397,6 +398,7 @@ async def test_clear_all_confirms_twice_and_a_no_keeps_every_job(tmp_path):
         await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="first question")
         await pilot.press("y")
         await wait_for(pilot, lambda: isinstance(app.screen, Confirm) and "Really" in app.screen.question, what="second question")
+        await asyncio.sleep(app.jog.timing.initial_window + 0.1)  # a y this soon after the first is its auto-repeat
         await pilot.press("y")
         await wait_for(pilot, lambda: not names(app), what="list empty")
         assert not list(d.glob("*.JBR"))
