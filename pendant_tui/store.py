@@ -1,17 +1,30 @@
 """The one robot state store: controller state in, operator intents out.
 
-Layering: the store owns the ``ControllerClient``; screens read ``store.state`` /
-``store.messages`` and call intent methods (``set_servo_ready()``, ``jog(axis, dir)``...); they
-never touch the client. Every inbound frame (reply or push: the protocol does not tell them
-apart) updates ``state`` through one dispatch table; listeners registered with ``subscribe``
-are told which fields changed.
+Layering: the store owns the ``ControllerClient``; screens read ``store.state`` and call intent
+methods; they never touch the client. The store is a core and its domains (``pendant_tui/domains``):
+
+- the core (this module) is the one owner of the client: the link, the generation probe, connect /
+  re-sync / reconnect, poll scheduling, the one ordered outbound queue, STOP, listeners and
+  ``want``/``unwant``. Its own state is the link's (``pendant_tui.state.LinkState``: ``conn``,
+  ``stale``, ``retry_at``...).
+- each domain has its own state, inbound handlers, connect-time queries, polls and intents: the
+  motion domain (``store.motion``: servo, mode, speed, positions, jog...) and the messages domain
+  (``store.messages``: controller messages, alarms, fault reset) always; page domains from
+  ``DEFAULT_DOMAINS`` (points, IO, jobs...).
+
+``store.state`` is a read-only view over the link's state and every domain's
+(``pendant_tui.state.StoreState``), so ``store.state.servo`` and ``store.state.stale`` read alike.
+The store's own intent methods (``jog``, ``set_servo_ready``, ``reset_faults``...) delegate to the
+domain that owns them; new code calls ``store.motion.*`` / ``store.messages.*``. Every inbound
+frame (reply or push: the protocol does not tell them apart) goes through one dispatch table of
+the domains' handlers; listeners registered with ``subscribe`` are told which fields changed.
 
 Connection: the store runs its own connect / re-sync / reconnect loop (the client is created
 with ``reconnect=False`` so the store can show a countdown and offer "retry now"). The client first
 settles the protocol generation (``protocol.generation``); a controller that does not speak
 RTL-22.07 is sent nothing else, shown in words (``state.wrong_generation``) and only retried on
 ``retry_now()``. After every (re)connect the store first stops all motion, then re-reads the
-whole controller state (the connect-time queries in docs/protocol.md); until that is done, and whenever the link is down,
+whole controller state (each domain's connect-time queries, docs/protocol.md); until that is done, and whenever the link is down,
 ``state.stale`` is true and screens must mark values as stale.
 
 Polls: each poll starts only after the previous one's answers arrived (or timed out), so they
@@ -22,156 +35,33 @@ answers within the period). Pages declare what they show with ``want(kind, owner
 from __future__ import annotations
 
 import asyncio
-import enum
 import time
-from dataclasses import dataclass, field
 from typing import Any, Callable
 
 from protocol.catalog import CATALOG
 
-from .axes import state_layout
 from .config import Config
+from .domains.messages import ControllerMessage, MessageListener, MessagesDomain
+from .domains.motion import MotionDomain
+from .state import INCH_STEP_TEXT, SPEED_STEPS, Conn, LinkState, StoreState, state_names
+
+__all__ = ["Store", "StoreState", "Conn", "ControllerMessage", "SPEED_STEPS", "INCH_STEP_TEXT", "POLL_KINDS", "CORE_DOMAINS"]
 
 C = CATALOG.code  # command words by name, never literals
 _HB_ECHO = C("HEARTBEAT_SEND")  # controller -> pendant heartbeat echo
 
-SPEED_STEPS: tuple[int, ...] = (103, 102, 101, 1, 2, 5, 10, 20, 30, 50, 75, 100)
-INCH_STEP_TEXT = {101: "0.1", 102: "0.01", 103: "0.001"}
-POLL_KINDS = ("positions", "motor", "counters")
-
-
-class Conn(str, enum.Enum):
-    CONNECTING = "connecting"
-    SYNCING = "syncing"  # connected, reading the controller state
-    CONNECTED = "connected"
-    LOST = "lost"  # link lost (or connect failed); waiting to retry, see retry_at
-    CLOSED = "closed"
-
-
-@dataclass
-class ControllerMessage:
-    time: float  # epoch seconds (local clock, when received)
-    severity: str  # "error" | "warning" | "info"
-    text: str
-    code: int | None = None  # controller error code, when it gave one
-    robot: int | None = None
-    command: int = 0  # the command word it came in on
-    source: str = ""  # catalog name of that word
-    payload: Any = None
-
-
-@dataclass
-class StoreState:
-    """Everything screens show. ``None`` = not known (yet)."""
-
-    conn: Conn = Conn.CONNECTING
-    conn_detail: str = ""  # what happened (connect error, why the link was lost)
-    target: str = ""  # "simulator" or "host:port"
-    retry_at: float | None = None  # time.monotonic() of the next automatic reconnect
-    stale: bool = True  # values are not live (not connected, or not re-read yet)
-    synced_at: float | None = None  # time.monotonic() of the last complete re-sync
-    # Connected, but nothing but TCP so far: set (the give-up time, monotonic) once the controller has
-    # not answered for a moment; None otherwise. Values are never live before a first answer.
-    answer_deadline: float | None = None
-    # The probe's verdict on a controller that does not speak RTL-22.07 (protocol.generation.Verdict):
-    # nothing else was sent to it, and it is retried only on an explicit retry. None otherwise.
-    wrong_generation: Any = None
-    version: str | None = None
-    robot_count: int | None = None
-    robot: int = 1  # current robot
-    multi_robot_mode: int | None = None
-    robot_type: Any = None
-    controller_limits: dict | None = None  # 0x2E0C as received
-    external_axes: dict[int, int] = field(default_factory=dict)  # robot -> external axes (0x2E16 syncSum)
-    mode: int | None = None  # 0 teach, 1 remote, 2 run
-    servo: int | None = None  # 0 stop, 1 ready, 2 error, 3 running
-    deadman: int | None = None  # 0 off, 1 on
-    speed: int | None = None  # 1..100 %, 101..103 inching
-    coord: int | None = None  # 0 joint, 1 Cartesian, 2 tool, 3 user
-    tool: int | None = None
-    user: int | None = None
-    run_status: int | None = None  # 0 stop, 1 pause, 2 run
-    job: str | None = None
-    line: int | None = None
-    positions: dict[int, list[float]] = field(default_factory=dict)  # coord -> values
-    positions_at: float | None = None  # time.monotonic() of the last position answer
-    # Connected, but position answers overdue (more than 3 poll periods): the monotonic time of the
-    # last answer; None while answers come. ``stale`` is true meanwhile (the link may stay up until
-    # the heartbeat timeout, but nothing shown is live).
-    silent_since: float | None = None
-    # Position answers come but have not changed for more than 3 poll periods while the controller's
-    # motor speeds (0x2A05, answered since) say something moves: the monotonic time of the last
-    # change; None otherwise. ``stale`` is true meanwhile.
-    frozen_since: float | None = None
-    # A direct move the pendant started ("home"), while the controller runs it: what is moving when
-    # run_status says "running" and no program was started. None otherwise.
-    direct_move: str | None = None
-    soft_limits: dict[int, tuple[float, float]] = field(default_factory=dict)  # axis -> (neg, pos)
-    motor_speed: list[float] | None = None  # 0x2A05 vel
-    motor_speed_max: list[float] | None = None
-    torque: list[float] | None = None  # 0x2A07 torq
-    torque_max: list[float] | None = None
-    motor_load: list[float] | None = None  # 0x2A0B motorOverload: load % per robot axis
-    cycle_count: int | None = None
-    cycle_total: int | None = None
-    run_time: float | None = None
-    alarms: list[ControllerMessage] = field(default_factory=list)  # errors since the last fault reset
-    teach_box_plugged: bool | None = None
-    last_frame_at: float | None = None
-
-    @property
-    def connected(self) -> bool:
-        return self.conn in (Conn.SYNCING, Conn.CONNECTED)
-
-    @property
-    def live(self) -> bool:
-        return self.conn is Conn.CONNECTED and not self.stale
-
-    @property
-    def no_answer(self) -> bool:
-        """Connected (TCP) but the controller has answered nothing yet."""
-        return self.conn is Conn.SYNCING and self.answer_deadline is not None
-
-    @property
-    def inching(self) -> bool:
-        return self.speed is not None and self.speed > 100
-
-
-def _num(v: Any, kind=int, default=None):
-    """Tolerant number: real controllers send "16", 1.0, true..."""
-    try:
-        if isinstance(v, str):
-            v = float(v.strip())
-        return kind(v)
-    except (TypeError, ValueError, OverflowError):
-        return default
-
-
-def _floats(v: Any) -> list[float] | None:
-    if not isinstance(v, (list, tuple)):
-        return None
-    out = []
-    for x in v:
-        f = _num(x, float)
-        if f is None:
-            return None
-        out.append(f)
-    return out
-
-
-def _first(p: dict, *names, default=None):
-    for n in names:
-        if n in p:
-            return p[n]
-    return default
-
+POLL_KINDS = ("positions", "motor", "counters")  # what pages show (``want``); the motion domain polls them
+#: The domains every store has, first, in sync order (page domains follow: ``DEFAULT_DOMAINS``).
+CORE_DOMAINS: tuple[type, ...] = (MotionDomain, MessagesDomain)
 
 Listener = Callable[[set[str]], None]
-MessageListener = Callable[[ControllerMessage], None]
 
 
 class Store:
     """See module docstring. Create, ``await start()``, ``await close()``."""
+
+    motion: MotionDomain
+    messages: MessagesDomain
 
     def __init__(
         self,
@@ -183,61 +73,57 @@ class Store:
         client_factory: Callable[..., Any] | None = None,
         domains: tuple[type, ...] | None = None,
     ) -> None:
+        """``domains``: the page domains (default ``DEFAULT_DOMAINS``); the core domains
+        (``CORE_DOMAINS``: motion, messages) are always there, first."""
         self.config = config or Config()
         self.host = host
         self.port = port
-        self.state = StoreState(target=label or f"{host}:{port}")
-        self.messages: list[ControllerMessage] = []
+        self.link = LinkState(target=label or f"{host}:{port}")
+        self.state = StoreState()
+        self.state._publish(self, "link", state_names(LinkState))
         self.client: Any = None
-        self.jog_commands_sent = 0
         self._client_factory = client_factory
         self._listeners: list[Listener] = []
-        self._msg_listeners: list[MessageListener] = []
         self._dirty: set[str] = set()
-        self._interest: dict[str, set[int]] = {k: set() for k in POLL_KINDS}
+        self._interest: dict[str, set[int]] = {}
         # One event per poller: a shared one cleared by one poller lost a want() meant for another.
-        self._interest_changed = {k: asyncio.Event() for k in (*POLL_KINDS, "state")}
+        self._interest_changed: dict[str, asyncio.Event] = {}
         self._retry = asyncio.Event()
         self._lost: asyncio.Event | None = None
         self._answered = asyncio.Event()  # this connection got a frame other than a heartbeat echo
-        self._load_misses = 0  # unanswered motor-load queries in a row on this connection
         self._closing = False
         self._main: asyncio.Task | None = None
         self._tasks: list[asyncio.Task] = []
         self._outq: asyncio.Queue | None = None
-        self._homing = False
-        self._direct_move_at = 0.0
-        self._silenced = False  # ``stale`` was set because the position answers stopped (or froze)
-        self._pos_changed_at = 0.0  # when the joint position last changed
-        self._motor_at = 0.0  # when the last motor speed answer came
-        self._pos_period = 0.0  # the positions poll period in force when the last poll ended
-        self._asked: dict[str, tuple[Any, float]] = {}  # field -> (value asked for, when)
-        self._handlers = self._build_handlers()
+        self._handlers: dict[int, Callable[[dict, int, Any], None]] = {}
         self.domains: list[Any] = []
         self._poll_owner: dict[str, Any] = {}  # poll kind -> the domain that polls it
         from .domains import DEFAULT_DOMAINS
 
-        for cls in DEFAULT_DOMAINS if domains is None else domains:
+        for cls in (*CORE_DOMAINS, *(DEFAULT_DOMAINS if domains is None else domains)):
             self._add_domain(cls(self))
 
     def _add_domain(self, domain: Any) -> None:
-        """Wire a domain in: ``store.<NAME>``, its handlers (after any the core has for a word),
-        its poll kinds (``want`` works for them), its state fields (unique across the store)."""
+        """Wire a domain in: ``store.<NAME>``, its handlers (after those of earlier domains for the
+        same word), its poll kinds (``want`` works for them), its state fields and properties
+        (unique across the store; ``store.state.<field>`` reads them)."""
         name = domain.NAME
         if not name or hasattr(self, name):
             raise ValueError(f"domain name {name!r} is empty or taken")
-        taken = set(vars(self.state)) | {f for d in self.domains for f in d.field_names()}
-        clash = taken.intersection(domain.field_names())
+        names = state_names(type(domain.state))
+        clash = set(self.state.names()).intersection(names)
         if clash:
             raise ValueError(f"domain {name!r} state fields already used: {sorted(clash)}")
+        for kind in domain.POLLS:
+            if kind in self._interest_changed:
+                raise ValueError(f"poll kind {kind!r} of domain {name!r} is taken")
         setattr(self, name, domain)
         self.domains.append(domain)
+        self.state._publish(domain, "state", names)
         for code, fn in domain.handlers().items():
             before = self._handlers.get(code)
             self._handlers[code] = fn if before is None else _chain(before, fn)
         for kind in domain.POLLS:
-            if kind in self._interest_changed:
-                raise ValueError(f"poll kind {kind!r} of domain {name!r} is taken")
             self._poll_owner[kind] = domain
             self._interest[kind] = set()
             self._interest_changed[kind] = asyncio.Event()
@@ -249,12 +135,12 @@ class Store:
         return lambda: self._listeners.remove(callback) if callback in self._listeners else None
 
     def on_message(self, callback: MessageListener) -> Callable[[], None]:
-        """``callback(ControllerMessage)`` for every controller message (also in ``messages``)."""
-        self._msg_listeners.append(callback)
-        return lambda: self._msg_listeners.remove(callback) if callback in self._msg_listeners else None
+        """``callback(ControllerMessage)`` for every controller message (``store.messages``)."""
+        return self.messages.on_message(callback)
 
     def want(self, kind: str, owner: object) -> None:
-        """A page shows ``kind`` ("positions", "motor", "counters"): poll it at the fast rate."""
+        """A page shows ``kind`` ("positions", "motor", "counters", a page domain's kind): poll it
+        at the fast rate."""
         self._interest[kind].add(id(owner))
         self._interest_changed[kind].set()
 
@@ -264,8 +150,9 @@ class Store:
             self._interest_changed[k].set()
 
     def _set(self, name: str, value: Any) -> None:
-        if getattr(self.state, name) != value:
-            setattr(self.state, name, value)
+        """Set a field of the link's state (domains set theirs with ``Domain.set``)."""
+        if getattr(self.link, name) != value:
+            setattr(self.link, name, value)
             self._dirty.add(name)
 
     def _flush(self) -> None:
@@ -363,7 +250,6 @@ class Store:
             except Exception:
                 pass
             self._answered = asyncio.Event()
-            self._load_misses = 0
             connected_at = time.monotonic()
             self._set("conn", Conn.SYNCING)
             self._set("conn_detail", "")
@@ -383,10 +269,9 @@ class Store:
                 self._set("stale", False)
                 self._set("synced_at", time.monotonic())
                 self._flush()
-                kinds = ("positions", "motor", "counters", "state", *self._poll_owner)
-                pollers = [asyncio.create_task(self._poller(k), name=f"poll-{k}") for k in kinds]
-                pollers.append(asyncio.create_task(self._silence_watch(), name="silence-watch"))
-                pollers.append(asyncio.create_task(self._read_limits(), name="limits"))
+                pollers = [asyncio.create_task(self._poller(k), name=f"poll-{k}") for k in self._poll_owner]
+                for d in self.domains:  # what a domain watches while the link is up (motion: silence, limits)
+                    pollers += [asyncio.create_task(c, name=f"{d.NAME}-task") for c in d.live_tasks()]
                 await self._lost.wait()
             for p in pollers:
                 p.cancel()
@@ -401,12 +286,8 @@ class Store:
             for d in self.domains:
                 d.link_lost()
             self._set("answer_deadline", None)
-            self._set("silent_since", None)
-            self._set("frozen_since", None)
-            self._set("direct_move", None)
-            self._silenced = False
             self._drain_outq()
-            await self._wait_retry(max(1, failures), self.state.conn_detail or "link lost")
+            await self._wait_retry(max(1, failures), self.link.conn_detail or "link lost")
 
     def _watch_probe(self, client) -> Callable[[], None]:
         """While the client settles the generation (TCP is up), show "syncing", and after a short
@@ -550,52 +431,16 @@ class Store:
             self._mark_lost()
 
     async def sync(self) -> None:
-        """Re-read the whole controller state (connect-time queries of real pendants)."""
-        r = {"robot": self.state.robot}
-        first = [
-            ("VERSIONNUM_INQUIRE", {"version": ""}),
-            ("ROBOT_SUM_INQUIRE", None),
-            ("ROBOT_INQUIRE", None),
-            ("ROBOT_TYPE_INQUIRE", None),
-            ("CONTROLLER_LIMIT_INQUIRE", None),
-            ("ROBOTTYPE_AXISMAP_INQUIRE", None),  # the external-axis count of each robot
-            ("OPERATION_MODE_INQUIRE", None),
-        ]
-        await asyncio.gather(*(self._ask(n, p) for n, p in first))
-        r = {"robot": self.state.robot}
-        per_robot = [
-            ("SERVO_STATUS_INQUIRE", r),
-            ("DEADMAN_STATUS_INQUIRE", None),
-            ("SPEED_INQUIRE", r),
-            ("COORD_MODE_INQUIRE", r),
-            ("TOOLNUMBER_INQUIRE", r),
-            ("USERCOORDINATE_INQUIRE", r),
-            ("PROGRAMRUN_STATUS_INQUIRE", r),
-            ("INSTRUCTION_SHOW_INQUIRE", {}),
-            ("CYCLE_COUNT_INQUIRE", r),
-            ("RUNNING_TIME_INQUIRE", r),
-        ]
-        await asyncio.gather(*(self._ask(n, p) for n, p in per_robot))
-        await self._poll_positions()
-        self._flush()
-        for d in self.domains:  # each domain's connect-time queries, in order
+        """Re-read the whole controller state: every domain's connect-time queries, in order."""
+        for d in self.domains:
             await d.sync()
             self._flush()
 
     def _period(self, kind: str) -> float | None:
-        p = self.config.poll
-        wanted = bool(self._interest.get(kind))
-        if kind in self._poll_owner:
-            return self._poll_owner[kind].period(kind, wanted)
-        if kind == "positions":
-            return 1.0 / max(p.positions_hz, 0.5) if wanted else p.background_positions_s
-        if kind == "motor":
-            return 1.0 / max(p.telemetry_hz, 0.2) if wanted else None
-        if kind == "counters":
-            return 1.0 if wanted else None
-        if kind == "state":
-            return p.state_s
-        return None
+        owner = self._poll_owner.get(kind)
+        if owner is None:
+            return None
+        return owner.period(kind, bool(self._interest.get(kind)))
 
     async def _poller(self, kind: str) -> None:
         changed = self._interest_changed[kind]
@@ -615,25 +460,7 @@ class Store:
             # (answers slower than the period): re-anchor, never a burst of polls to catch up.
             if due is None or start - due > period:
                 due = start
-            if kind == "positions":
-                await self._poll_positions()
-                self._pos_period = period
-            elif kind == "motor":
-                await self._ask("CURRENTVEL_INQUIRE", {"robot": self.state.robot}, timeout=1.0)
-                await self._ask("CURRENTTORQ_INQUIR", {"robot": self.state.robot}, timeout=1.0)
-                if self._load_misses < 2:  # a controller that never answers it must not slow the motor poll
-                    ans = await self._ask("MOTOR_LOAD_", {"robot": self.state.robot}, timeout=1.0)
-                    self._load_misses = 0 if ans is not None else self._load_misses + 1
-            elif kind == "counters":
-                await self._ask("CYCLE_COUNT_INQUIRE", {"robot": self.state.robot}, timeout=1.0)
-                await self._ask("RUNNING_TIME_INQUIRE", {"robot": self.state.robot}, timeout=1.0)
-                await self._ask("INSTRUCTION_SHOW_INQUIRE", {}, timeout=1.0)
-            elif kind in self._poll_owner:
-                await self._poll_owner[kind].poll(kind)
-            elif kind == "state":
-                r = {"robot": self.state.robot}
-                for n, p in (("SERVO_STATUS_INQUIRE", r), ("OPERATION_MODE_INQUIRE", None), ("DEADMAN_STATUS_INQUIRE", None), ("PROGRAMRUN_STATUS_INQUIRE", r)):
-                    await self._ask(n, p, timeout=1.0)
+            await self._poll_owner[kind].poll(kind)
             self._flush()
             # The next poll starts only after this one's answers (never two in flight), at the
             # next cadence point; at once if the answers took longer than the period.
@@ -649,72 +476,9 @@ class Store:
             else:
                 due = None  # interest changed: the new period starts now
 
-    async def _silence_watch(self) -> None:
-        """Position answers overdue for more than 3 poll periods: mark everything stale at once
-        (``silent_since``), not only when the heartbeat timeout drops the link. An answer clears it
-        (``position`` handler)."""
-        while True:
-            period = self._period("positions") or 1.0
-            # A page that just asked for the fast rate: the slower period is in force until a
-            # poll under the new one has ended.
-            limit = 3 * max(period, self._pos_period)
-            last = self.state.positions_at
-            now = time.monotonic()
-            if last is not None and self.state.silent_since is None and now - last > limit:
-                self._set("silent_since", last)
-                self._mark_silenced()
-            changed = self._pos_changed_at
-            if (
-                self.state.frozen_since is None
-                and self.state.silent_since is None
-                and last is not None
-                and last - changed > limit  # answers kept coming, unchanged, for 3 periods...
-                and self._motor_at > changed + period  # ...a motor answer well after the last change
-                and last > self._motor_at  # (and a position answer after that one, still unchanged)
-                and _moving(self.state.motor_speed)  # says the motors turn
-            ):
-                self._set("frozen_since", changed)
-                self._mark_silenced()
-            await asyncio.sleep(min(period / 4, 0.05))
-
-    def _mark_silenced(self) -> None:
-        if not self.state.stale:
-            self._silenced = True
-            self._set("stale", True)
-        self._flush()
-
-    def _unsilence(self) -> None:
-        """Answers (or changing positions, or motors at rest) are back: live again."""
-        if self.state.silent_since is None and self.state.frozen_since is None and self._silenced:
-            self._silenced = False
-            if self.state.conn is Conn.CONNECTED:
-                self._set("stale", False)
-
-    def silent_for(self) -> float | None:
-        """Seconds since the last position answer while the answers are overdue, else None."""
-        since = self.state.silent_since
-        return None if since is None else time.monotonic() - since
-
-    async def _poll_positions(self) -> None:
-        robot = self.state.robot
-        coords = [0, 1]
-        if self.state.coord == 3:  # the tool frame (2) is answered with the base pose: nothing new
-            coords.append(3)
-        for coord in coords:  # one at a time: the replies all use the same word
-            await self._ask("CURRENTPOS_INQUIRE", {"robot": robot, "coord": coord}, timeout=1.0)
-
-    async def _read_limits(self) -> None:
-        # Only the robot's own joints (0x3B02 knows no external axis: a SCARA's "J5" was E1).
-        joints = [a.joint for a in state_layout(self.state, 0) if a.joint is not None]
-        for axis in joints:
-            ans = await self._ask("JOINTPARAMETER_INQUIRE", {"AxisNum": axis, "robot": self.state.robot}, timeout=0.7)
-            if ans is None:
-                break  # controller does not answer this: limits stay unknown
-        self._flush()
-
     # ------------------------------------------------------------------ inbound frames
     def _on_frame(self, frame, payload=None) -> None:
-        self.state.last_frame_at = time.monotonic()
+        self.link.last_frame_at = time.monotonic()
         if frame.command != _HB_ECHO:  # a port that only echoes heartbeats (the file port) is no controller
             self._answered.set()
         if payload is None:
@@ -732,241 +496,6 @@ class Store:
             pass
         self._flush()
 
-    def _for_other_robot(self, p: dict) -> bool:
-        rb = _num(p.get("robot"))
-        return rb is not None and rb not in (0, self.state.robot)
-
-    def _build_handlers(self) -> dict[int, Callable[[dict, int, Any], None]]:
-        h: dict[int, Callable[[dict, int, Any], None]] = {}
-
-        def field_handler(fieldname: str, *keys: str, robot_scoped: bool = True, kind=int):
-            def fn(p, _code, _raw):
-                if robot_scoped and self._for_other_robot(p):
-                    return
-                v = _num(_first(p, *keys), kind)
-                if v is not None:
-                    self._set(fieldname, v)
-
-            return fn
-
-        h[C("SERVO_STATUS_RESPOND")] = field_handler("servo", "status")
-        h[C("OPERATION_MODE_RESPOND")] = field_handler("mode", "mode", robot_scoped=False)
-        h[C("COORD_MODE_RESPOND")] = field_handler("coord", "coord")
-        h[C("DEADMAN_STATUS_RESPOND")] = field_handler("deadman", "deadman", robot_scoped=False)
-        h[C("SPEED_RESPOND")] = field_handler("speed", "speed")
-        h[C("TOOLNUMBER_RESPOND")] = field_handler("tool", "curToolNum", "toolNum")
-        h[C("USERCOORDINATE_RESPOND")] = field_handler("user", "curUserNum", "userNum")
-        run_status = field_handler("run_status", "status", "runStatus", "state")
-
-        def run_status_and_home(p, code, raw):
-            before = self.state.run_status
-            run_status(p, code, raw)
-            now_rs = self.state.run_status
-            if now_rs == 0:
-                self._homing = False  # a go-home (or job) has ended: STOP needs no job stop any more
-            if self.state.direct_move is not None:
-                # The move ran and ended; or it never started (refused) and this run is something else.
-                ended = before == 2 and now_rs != 2
-                other = now_rs == 2 and before != 2 and time.monotonic() - self._direct_move_at > 3.0
-                if ended or other:
-                    self._set("direct_move", None)
-
-        h[C("PROGRAMRUN_STATUS_RESPOND")] = run_status_and_home
-        h[C("ROBOT_SUM_RESPOND")] = field_handler("robot_count", "sum", robot_scoped=False)
-
-        def version(p, _c, raw):
-            v = p.get("version") if p else (raw if isinstance(raw, str) else None)
-            if v is not None:
-                self._set("version", str(v))
-
-        h[C("VERSIONNUM_RESPOND")] = version
-
-        def robot(p, _c, _r):
-            rb = _num(p.get("robot"))
-            if rb:
-                self._set("robot", rb)
-            md = _num(p.get("mode"))
-            if md is not None:
-                self._set("multi_robot_mode", md)
-
-        h[C("ROBOT_RESPOND")] = robot
-
-        def robot_type(p, _c, _r):
-            self._set("robot_type", _first(p, "type", "robotType"))
-
-        h[C("ROBOT_TYPE_RESPOND")] = robot_type
-
-        def limits(p, _c, _r):
-            self._set("controller_limits", p)
-            n = _num(p.get("robotsum"))
-            if n and self.state.robot_count is None:
-                self._set("robot_count", n)
-
-        h[C("CONTROLLER_LIMIT_RESPOND")] = limits
-
-        def axis_map(p, _c, _r):
-            robots = p.get("robot")
-            if not isinstance(robots, list):
-                return
-            counts = {}
-            for i, r in enumerate(robots, start=1):
-                n = _num(r.get("syncSum")) if isinstance(r, dict) else None
-                if n is not None and n >= 0:
-                    counts[i] = n
-            self._set("external_axes", counts)
-
-        h[C("ROBOTTYPE_AXISMAP_RESPOND")] = axis_map
-
-        def line(p, _c, _r):
-            if self._for_other_robot(p):
-                return
-            job = _first(p, "jobname", "jobName")
-            if job is not None:
-                self._set("job", str(job))
-            n = _num(_first(p, "num", "line"))
-            if n is not None:
-                self._set("line", n)
-
-        h[C("INSTRUCTION_COMPLETION")] = line
-        h[C("INSTRUCTION_SHOW_RESPOND")] = line
-
-        def position(p, _c, _r):
-            if self._for_other_robot(p):
-                return
-            pos = _floats(p.get("pos"))
-            if pos is None:
-                return
-            coord = _num(p.get("coord"), default=-1)
-            if coord == -1:
-                coord = self.state.coord if self.state.coord is not None else 0
-            old = self.state.positions.get(coord)
-            now = time.monotonic()
-            self.state.positions_at = now
-            if coord == 0 and old != pos:
-                self._pos_changed_at = now
-                self._set("frozen_since", None)
-            self._set("silent_since", None)  # answering again
-            self._unsilence()
-            if old != pos:
-                self.state.positions = {**self.state.positions, coord: pos}
-                self._dirty.add("positions")
-
-        h[C("CURRENTPOS_RESPOND")] = position
-
-        def joint_params(p, _c, _r):
-            j = p.get("Joint", p)
-            if isinstance(j, list):
-                j = j[0] if j else {}
-            if not isinstance(j, dict):
-                return
-            axis = _num(j.get("AxisNum"))
-            lo, hi = _num(j.get("NegSWLimit"), float), _num(j.get("PosSWLimit"), float)
-            if axis and lo is not None and hi is not None and hi > lo:
-                self.state.soft_limits = {**self.state.soft_limits, axis: (lo, hi)}
-                self._dirty.add("soft_limits")
-
-        h[C("JOINTPARAMETER_RESPOND")] = joint_params
-
-        def vel(p, _c, _r):
-            self._motor_at = time.monotonic()
-            self._set("motor_speed", _floats(p.get("vel")))
-            if self.state.frozen_since is not None and not _moving(self.state.motor_speed):
-                self._set("frozen_since", None)  # at rest: unchanged positions are right
-                self._unsilence()
-            self._set("motor_speed_max", _floats(p.get("maxVel")))
-
-        h[C("CURRENTVEL_RESPOND")] = vel
-
-        def torq(p, _c, _r):
-            self._set("torque", _floats(p.get("torq")))
-            self._set("torque_max", _floats(p.get("maxTorq")))
-
-        h[C("CURRENTTORQ_RESPON")] = torq
-
-        def load(p, _c, _r):
-            if not self._for_other_robot(p):
-                self._set("motor_load", _floats(_first(p, "motorOverload", "load")))
-
-        h[C("MOTOR_LOAD__2A0B")] = load
-
-        def cycle(p, _c, _r):
-            if self._for_other_robot(p):
-                return
-            self._set("cycle_count", _num(p.get("count")))
-            self._set("cycle_total", _num(p.get("index")))
-
-        h[C("CYCLE_COUNT_RESPOND")] = cycle
-
-        def runtime(p, _c, _r):
-            if not self._for_other_robot(p):
-                self._set("run_time", _num(p.get("time"), float))
-
-        h[C("RUNNING_TIME_RESPOND")] = runtime
-
-        # Controller messages, by severity.
-        def prompt(p, code, raw):
-            kind = _num(p.get("kind"), default=0)
-            sev = {0: "info", 1: "warning", 2: "error", 3: "error"}.get(kind, "info")
-            self._message(sev, _text(p, raw), code, p, err_code=None)
-
-        h[C("MESSAGE_PROMPT")] = prompt
-        for name, sev in (
-            ("ERROR_CODE", "error"),
-            ("WARING_CODE", "warning"),
-            ("INFO_CODE", "info"),
-            ("SEVERO_ERROR", "error"),
-            ("ROBOT_ERROR", "error"),
-            ("CONTROLLER_ERROR", "error"),
-            ("MEMORY_ERROR", "error"),
-            ("WARING_TYPE", "warning"),
-            ("INFO_TYPE", "info"),
-            ("ENCODER_UNDERVOL_RESPOND", "warning"),
-        ):
-            code = CATALOG.find(name)
-            if code is not None:
-                h[code.code] = (lambda s: lambda p, c, raw: self._message(s, _text(p, raw), c, p, err_code=_num(p.get("code"))))(sev)
-
-        def teachbox(plugged: bool):
-            def fn(p, c, raw):
-                self._set("teach_box_plugged", plugged)
-                from .i18n import t
-
-                self._message("info" if plugged else "warning", _text(p, raw) or t("msg.teachbox_in" if plugged else "msg.teachbox_out"), c, p, err_code=None)
-
-            return fn
-
-        h[C("TEACHBOX_STATE_RECV")] = teachbox(False)
-        h[C("TEACHBOX_RECONNECT")] = teachbox(True)
-
-        def fault_reset_reply(p, _c, _r):
-            self._set("alarms", [])
-
-        h[C("FAULT_RESET_RESPOND")] = fault_reset_reply
-        return h
-
-    def _message(self, severity: str, text: str, command: int, payload: Any, err_code: int | None) -> None:
-        msg = ControllerMessage(
-            time=time.time(),
-            severity=severity,
-            text=text,
-            code=err_code,
-            robot=_num(payload.get("robot")) if isinstance(payload, dict) else None,
-            command=command,
-            source=CATALOG.name(command),
-            payload=payload,
-        )
-        self.messages.append(msg)
-        if len(self.messages) > 5000:
-            del self.messages[:1000]
-        if severity == "error":
-            self._set("alarms", [*self.state.alarms, msg][-50:])
-        self._dirty.add("messages")
-        for cb in list(self._msg_listeners):
-            try:
-                cb(msg)
-            except Exception:
-                pass
-
     # ------------------------------------------------------------------ sending
     def _drain_outq(self) -> None:
         q = self._outq
@@ -982,7 +511,7 @@ class Store:
 
     async def _send_now(self, name: str, payload: Any) -> bool:
         c = self.client
-        if c is None or not self.state.connected:
+        if c is None or not self.link.connected:
             return False
         try:
             await c.send(name, payload)
@@ -992,35 +521,21 @@ class Store:
             return False
 
     def _queue(self, name: str, payload: Any = None) -> bool:
-        if self._outq is None or self.client is None or not self.state.connected:
+        if self._outq is None or self.client is None or not self.link.connected:
             return False
         self._outq.put_nowait((name, payload))
         return True
 
-    # ------------------------------------------------------------------ intents
-    def jog(self, axis: int, direction: int) -> bool:
-        """Start (or keep alive) a jog of one axis. The caller (the jog engine) re-sends it.
-        An axis the robot does not have in the current frame is never sent (False)."""
-        if all(a.wire != axis for a in state_layout(self.state)):
-            return False
-        self.jog_commands_sent += 1
-        return self._queue("JOG_OPERATION_MOVE", {"axis": int(axis), "direction": 1 if direction > 0 else -1})
-
-    def jog_stop(self, axis: int | None = None) -> bool:
-        return self._queue("JOG_OPERATION_STOP", {"axis": int(axis)} if axis else {})
-
+    # ------------------------------------------------------------------ STOP
     def stop_all(self) -> bool:
-        """STOP: every jog, a go-home, and a running program."""
+        """STOP: every jog, and whatever each domain started (a go-home, a running program, a
+        go-to point...)."""
         ok = self._queue("JOG_OPERATION_STOP", {})
-        if self.state.direct_move is not None:
-            self._set("direct_move", None)
-            self._flush()
-        if self._homing or self.state.run_status in (1, 2):
-            self._queue("STOP_JOB_RUN", {"robot": self.state.robot})
-            self._homing = False
-        for d in self.domains:  # motion a domain started (a go-to point...)
+        for d in self.domains:
             for name, payload in d.stop():
                 self._queue(name, payload)
+        for d in self.domains:
+            d.stopped()
         return ok
 
     async def stop_all_now(self, timeout: float = 0.5) -> None:
@@ -1033,131 +548,79 @@ class Store:
             stop_all = getattr(c, "stop_all_motion", None)
             if stop_all is not None:
                 await asyncio.wait_for(stop_all(), timeout)
-            if self._homing or self.state.run_status in (1, 2):
-                await asyncio.wait_for(self._send_now("STOP_JOB_RUN", {"robot": self.state.robot}), timeout)
-            for d in self.domains:
+            for d in self.domains:  # motion first: a go-home or a running program
                 for name, payload in d.stop():
                     await asyncio.wait_for(self._send_now(name, payload), timeout)
         except Exception:
             pass
 
-    def _ask_for(self, name: str, value: Any, ok: bool) -> bool:
-        if ok:
-            self._asked[name] = (value, time.monotonic(), getattr(self.state, name))
-        return ok
+    # ------------------------------------------------------------------ the core domains' intents
+    # Kept on the store so pages written before the split need no change; new code calls
+    # ``store.motion.*`` / ``store.messages.*``.
+    @property
+    def jog_commands_sent(self) -> int:
+        return self.motion.jog_commands_sent
+
+    def jog(self, axis: int, direction: int) -> bool:
+        return self.motion.jog(axis, direction)
+
+    def jog_stop(self, axis: int | None = None) -> bool:
+        return self.motion.jog_stop(axis)
 
     def expected(self, name: str, within: float = 1.5) -> Any:
-        """A state field as it will be: the value just asked for (``set_mode``, ``set_servo_ready``,
-        ``set_deadman``) until the controller answers (or ``within`` s pass), else the known value.
-        Keys typed in quick succession (m, v, b) are checked against what the previous ones asked for."""
-        asked = self._asked.get(name)
-        now_value = getattr(self.state, name)
-        if asked is not None and time.monotonic() - asked[1] < within and now_value == asked[2]:
-            return asked[0]
-        return now_value
+        return self.motion.expected(name, within)
 
     def set_servo_ready(self) -> bool:
-        return self._ask_for("servo", 1, self._queue("SERVO_STATUS_SET", {"robot": self.state.robot, "status": 1}))
+        return self.motion.set_servo_ready()
 
     def set_servo_off(self) -> bool:
-        return self._ask_for("servo", 0, self._queue("SERVO_STATUS_SET", {"robot": self.state.robot, "status": 0}))
+        return self.motion.set_servo_off()
 
     def set_deadman(self, on: bool) -> bool:
-        return self._ask_for("deadman", 1 if on else 0, self._queue("DEADMAN_STATUS_SET", {"deadman": 1 if on else 0}))
+        return self.motion.set_deadman(on)
 
     def set_mode(self, mode: int) -> bool:
-        return self._ask_for("mode", int(mode), self._queue("OPERATION_MODE_SET", {"mode": int(mode)}))
+        return self.motion.set_mode(mode)
 
     def set_speed(self, speed: int) -> bool:
-        return self._queue("SPEED_SET", {"robot": self.state.robot, "speed": int(speed)})
+        return self.motion.set_speed(speed)
 
     def speed_step(self, delta: int) -> bool:
-        """Move through SPEED_STEPS (inching 0.001 -> 0.1, then 1..100 %)."""
-        cur = self.state.speed
-        if cur is None:
-            return False
-        order = list(SPEED_STEPS)
-        if cur in order:
-            i = order.index(cur)
-        else:  # a % value between the steps
-            i = max((k for k, s in enumerate(order) if s <= 100 and s <= cur), default=3)
-            if delta < 0 and order[i] < cur:
-                i += 1
-        i = min(max(i + delta, 0), len(order) - 1)
-        return self.set_speed(order[i])
+        return self.motion.speed_step(delta)
 
     def set_coord(self, coord: int) -> bool:
-        return self._queue("COORD_MODE_SET", {"robot": self.state.robot, "coord": int(coord)})
+        return self.motion.set_coord(coord)
 
     def cycle_coord(self) -> bool:
-        return self.set_coord(((self.state.coord or 0) + 1) % 4)
+        return self.motion.cycle_coord()
 
     def set_tool(self, number: int) -> bool:
-        return self._queue("TOOLNUMBER_SWITCH", {"robot": self.state.robot, "curToolNum": int(number)})
+        return self.motion.set_tool(number)
 
     def set_user(self, number: int) -> bool:
-        return self._queue("USERCOORDINATE_SWITCH", {"robot": self.state.robot, "userNum": int(number)})
+        return self.motion.set_user(number)
 
     def select_robot(self, robot: int) -> bool:
-        return self._queue("ROBOT_SWITCH", {"mode": self.state.multi_robot_mode or 0, "robot": int(robot)})
-
-    def reset_faults(self) -> bool:
-        ok = self._queue("FAULT_RESET", {"robot": self.state.robot})
-        if ok:
-            self._set("alarms", [])
-            self._flush()
-        return ok
+        return self.motion.select_robot(robot)
 
     def go_home(self) -> bool:
-        """Motion: only call after the operator confirmed; STOP (stop_all) ends it."""
-        ok = self._queue("GO_HOME", {"robot": self.state.robot, "type": 0})
-        self._homing = ok
-        if ok:  # what the status bar and the Jog page show while the controller says "running"
-            self._direct_move_at = time.monotonic()
-            self._set("direct_move", "home")
-            self._flush()
-        return ok
+        return self.motion.go_home()
 
     def stop_job(self) -> bool:
-        return self._queue("STOP_JOB_RUN", {"robot": self.state.robot})
+        return self.motion.stop_job()
 
     def jog_block_reason(self) -> str | None:
-        """Why jogging is impossible now (an i18n id ``why.*``), or None when it is possible."""
-        s = self.state
-        if s.wrong_generation is not None:
-            return "why.wrong_generation"
-        if not s.connected or s.conn is Conn.LOST:
-            return "why.disconnected"
-        if s.no_answer:
-            return "why.no_answer"
-        if s.silent_since is not None:
-            return "why.silent"
-        if s.frozen_since is not None:
-            return "why.frozen"
-        if s.stale or s.conn is Conn.SYNCING:
-            return "why.syncing"
-        if s.mode != 0:
-            return "why.not_teach"
-        if s.run_status == 2:
-            return "why.moving_home" if s.direct_move == "home" else "why.program_running"
-        if s.servo == 2:
-            return "why.servo_error"
-        if s.servo == 0 or s.servo is None:
-            return "why.servo_stop"
-        if s.deadman != 1:
-            return "why.deadman_off"
-        if s.servo != 3:
-            return "why.servo_not_running"
-        return None
+        return self.motion.jog_block_reason()
 
+    def silent_for(self) -> float | None:
+        return self.motion.silent_for()
 
-def _moving(motor_speed: list[float] | None) -> bool:
-    """Motor speeds (rpm) that say something moves (not the noise of a motor at rest)."""
-    return bool(motor_speed) and any(abs(v) > 0.5 for v in motor_speed)
+    def reset_faults(self) -> bool:
+        return self.messages.reset_faults()
 
 
 def _chain(first: Callable, second: Callable) -> Callable:
-    """Two handlers of one word (the core's and a domain's): both run, a failing one alone fails."""
+    """Two handlers of one word (two domains'): both run, a failing one alone fails."""
 
     def both(p, code, raw):
         for fn in (first, second):
@@ -1167,19 +630,6 @@ def _chain(first: Callable, second: Callable) -> Callable:
                 pass
 
     return both
-
-
-def _text(p: dict, raw: Any) -> str:
-    if p:
-        v = _first(p, "data", "text", "msg", "message", "info")
-        if isinstance(v, str) and v:
-            return v
-        if v is not None:
-            return str(v)
-        return ", ".join(f"{k}={v}" for k, v in p.items())
-    if isinstance(raw, (bytes, bytearray)):
-        return raw.decode("utf-8", "replace")
-    return "" if raw is None else str(raw)
 
 
 def _describe(exc: BaseException) -> str:

@@ -10,11 +10,12 @@ due, the link dropped, STOP). A domain never sees the client. Pages read ``store
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Callable, ClassVar
+from typing import TYPE_CHECKING, Any, Callable, ClassVar, Coroutine
 
 from protocol.catalog import CATALOG
+
+from ..state import state_names
 
 if TYPE_CHECKING:  # the core imports the domains, never the other way round at run time
     from ..store import Store
@@ -94,12 +95,21 @@ class Domain:
             return None
         return spec.fast if wanted else spec.background
 
+    def live_tasks(self) -> list[Coroutine[Any, Any, None]]:
+        """Coroutines the core runs as tasks while the link is up (after the sync), cancelled when
+        it drops (the motion domain's silence watch, for instance)."""
+        return []
+
     def link_lost(self) -> None:
         """The link dropped: anything that must show as stale beyond ``state.stale`` is marked here."""
 
     def stop(self) -> list[tuple[str, Any]]:
-        """STOP: the (word, payload) pairs that stop motion this domain may have started."""
+        """STOP (``stop_all``, and the direct stops of quit and hang-up): the (word, payload) pairs
+        that stop motion this domain may have started. No side effects: see ``stopped``."""
         return []
+
+    def stopped(self) -> None:
+        """STOP (``stop_all``) went out: forget motion this domain started."""
 
     # ---------------------------------------------------------------- what a domain may use
     def set(self, name: str, value: Any) -> None:
@@ -135,6 +145,5 @@ class Domain:
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
-        if dataclasses.is_dataclass(cls.STATE):
-            return tuple(f.name for f in dataclasses.fields(cls.STATE))
-        return ()
+        """The names ``store.state`` shows for this domain: its state's fields and properties."""
+        return state_names(cls.STATE)

@@ -13,7 +13,7 @@ from textual.widgets import Static
 from .. import i18n
 from ..glyphs import g
 from ..i18n import t
-from ..store import StoreState
+from ..state import StoreState
 
 
 class AlarmLine(Static):

@@ -14,7 +14,7 @@ from textual.widgets import Static
 
 from ..glyphs import g
 from ..i18n import stale_mark, t, value_name
-from ..store import INCH_STEP_TEXT, Conn, StoreState
+from ..state import INCH_STEP_TEXT, Conn, StoreState
 
 SERVO_STYLE = {0: "bold", 1: "bold yellow", 2: "bold white on red", 3: "bold green"}
 MODE_STYLE = {0: "bold cyan", 1: "bold magenta", 2: "bold yellow"}
