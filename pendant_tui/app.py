@@ -160,13 +160,8 @@ class PendantCommands(Provider):
                 yield Hit(score, matcher.highlight(label), cmd.run, text=label)
 
 
-#: binding id -> i18n id of the long (palette) description; footer shows ``<id>.short``
-ACTION_DESCRIPTIONS: dict[str, str] = {
-    "stop": "act.stop",
-    "quit": "act.quit",
-    "retry": "act.retry",
-    "language": "act.language",
-}
+#: binding id -> i18n id of the long (palette) description; footer shows ``<id>.short`` (pages add theirs)
+ACTION_DESCRIPTIONS = i18n.ACTION_DESCRIPTIONS
 
 
 class PendantApp(App):

@@ -293,6 +293,16 @@ STRINGS: dict[str, tuple[str, str]] = {
     "table.count": ("{n} rows; / filters", "共 {n} 行；/ 筛选"),
 }
 
+#: binding id -> i18n id of its long (command palette) description, where that is not the footer's
+#: ``<id>.short`` without ``.short``. Here, not in the app, so a page adds its own without importing
+#: the app (the app imports the pages).
+ACTION_DESCRIPTIONS: dict[str, str] = {
+    "stop": "act.stop",
+    "quit": "act.quit",
+    "retry": "act.retry",
+    "language": "act.language",
+}
+
 
 def set_language(lang: str | None) -> str:
     global _LANG

@@ -414,14 +414,12 @@ class MessagesPage(PendantPage):
 
 
 def _register() -> None:
-    from pendant_tui import app as app_module
-
     for k, v in STRINGS.items():
         i18n.STRINGS.setdefault(k, v)
     # long (command palette) descriptions by binding id, as for the app's own bindings
     for b in MessagesPage.BINDINGS:
         long_id = b.description[: -len(".short")] if b.description.endswith(".short") else b.description
-        app_module.ACTION_DESCRIPTIONS.setdefault(b.id, long_id)
+        i18n.ACTION_DESCRIPTIONS.setdefault(b.id, long_id)
 
 
 STRINGS: dict[str, tuple[str, str]] = {

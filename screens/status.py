@@ -584,9 +584,7 @@ for _k, _v in STRINGS.items():
 
 
 def _register_palette() -> None:
-    from pendant_tui import app as app_module
-
-    app_module.ACTION_DESCRIPTIONS.setdefault("status.reset", "act.reset")
+    i18n.ACTION_DESCRIPTIONS.setdefault("status.reset", "act.reset")
 
 
 _register_palette()
