@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import operator
 from dataclasses import dataclass
 from typing import Any, Iterable
 
@@ -74,20 +75,21 @@ class StoreState:
     __slots__ = ("_owners",)
 
     def __init__(self) -> None:
-        # name -> (object, attribute holding its state object)
-        object.__setattr__(self, "_owners", {})
+        # Each view gets its own subclass: the names become properties on it, which read several
+        # times faster than a __getattr__ fallback (pages read dozens of fields per paint).
+        object.__setattr__(self, "__class__", type("StoreState", (StoreState,), {"__slots__": ()}))
+        object.__setattr__(self, "_owners", {})  # name -> (object, attribute holding its state object)
 
     def _publish(self, holder: Any, attr: str, names: Iterable[str]) -> None:
         """The core's: ``names`` are read from ``getattr(holder, attr)`` from now on."""
+        cls = type(self)
         for n in names:
             self._owners[n] = (holder, attr)
+            get = operator.attrgetter(f"{attr}.{n}")
+            setattr(cls, n, property(lambda _self, get=get, holder=holder: get(holder)))
 
-    def __getattr__(self, name: str) -> Any:
-        try:
-            holder, attr = self._owners[name]
-        except KeyError:
-            raise AttributeError(f"store state has no field {name!r}") from None
-        return getattr(getattr(holder, attr), name)
+    def __getattr__(self, name: str) -> Any:  # only for names no owner published
+        raise AttributeError(f"store state has no field {name!r}")
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError(f"store.state is read-only: set {name!r} through its owner (the core or its domain)")

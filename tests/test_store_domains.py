@@ -32,6 +32,12 @@ class SpeedProbe(Domain):
     STATE = SpeedProbeState
     POLLS = {"probe": Poll(fast=0.1, background=None)}
 
+    def __init__(self, core):
+        super().__init__(core)
+        self.live_runs = 0
+        self.live_cancelled = 0
+        self.stop_log: list[str] = []
+
     def handlers(self):
         from protocol.catalog import CATALOG
 
@@ -52,7 +58,22 @@ class SpeedProbe(Domain):
         self.set("probe_lost", self.state.probe_lost + 1)
 
     def stop(self):
+        self.stop_log.append("stop")
         return [("STOP_JOB_RUN", {"robot": self.robot})]
+
+    def stopped(self):
+        self.stop_log.append("stopped")
+
+    def live_tasks(self):
+        return [self._live()]
+
+    async def _live(self):
+        self.live_runs += 1
+        try:
+            await asyncio.sleep(3600)
+        except asyncio.CancelledError:
+            self.live_cancelled += 1
+            raise
 
 
 async def _until(cond, timeout=5.0, what="condition"):
@@ -74,7 +95,9 @@ async def test_a_domain_gets_its_words_sync_polls_stop_and_link_loss(tmp_path):
         await _until(lambda: store.state.live, what="live")
         probe = store.probe
         assert probe.state.probe_synced and probe.state.probe_speed == 10
-        assert store.state.speed == 10, "the core still handles the word the domain also reads"
+        assert store.state.speed == 10, "the motion domain still handles the word the probe also reads"
+        assert store.state.probe_speed == 10, "store.state shows a page domain's fields too"
+        await _until(lambda: probe.live_runs == 1, what="the domain's live task runs once the link is up")
         assert any("probe_speed" in c for c in changes), "listeners hear the domain's fields"
         # No page wants the kind: no background rate, no poll.
         await asyncio.sleep(0.4)
@@ -95,10 +118,12 @@ async def test_a_domain_gets_its_words_sync_polls_stop_and_link_loss(tmp_path):
         # STOP asks every domain what to stop.
         t0 = time.time()
         store.stop_all()
+        assert probe.stop_log == ["stop", "stopped"], "stopped() after the stop words went out"
         await _until(lambda: received(trace, "STOP_JOB_RUN", since=t0), what="the domain's stop word sent")
         # The link drops: the domain hears it.
         await asyncio.to_thread(sim.stop)
         await _until(lambda: probe.state.probe_lost >= 1, what="link_lost")
+        await _until(lambda: probe.live_cancelled == 1, what="the live task is cancelled with the link")
     finally:
         await store.close()
         await asyncio.to_thread(sim.stop)
@@ -128,3 +153,47 @@ def test_domain_names_fields_and_poll_kinds_must_not_clash():
 
     with pytest.raises(ValueError, match="positions"):
         Store("127.0.0.1", 1, Config(), domains=(SamePoll,))
+
+
+def test_store_state_is_a_read_only_view_over_the_link_and_every_domain():
+    from pendant_tui.domains.messages import MessagesDomain
+    from pendant_tui.domains.motion import MotionDomain
+
+    store = Store("127.0.0.1", 1, Config(), domains=(SpeedProbe,))
+    assert [d.NAME for d in store.domains] == ["motion", "messages", "probe"], "the core domains always, first"
+    assert isinstance(store.motion, MotionDomain) and isinstance(store.messages, MessagesDomain)
+    s = store.state
+    # the link's fields and properties, the motion domain's, the messages domain's, a page domain's
+    assert (s.target, s.stale, s.live, s.connected) == ("127.0.0.1:1", True, False, False)
+    assert (s.servo, s.robot, s.inching, s.positions) == (None, 1, False, {})
+    assert (s.alarms, s.teach_box_plugged, s.probe_speed) == ([], None, None)
+    assert {"conn", "servo", "alarms", "probe_speed", "inching", "live"} <= set(s.names())
+    with pytest.raises(AttributeError, match="read-only"):
+        s.servo = 3
+    with pytest.raises(AttributeError, match="no field"):
+        s.no_such_field
+    store.motion.set("speed", 105)  # through the owner: the view and its properties follow
+    assert s.speed == 105 and s.inching
+    store.probe.state = SpeedProbeState(probe_speed=7)  # a domain may replace its state object
+    assert s.probe_speed == 7
+    # the store's own intents delegate to the domain (pages written before the split)
+    assert store.jog(1, 1) is False and store.reset_faults() is False  # not connected: nothing sent
+    assert store.expected("servo") is None and store.jog_block_reason() == "why.disconnected"
+
+
+def test_store_messages_reads_as_the_message_list():
+    from protocol.catalog import CATALOG
+
+    store = Store("127.0.0.1", 1, Config(), domains=())
+    heard, changes = [], []
+    store.on_message(heard.append)
+    store.subscribe(changes.append)
+    assert len(store.messages) == 0 and list(store.messages) == []
+    store.messages.add("warning", "oil low", CATALOG.code("WARING_CODE"), {"code": 2102, "robot": 1}, 2102)
+    store.messages.add("error", "collision", CATALOG.code("ERROR_CODE"), {"code": 3001}, 3001)
+    store._flush()
+    assert len(store.messages) == 2 and store.messages[-1].text == "collision"
+    assert [m.severity for m in store.messages] == ["warning", "error"]
+    assert store.messages[0].robot == 1 and store.messages[0].source == "WARING_CODE"
+    assert store.state.alarms == [store.messages[-1]], "an error is an alarm, a warning is not"
+    assert heard == store.messages.log and {"messages", "alarms"} <= changes[-1]
