@@ -649,6 +649,10 @@ class PendantApp(App):
         self._toasts[key] = (n, count)
         self.post_message(Notify(n))
 
+    def page_available(self, page_id: str) -> bool:
+        """A page that exists (its module is there), for pages that open another one."""
+        return page_id in PAGES and page_class(page_id) is not None
+
     async def action_page(self, page_id: str) -> None:
         if page_id in PAGES and self.current_mode != page_id:
             self.jog.trigger("screen change", time.monotonic())

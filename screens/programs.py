@@ -572,9 +572,7 @@ class ProgramsPage(PendantPage):
         r = self.selected()
         if r is None:
             return
-        from pendant_tui.app import PAGES, page_class
-
-        if "editor" not in PAGES or page_class("editor") is None:
+        if not self.app.page_available("editor"):
             self._say(t("pg.no_editor", name=r.name))
             return
         self._run(self._open_in_editor(r))
@@ -675,13 +673,11 @@ STRINGS: dict[str, tuple[str, str]] = {
 
 
 def _register() -> None:
-    from pendant_tui import app as app_module
-
     for k, v in STRINGS.items():
         i18n.STRINGS.setdefault(k, v)
     for b in ProgramsPage.BINDINGS:
         long_id = b.description[: -len(".short")] if b.description.endswith(".short") else b.description
-        app_module.ACTION_DESCRIPTIONS.setdefault(b.id, long_id)
+        i18n.ACTION_DESCRIPTIONS.setdefault(b.id, long_id)
 
 
 _register()
