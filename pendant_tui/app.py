@@ -169,6 +169,7 @@ class PendantCommands(Provider):
 #: binding id -> i18n id of the long (palette) description; footer shows ``<id>.short``
 ACTION_DESCRIPTIONS: dict[str, str] = {
     "stop": "act.stop",
+    "stop.always": "act.stop_always",
     "quit": "act.quit",
     "retry": "act.retry",
     "language": "act.language",
@@ -184,7 +185,11 @@ class PendantApp(App):
 
     BINDINGS = [
         # Space is the STOP key on every page (priority: no widget may swallow it). Never Esc.
+        # In a text field a space is text while nothing moves (on_event); ctrl+c is STOP always,
+        # text fields included (it reaches the app from every terminal and through tmux as ^C:
+        # raw mode, no signal; no input method takes it, unlike ctrl+space). The footer shows both.
         Binding("space", "stop", "act.stop.short", priority=True, id="stop"),
+        Binding("ctrl+c", "stop", "act.stop.short", priority=True, show=False, id="stop.always"),
         Binding("ctrl+q", "quit", "act.quit.short", priority=True, id="quit"),
         Binding("ctrl+r", "retry", "act.retry.short", show=False, id="retry"),
         Binding("ctrl+l", "language", "act.language", show=False, id="language"),
@@ -507,7 +512,23 @@ class PendantApp(App):
         if isinstance(event, events.Key) and not event.is_forwarded:
             self._repeats.timing = self.jog.timing  # calibration may have changed it
             self._fresh[event] = self._repeats.feed(event.key, event.time)
-            if self._hold_key(event):
+            field = self.text_field()
+            if field is not None and event.key in self._stop_keys():
+                # Textual drops every binding of a key a focused Input consumes (a space, a
+                # letter), priority or not: the text field rule is decided here, not by bindings.
+                if event.character == " " and getattr(field, "takes_space", True) and self.nothing_moves():
+                    # A space typed in a text field while nothing moves is text (STOP would stop
+                    # nothing; the always-STOP key in the footer still works here).
+                    self.jog.other_key(time.monotonic(), event.time)
+                    if field.selection.is_empty:
+                        field.insert_text_at_cursor(" ")
+                    else:
+                        field.replace(" ", *field.selection)
+                else:
+                    self.action_stop()
+                return
+            # In a text field letters are text: never a hold (jog) key, so no page motion.
+            if field is None and self._hold_key(event):
                 return  # a hold key of the page on screen: the engine has it
             if event.key not in self._stop_keys() | self._app_keys("quit", "ctrl+q"):
                 if self.jog.other_key(time.monotonic(), event.time):
@@ -549,12 +570,39 @@ class PendantApp(App):
             why = t("reason." + reason, **self.jog.last_stop_args) if "reason." + reason in i18n.STRINGS else reason
             self.log_pendant(t("hold.stopped", name=name, reason=why))
 
+    def text_field(self):
+        """The focused text field (an ``Input``: a form's editor, a table's filter line), or None."""
+        from textual.widgets import Input
+
+        try:
+            focused = self.screen.focused
+        except Exception:
+            return None
+        return focused if isinstance(focused, Input) else None
+
+    def nothing_moves(self) -> bool:
+        """No held motion (or a hold about to start), no direct move, no program running or
+        paused: the only state in which space may be text instead of STOP."""
+        if self.jog.state not in (JogState.IDLE, JogState.LATCHED):
+            return False
+        s = self.store.state if self.store is not None else None
+        return s is None or (s.direct_move is None and s.run_status not in (1, 2))
+
+    def stop_key_display(self) -> str:
+        """How the footer names STOP: the space key and the always-STOP key ("space/^c")."""
+        keys = []
+        for bid in ("stop", "stop.always"):
+            b = next((b for bs in self._bindings.key_to_bindings.values() for b in bs if b.id == bid), None)
+            if b is not None:
+                keys.append(self.get_key_display(b))
+        return "/".join(keys)
+
     def key_fresh(self, event: events.Key) -> bool:
         """Is this key event a fresh press (not the auto-repeat of a key already held)?"""
         return self._fresh.get(event, True)
 
     def _stop_keys(self) -> set[str]:
-        return self._app_keys("stop", "space")
+        return self._app_keys("stop", "space") | self._app_keys("stop.always", "ctrl+c")
 
     def _app_keys(self, binding_id: str, default: str) -> set[str]:
         keys = self.config.keys.get(binding_id, default)
@@ -674,6 +722,7 @@ class PendantApp(App):
 #: The app's own UI strings (registered here so i18n.py stays out of every page's diff).
 STRINGS: dict[str, tuple[str, str]] = {
     "hold.stopped": ("{name} stopped: {reason}", "{name} 已停止：{reason}"),
+    "act.stop_always": ("STOP all motion (also in a text field)", "停止所有运动（文本框中也有效）"),
     "reason.not permitted": ("the motion is no longer permitted", "不再允许该运动"),
     "confirm.log.yes": ("Confirmed: {what}", "已确认：{what}"),
     "confirm.log.no": ("Cancelled: {what}", "已取消：{what}"),

@@ -192,6 +192,10 @@ class PendantFooter(Footer):
             yield from items  # binding groups: leave Textual's layout alone
             return
         app_actions = {b.binding.action for b in self.screen.active_bindings.values() if b.node is self.app}
+        stop_display = getattr(self.app, "stop_key_display", None)
+        for w in items:  # STOP names its second key, the one that works in a text field too
+            if w.action == "stop" and stop_display is not None:
+                w.key_display = stop_display() or w.key_display
         width = self.size.width or self.app.size.width or 80
         palette = [w for w in items if w.has_class("-command-palette")]
         app_cells = sum(_key_cells(w) for w in items if w.action in app_actions and w not in palette)

@@ -162,11 +162,11 @@ async def test_below_80x24_a_notice_replaces_the_page_and_stop_still_works(tmp_p
     app = make_app(tmp_path, start_page=page, preset="ready")
     async with app.run_test(size=(60, 20)) as pilot:
         await until_live(pilot, app)
-        text = await text_with(pilot, app, "too small", "● Connected", "space STOP")
+        text = await text_with(pilot, app, "too small", "● Connected", "space/^c STOP")
         flat = " ".join(text.split())
         assert "The terminal is too small: 60x20" in flat and "at least 80x24" in flat, text
         assert "Connected" in text.splitlines()[0]  # the status bar stays
-        assert "space STOP" in text.splitlines()[-1] and "f3 Messages" in text.splitlines()[-1]  # never cut
+        assert "space/^c STOP" in text.splitlines()[-1] and "f3 Messages" in text.splitlines()[-1]  # never cut
         for cut in ("Load", "Lo ", "Soft limits", "Message"):  # no half-drawn body
             assert cut not in text.split("\n", 2)[2].rsplit("\n", 1)[0], (cut, text)
         await pilot.press("q")  # a jog key does not jog with the page hidden
