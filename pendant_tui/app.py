@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import asyncio
 import dataclasses
+import importlib
 import logging
 import os
 import select
@@ -43,21 +44,40 @@ if TYPE_CHECKING:
 
 PAINT_HZ = 20.0  # repaint at most this often (telemetry may arrive faster)
 
-#: page id -> (module, class, i18n title, direct key)
+#: page id -> (module, class, i18n title, direct key ("" = from the command palette only)).
+#: A page whose module is not there yet shows a placeholder page that says so.
 PAGES: dict[str, tuple[str, str, str, str]] = {
     "status": ("screens.status", "StatusPage", "page.status", "f1"),
     "jog": ("screens.jog", "JogPage", "page.jog", "f2"),
     "messages": ("screens.messages", "MessagesPage", "page.messages", "f3"),
+    "programs": ("screens.programs", "ProgramsPage", "page.programs", "f4"),
+    "positions": ("screens.positions", "PositionsPage", "page.positions", "f5"),
+    "io": ("screens.io", "IOPage", "page.io", "f6"),
+    "welding": ("screens.welding", "WeldingPage", "page.welding", "f7"),
+    "palletizing": ("screens.palletizing", "PalletizingPage", "page.palletizing", "f8"),
+    "vision": ("screens.vision", "VisionPage", "page.vision", "f9"),
+    "editor": ("screens.editor", "EditorPage", "page.editor", ""),
+    "parameters": ("screens.parameters", "ParametersPage", "page.parameters", ""),
+    "diagnostics": ("screens.diagnostics", "DiagnosticsPage", "page.diagnostics", ""),
 }
 
 
 def page_class(page_id: str) -> type[Screen] | None:
-    """The page's class (None when its module is not there yet)."""
+    """The page's class (None when its module is not there yet). The class is the one named in
+    ``PAGES``, or else the module's page whose ``PAGE_ID`` is ``page_id`` (whatever its name)."""
     module, cls_name, _title, _key = PAGES[page_id]
     try:
-        return getattr(__import__(module, fromlist=[cls_name]), cls_name)
-    except (ImportError, AttributeError):
+        mod = importlib.import_module(module)
+    except ImportError:
         return None
+    cls = getattr(mod, cls_name, None)
+    if isinstance(cls, type) and issubclass(cls, Screen):
+        return cls
+    for value in vars(mod).values():
+        if isinstance(value, type) and issubclass(value, Screen) and getattr(value, "PAGE_ID", None) == page_id \
+                and value.__module__ == mod.__name__:
+            return value
+    return None
 
 
 def _page_factory(page_id: str):
@@ -196,7 +216,7 @@ class PendantApp(App):
         Binding("ctrl+o", "next_robot", "act.robot_next", show=False, id="robot.next"),
         # Textual's own palette binding, with an id and a description in both languages
         Binding("ctrl+p", "command_palette", "act.palette.short", show=False, priority=True, id="palette"),
-        *[Binding(key, f"page('{pid}')", title, show=True, id=f"page.{pid}") for pid, (_m, _c, title, key) in PAGES.items()],
+        *[Binding(key, f"page('{pid}')", title, show=True, id=f"page.{pid}") for pid, (_m, _c, title, key) in PAGES.items() if key],
     ]
 
     def __init__(
@@ -722,6 +742,18 @@ class PendantApp(App):
 #: The app's own UI strings (registered here so i18n.py stays out of every page's diff).
 STRINGS: dict[str, tuple[str, str]] = {
     "hold.stopped": ("{name} stopped: {reason}", "{name} 已停止：{reason}"),
+    # Page titles: the footer and the palette name a page before (or without) its module.
+    "page.programs": ("Programs", "程序"),
+    "page.positions": ("Positions", "位置"),
+    "page.io": ("IO", "IO"),
+    "page.welding": ("Welding", "焊接"),
+    "page.palletizing": ("Palletizing", "码垛"),
+    "page.vision": ("Vision", "视觉"),
+    "page.editor": ("Program editor", "程序编辑"),
+    "page.parameters": ("Parameters", "参数"),
+    "page.diagnostics": ("Diagnostics", "诊断"),
+    "page.unavailable.named": ("The {page} page is not available yet: it comes in a later version of the pendant.",
+                               "{page}页面尚不可用：将在以后的版本中提供。"),
     "act.stop_always": ("STOP all motion (also in a text field)", "停止所有运动（文本框中也有效）"),
     "reason.not permitted": ("the motion is no longer permitted", "不再允许该运动"),
     "confirm.log.yes": ("Confirmed: {what}", "已确认：{what}"),

@@ -180,9 +180,9 @@ class PendantPage(Screen):
 
 
 class PendantFooter(Footer):
-    """The footer, never clipped mid-key: page keys that do not fit the width are left out (the
-    app's STOP, quit and page keys always stay; the left-out ones are in the command palette and
-    on the page itself)."""
+    """The footer, never clipped mid-key: STOP and quit always stay, then the page keys (f1...) and
+    the page's own keys as many as fit the width, in order; the left-out ones are in the command
+    palette (and on the page itself)."""
 
     _width = 0
 
@@ -198,15 +198,21 @@ class PendantFooter(Footer):
                 w.key_display = stop_display() or w.key_display
         width = self.size.width or self.app.size.width or 80
         palette = [w for w in items if w.has_class("-command-palette")]
-        app_cells = sum(_key_cells(w) for w in items if w.action in app_actions and w not in palette)
-        if app_cells + sum(_key_cells(w) for w in palette) > width:
-            palette = []  # a narrow terminal: the app's keys win (ctrl+p still opens the palette)
-        room = width - sum(_key_cells(w) for w in palette)  # its border takes the padding it lacks
+        # STOP and quit always; then the app's page keys in order, then the page's own, as many as
+        # fit (the rest are in the palette and on the pages).
+        must = [w for w in items if w.action in app_actions and w.action in _ALWAYS and w not in palette]
+        must_cells = sum(_key_cells(w) for w in must)
+        if must_cells + sum(_key_cells(w) for w in palette) > width:
+            palette = []  # a narrow terminal: STOP and quit win (ctrl+p still opens the palette)
+        room = width - must_cells - sum(_key_cells(w) for w in palette)  # its border takes the padding it lacks
         for w in items:
             if w.has_class("-command-palette"):
                 continue
+            if w in must:
+                yield w
+                continue
             need = _key_cells(w)
-            if w.action in app_actions or need <= room:
+            if need <= room:
                 room -= need
                 yield w
             else:
@@ -217,6 +223,10 @@ class PendantFooter(Footer):
         if event.size.width != self._width:
             self._width = event.size.width
             self.refresh(recompose=True)
+
+
+#: the app's actions the footer never leaves out
+_ALWAYS = ("stop", "quit")
 
 
 def _key_cells(w: FooterKey) -> int:
@@ -235,4 +245,7 @@ class PlaceholderPage(PendantPage):
     def compose_page(self):
         from textual.widgets import Static
 
-        yield Static(t("page.unavailable"), classes="placeholder")
+        yield Static(t("page.unavailable.named", page=t(self.TITLE_KEY)), classes="placeholder", id="placeholder")
+
+    def relabel(self) -> None:
+        self.query_one("#placeholder", Static).update(t("page.unavailable.named", page=t(self.TITLE_KEY)))

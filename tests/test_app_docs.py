@@ -23,7 +23,7 @@ def _bindings():
     from pendant_tui.app import PAGES, PendantApp, page_class
 
     out, seen = [], set()
-    for cls in [PendantApp] + [page_class(p) for p in PAGES]:
+    for cls in [PendantApp] + [c for c in (page_class(p) for p in PAGES) if c is not None]:  # None: not there yet
         for bs in cls._merged_bindings.key_to_bindings.values():
             for b in bs:
                 if b.id and (cls.__name__, b.id) not in seen:

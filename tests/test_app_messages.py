@@ -169,10 +169,10 @@ async def test_page_actions_are_in_the_command_palette(tmp_path):
         await pilot.press("enter")  # runs the page's action, as the key would
         await wait_for(pilot, lambda: list((tmp_path / "exports").glob("messages-*.csv")), what="export from the palette")
         footer = screen_text(app).splitlines()[-1]
-        # at 100 columns STOP, quit and the page keys come first; Export (in the palette) is left out
-        assert "Filter" in footer and "Ack" in footer and "f3 Messages" in footer
+        # at 100 columns STOP, quit and the page keys (f1...) come first; Export (in the palette) is left out
+        assert footer.lstrip().startswith("space/^c STOP") and "f3 Messages" in footer and "Export" not in footer
         await pilot.press("ctrl+l")  # Chinese: headers, bar and footer follow
-        await wait_for(pilot, lambda: "类别" in screen_text(app) and "导出" in screen_text(app).splitlines()[-1],
+        await wait_for(pilot, lambda: "类别" in screen_text(app) and "f3 消息" in screen_text(app).splitlines()[-1],
                        what="Chinese labels")
         await pilot.press("ctrl+l")  # back to English (the language is process-wide)
 

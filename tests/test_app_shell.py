@@ -81,6 +81,8 @@ def test_palette_has_every_binding_of_the_app_and_every_page(tmp_path):
     for pid, (_m, _c, title, _k) in PAGES.items():
         assert f"Open the {i18n.t_in('en', title)} page" in names
         cls = page_class(pid)
+        if cls is None:  # not there yet: its placeholder has no actions
+            continue
         ids = {b.id for bs in cls._merged_bindings.key_to_bindings.values() for b in bs if b.id}
         page_cmds = [n for n in names if n.startswith(i18n.t_in("en", title) + ":")]
         assert len(page_cmds) == len(ids), (pid, ids, page_cmds)
@@ -166,7 +168,10 @@ async def test_below_80x24_a_notice_replaces_the_page_and_stop_still_works(tmp_p
         flat = " ".join(text.split())
         assert "The terminal is too small: 60x20" in flat and "at least 80x24" in flat, text
         assert "Connected" in text.splitlines()[0]  # the status bar stays
-        assert "space/^c STOP" in text.splitlines()[-1] and "f3 Messages" in text.splitlines()[-1]  # never cut
+        footer = text.splitlines()[-1]
+        # STOP and quit always, then the page keys that fit, whole (f1, f2 at 60 columns; never cut)
+        assert "space/^c STOP" in footer and "^q Quit" in footer and "f1 Status" in footer and "f2 Jog" in footer, footer
+        assert "f3" not in footer or "f3 Messages" in footer, footer
         for cut in ("Load", "Lo ", "Soft limits", "Message"):  # no half-drawn body
             assert cut not in text.split("\n", 2)[2].rsplit("\n", 1)[0], (cut, text)
         await pilot.press("q")  # a jog key does not jog with the page hidden

@@ -147,15 +147,17 @@ async def test_the_table_filter_is_a_text_field_too(tmp_path):
 
 @pytest.mark.parametrize("language", ["en", "zh"])
 async def test_the_footer_names_both_stop_keys_at_80_columns(tmp_path, language):
-    app = make_app(tmp_path)
-    app.config.language = language
     from pendant_tui import i18n
 
-    i18n.set_language(language)
+    app = make_app(tmp_path)
     try:
         async with app.run_test(size=(80, 24)) as pilot:
             await until_live(pilot, app)
-            footer = (await text_with(pilot, app, "space/^c")).splitlines()[-1]
-            assert footer.lstrip().startswith("space/^c")
+            if language == "zh":
+                await pilot.press("ctrl+l")
+                await wait_for(pilot, lambda: i18n.language() == "zh", what="Chinese")
+            stop = i18n.t("act.stop.short")
+            footer = (await text_with(pilot, app, f"space/^c {stop}")).splitlines()[-1]
+            assert footer.lstrip().startswith(f"space/^c {stop}"), footer
     finally:
         i18n.set_language("en")
