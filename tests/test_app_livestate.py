@@ -258,7 +258,9 @@ async def test_every_pages_footer_shows_stop_quit_and_the_pages_unclipped(tmp_pa
         await until_live(pilot, app)
         for page in ("status", "jog", "messages"):
             await app.action_page(page)
-            want = ["space STOP", "^q Quit", "f1 Status", "f2 Jog", "f3 Messages", "^p palette"]
+            want = ["space/^c STOP", "^q Quit", "f1 Status", "f2 Jog", "f3 Messages", "^p palette"]
+            if size[0] >= 160:  # wide: every page key (f4 Programs ... f9 Vision)
+                want += ["f4 Programs", "f5 Positions", "f6 IO", "f7 Welding", "f8 Palletizing", "f9 Vision"]
             # the footer composes a moment after the page (once its bindings are ready)
             await wait_for(pilot, lambda: all(w in screen_text(app).splitlines()[-1] for w in want), 3.0,
                            what=f"{page} footer:\n{screen_text(app)}")
@@ -266,18 +268,17 @@ async def test_every_pages_footer_shows_stop_quit_and_the_pages_unclipped(tmp_pa
                 line = screen_text(app).splitlines()[-1]
                 keys = list(app.screen.query(FooterKey))
                 return (all(w in line for w in want) and any(k.has_class("-command-palette") for k in keys)
-                        and line.index("space STOP") < line.index("^q Quit") < line.index("f1 Status"))
+                        and line.index("space/^c STOP") < line.index("^q Quit") < line.index("f1 Status"))
 
             await until(pilot, settled, 3.0)  # then every assert below, with no await in between
             footer_line = screen_text(app).splitlines()[-1]
-            assert footer_line.index("space STOP") < footer_line.index("^q Quit") < footer_line.index("f1 Status")
+            assert footer_line.index("space/^c STOP") < footer_line.index("^q Quit") < footer_line.index("f1 Status")
             keys = list(app.screen.query(FooterKey))
             palette = [k for k in keys if k.has_class("-command-palette")][0]
             for k in keys:
                 if k is not palette:  # none cut off at the right or hidden under the palette key
                     assert k.region.right <= palette.region.x and k.description in footer_line, (page, k.description, footer_line)
             page_keys = [k for k in keys if k is not palette and not k.action.startswith(("stop", "quit", "page("))]
-            assert page_keys, f"no room for any of the {page} page's own keys: {footer_line}"
-            if size[0] >= 160:  # wide: every shown binding of the page fits
-                shown = [b for b in app.screen._bindings.key_to_bindings.values() for b in b if b.show]
-                assert len(page_keys) == len(shown), (page, footer_line)
+            if size[0] >= 160:  # wide: after the nine page keys, room for the page's own first keys
+                # (at 80 columns STOP, quit and the page keys that fit come first: issue 9)
+                assert page_keys, f"no room for any of the {page} page's own keys: {footer_line}"
