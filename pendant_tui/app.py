@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import asyncio
 import dataclasses
+import importlib
 import logging
 import os
 import select
@@ -43,22 +44,40 @@ if TYPE_CHECKING:
 
 PAINT_HZ = 20.0  # repaint at most this often (telemetry may arrive faster)
 
-#: page id -> (module, class, i18n title, direct key)
+#: page id -> (module, class, i18n title, direct key ("" = from the command palette only)).
+#: A page whose module is not there yet shows a placeholder page that says so.
 PAGES: dict[str, tuple[str, str, str, str]] = {
     "status": ("screens.status", "StatusPage", "page.status", "f1"),
     "jog": ("screens.jog", "JogPage", "page.jog", "f2"),
     "messages": ("screens.messages", "MessagesPage", "page.messages", "f3"),
     "programs": ("screens.programs", "ProgramsPage", "page.programs", "f4"),
+    "positions": ("screens.positions", "PositionsPage", "page.positions", "f5"),
+    "io": ("screens.io", "IOPage", "page.io", "f6"),
+    "welding": ("screens.welding", "WeldingPage", "page.welding", "f7"),
+    "palletizing": ("screens.palletizing", "PalletizingPage", "page.palletizing", "f8"),
+    "vision": ("screens.vision", "VisionPage", "page.vision", "f9"),
+    "editor": ("screens.editor", "EditorPage", "page.editor", ""),
+    "parameters": ("screens.parameters", "ParametersPage", "page.parameters", ""),
+    "diagnostics": ("screens.diagnostics", "DiagnosticsPage", "page.diagnostics", ""),
 }
 
 
 def page_class(page_id: str) -> type[Screen] | None:
-    """The page's class (None when its module is not there yet)."""
+    """The page's class (None when its module is not there yet). The class is the one named in
+    ``PAGES``, or else the module's page whose ``PAGE_ID`` is ``page_id`` (whatever its name)."""
     module, cls_name, _title, _key = PAGES[page_id]
     try:
-        return getattr(__import__(module, fromlist=[cls_name]), cls_name)
-    except (ImportError, AttributeError):
+        mod = importlib.import_module(module)
+    except ImportError:
         return None
+    cls = getattr(mod, cls_name, None)
+    if isinstance(cls, type) and issubclass(cls, Screen):
+        return cls
+    for value in vars(mod).values():
+        if isinstance(value, type) and issubclass(value, Screen) and getattr(value, "PAGE_ID", None) == page_id \
+                and value.__module__ == mod.__name__:
+            return value
+    return None
 
 
 def _page_factory(page_id: str):
@@ -180,14 +199,18 @@ class PendantApp(App):
 
     BINDINGS = [
         # Space is the STOP key on every page (priority: no widget may swallow it). Never Esc.
+        # In a text field a space is text while nothing moves (on_event); ctrl+c is STOP always,
+        # text fields included (it reaches the app from every terminal and through tmux as ^C:
+        # raw mode, no signal; no input method takes it, unlike ctrl+space). The footer shows both.
         Binding("space", "stop", "act.stop.short", priority=True, id="stop"),
+        Binding("ctrl+c", "stop", "act.stop.short", priority=True, show=False, id="stop.always"),
         Binding("ctrl+q", "quit", "act.quit.short", priority=True, id="quit"),
         Binding("ctrl+r", "retry", "act.retry.short", show=False, id="retry"),
         Binding("ctrl+l", "language", "act.language", show=False, id="language"),
         Binding("ctrl+o", "next_robot", "act.robot_next", show=False, id="robot.next"),
         # Textual's own palette binding, with an id and a description in both languages
         Binding("ctrl+p", "command_palette", "act.palette.short", show=False, priority=True, id="palette"),
-        *[Binding(key, f"page('{pid}')", title, show=True, id=f"page.{pid}") for pid, (_m, _c, title, key) in PAGES.items()],
+        *[Binding(key, f"page('{pid}')", title, show=True, id=f"page.{pid}") for pid, (_m, _c, title, key) in PAGES.items() if key],
     ]
 
     def __init__(
@@ -503,7 +526,23 @@ class PendantApp(App):
         if isinstance(event, events.Key) and not event.is_forwarded:
             self._repeats.timing = self.jog.timing  # calibration may have changed it
             self._fresh[event] = self._repeats.feed(event.key, event.time)
-            if self._hold_key(event):
+            field = self.text_field()
+            if field is not None and event.key in self._stop_keys():
+                # Textual drops every binding of a key a focused Input consumes (a space, a
+                # letter), priority or not: the text field rule is decided here, not by bindings.
+                if event.character == " " and getattr(field, "takes_space", True) and self.nothing_moves():
+                    # A space typed in a text field while nothing moves is text (STOP would stop
+                    # nothing; the always-STOP key in the footer still works here).
+                    self.jog.other_key(time.monotonic(), event.time)
+                    if field.selection.is_empty:
+                        field.insert_text_at_cursor(" ")
+                    else:
+                        field.replace(" ", *field.selection)
+                else:
+                    self.action_stop()
+                return
+            # In a text field letters are text: never a hold (jog) key, so no page motion.
+            if field is None and self._hold_key(event):
                 return  # a hold key of the page on screen: the engine has it
             if event.key not in self._stop_keys() | self._app_keys("quit", "ctrl+q"):
                 if self.jog.other_key(time.monotonic(), event.time):
@@ -545,12 +584,39 @@ class PendantApp(App):
             why = t("reason." + reason, **self.jog.last_stop_args) if "reason." + reason in i18n.STRINGS else reason
             self.log_pendant(t("hold.stopped", name=name, reason=why))
 
+    def text_field(self):
+        """The focused text field (an ``Input``: a form's editor, a table's filter line), or None."""
+        from textual.widgets import Input
+
+        try:
+            focused = self.screen.focused
+        except Exception:
+            return None
+        return focused if isinstance(focused, Input) else None
+
+    def nothing_moves(self) -> bool:
+        """No held motion (or a hold about to start), no direct move, no program running or
+        paused: the only state in which space may be text instead of STOP."""
+        if self.jog.state not in (JogState.IDLE, JogState.LATCHED):
+            return False
+        s = self.store.state if self.store is not None else None
+        return s is None or (s.direct_move is None and s.run_status not in (1, 2))
+
+    def stop_key_display(self) -> str:
+        """How the footer names STOP: the space key and the always-STOP key ("space/^c")."""
+        keys = []
+        for bid in ("stop", "stop.always"):
+            b = next((b for bs in self._bindings.key_to_bindings.values() for b in bs if b.id == bid), None)
+            if b is not None:
+                keys.append(self.get_key_display(b))
+        return "/".join(keys)
+
     def key_fresh(self, event: events.Key) -> bool:
         """Is this key event a fresh press (not the auto-repeat of a key already held)?"""
         return self._fresh.get(event, True)
 
     def _stop_keys(self) -> set[str]:
-        return self._app_keys("stop", "space")
+        return self._app_keys("stop", "space") | self._app_keys("stop.always", "ctrl+c")
 
     def _app_keys(self, binding_id: str, default: str) -> set[str]:
         keys = self.config.keys.get(binding_id, default)
@@ -674,6 +740,19 @@ class PendantApp(App):
 #: The app's own UI strings (registered here so i18n.py stays out of every page's diff).
 STRINGS: dict[str, tuple[str, str]] = {
     "hold.stopped": ("{name} stopped: {reason}", "{name} 已停止：{reason}"),
+    # Page titles: the footer and the palette name a page before (or without) its module.
+    "page.programs": ("Programs", "程序"),
+    "page.positions": ("Positions", "位置"),
+    "page.io": ("IO", "IO"),
+    "page.welding": ("Welding", "焊接"),
+    "page.palletizing": ("Palletizing", "码垛"),
+    "page.vision": ("Vision", "视觉"),
+    "page.editor": ("Program editor", "程序编辑"),
+    "page.parameters": ("Parameters", "参数"),
+    "page.diagnostics": ("Diagnostics", "诊断"),
+    "page.unavailable.named": ("The {page} page is not available yet: it comes in a later version of the pendant.",
+                               "{page}页面尚不可用：将在以后的版本中提供。"),
+    "act.stop_always": ("STOP all motion (also in a text field)", "停止所有运动（文本框中也有效）"),
     "reason.not permitted": ("the motion is no longer permitted", "不再允许该运动"),
     "confirm.log.yes": ("Confirmed: {what}", "已确认：{what}"),
     "confirm.log.no": ("Cancelled: {what}", "已取消：{what}"),

@@ -299,6 +299,7 @@ STRINGS: dict[str, tuple[str, str]] = {
 #: the app (the app imports the pages).
 ACTION_DESCRIPTIONS: dict[str, str] = {
     "stop": "act.stop",
+    "stop.always": "act.stop_always",
     "quit": "act.quit",
     "retry": "act.retry",
     "language": "act.language",
