@@ -257,6 +257,9 @@ class PositionsPage(PendantPage):
         super().on_mount()
         cfg = getattr(self.app, "config", None)
         self._keys = jog_keymap(cfg.keys if cfg else None)
+        if hasattr(self.app, "localize_bindings"):  # the tables' own keys (/ filter) in the footer
+            for v in VIEWS:
+                self.app.localize_bindings(self.table(v))
         self._show_view(self.view)
 
     @property
@@ -303,7 +306,7 @@ class PositionsPage(PendantPage):
                 self._say(f"{type(exc).__name__}: {exc}", bad=True)
             self.store_changed({"*"})
 
-        self.run_worker(run(), group=f"load-{view}", exclusive=True)
+        self.run_worker(run, group=f"load-{view}", exclusive=True)
 
     def on_store_change(self, changed) -> None:
         if "conn" in changed and self.store.state.live and not self._loaded:
@@ -590,7 +593,7 @@ class PositionsPage(PendantPage):
                 done(out)
             self.store_changed({"*"})
 
-        self.run_worker(run(), group="intent")
+        self.run_worker(run, group="intent")
 
     def _report(self, ok_text: str):
         def done(out: Outcome) -> None:
@@ -835,7 +838,7 @@ class PositionsPage(PendantPage):
 
             self.app.push_screen(JobPicker(jobs), picked)
 
-        self.run_worker(run(), group="jobs", exclusive=True)
+        self.run_worker(run, group="jobs", exclusive=True)
 
     def action_select_current(self) -> None:
         key = self.selected()
@@ -972,7 +975,7 @@ class PositionsPage(PendantPage):
         names = [str(i) for i in range(TOOL_STEPS)] if kind == "tool" else list(USER_STEPS)
         for i, name in enumerate(names):
             here = i == step
-            mark = g("check") if marks[i] else " "
+            mark = "x" if marks[i] else " "
             line = f"{g('marker') if here else ' '} [{mark}] {name}: {t(f'pts.cal.{kind}.{name}')}"
             text.append(line + "\n", "bold reverse" if here else ("" if marks[i] else "dim"))
         result = cal.get("result")

@@ -358,6 +358,11 @@ class PointsDomain(Domain):
         model, bad = self._strict(GlobalPositionSet, data)
         if bad is not None:
             return bad
+        coord, tool, user = data.get("coord", 0), data.get("tool"), data.get("user")
+        if coord != 0 and tool not in (None, 0) and tool not in self.state.tools:
+            await self.ask("TOOLPARAMETER_INQUIRE", {"toolNum": tool}, timeout=1.0)  # known before judging
+        if coord == 3 and user not in (None, 0) and user not in self.state.users:
+            await self.ask("USERPOSDATA_INQUIRE", {"userNum": user, "inquire": "Calibration"}, timeout=1.0)
         bad = self.frame_problem(data)
         if bad is not None:
             return bad

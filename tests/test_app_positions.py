@@ -1,0 +1,248 @@
+"""The Positions page (f5) against the real embedded simulator: learn a point and find it again
+after a restart on the same state dir, forms that refuse bad input naming the field (nothing
+sent), the int variable refusing 1.5, a tool calibration by 7 points end to end with the old
+values written back when the operator declines, and snapshots."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import pytest
+
+from pendant_helpers import make_app, received, screen_text, text_with, until_live, wait_for
+from pendant_tui.widgets.confirm import Confirm
+from pendant_tui.widgets.form import FieldRow, ParamForm
+
+
+def app_on(tmp_path, state, **kw):
+    """make_app with the simulator's state in ``state`` (a restart on it keeps points)."""
+    app = make_app(tmp_path, **kw)
+    app.sim_config = dataclasses.replace(app.sim_config, state_dir=str(state))
+    return app
+
+
+async def open_page(pilot, app):
+    await until_live(pilot, app)
+    await pilot.press("f5")
+    await wait_for(pilot, lambda: getattr(app.screen, "PAGE_ID", "") == "positions", what="positions page")
+    await wait_for(pilot, lambda: app.store.points.state.gpoints_read, what="points read")
+    await pilot.pause(0.1)
+    return app.screen
+
+
+def sim_of(app):
+    return app.simulator.sim
+
+
+def form_row(form: ParamForm, path: str) -> FieldRow:
+    return next(r for r in form.query(FieldRow) if r.desc.path == path)
+
+
+async def type_into(pilot, form: ParamForm, path: str, text: str) -> None:
+    form_row(form, path).focus()
+    await pilot.press("enter")
+    editor = form_row(form, path).query_one("FieldInput")
+    editor.value = text
+    await pilot.press("enter")
+    await pilot.pause()
+
+
+async def test_learned_point_is_read_back_and_still_there_after_a_restart(tmp_path):
+    state = tmp_path / "state"
+    app = app_on(tmp_path, state)
+    async with app.run_test(size=(100, 30)) as pilot:
+        page = await open_page(pilot, app)
+        sim_of(app).robot(1).joints[:6] = [10.0, -20.0, 30.0, 0.0, 45.0, 5.0]
+        await wait_for(pilot, lambda: (app.store.state.positions.get(0) or [0])[0] == 10.0, what="live position")
+        # a new point: n fills in the current position, ctrl+s applies, the controller answers
+        await pilot.press("n")
+        await wait_for(pilot, lambda: isinstance(app.screen.focused, FieldRow), what="form")
+        form = app.screen.query_one(ParamForm)
+        await type_into(pilot, form, "note", "over the fixture")
+        await pilot.press("ctrl+s")
+        await wait_for(pilot, lambda: "GP0001" in app.store.points.state.gpoints, what="GP0001 read back")
+        await pilot.press("escape")
+        await wait_for(pilot, lambda: app.screen is page, what="back on the page")
+        pt = app.store.points.state.gpoints["GP0001"]
+        assert pt.values[:6] == pytest.approx([10.0, -20.0, 30.0, 0.0, 45.0, 5.0]) and pt.note == "over the fixture"
+        # l on a point with values asks first; anything but y keeps it
+        sim_of(app).robot(1).joints[:6] = [11.0, -21.0, 31.0, 0.0, 46.0, 6.0]
+        await wait_for(pilot, lambda: (app.store.state.positions.get(0) or [0])[0] == 11.0, what="moved")
+        await pilot.press("l")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="overwrite question")
+        assert "Overwrite GP0001 with the current position?" in screen_text(app)
+        await pilot.press("n")
+        await pilot.pause(0.3)
+        assert app.store.points.state.gpoints["GP0001"].values[0] == pytest.approx(10.0)
+        assert "Cancelled" in page.message
+        await pilot.pause(1.2)  # the l that opened it is no longer "held"
+        await pilot.press("l")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="overwrite question")
+        await pilot.press("y")
+        await wait_for(pilot, lambda: app.store.points.state.gpoints["GP0001"].values[0] == pytest.approx(11.0), what="learned")
+        text = await text_with(pilot, app, "11.00 -21.00 31.00")
+        assert "GP0001" in text and "over the fix" in text  # the note is kept
+    # the same state dir: a new app, a new simulator, the point is there
+    app = app_on(tmp_path / "second", state)
+    (tmp_path / "second").mkdir()
+    async with app.run_test(size=(100, 30)) as pilot:
+        await open_page(pilot, app)
+        pt = app.store.points.state.gpoints["GP0001"]
+        assert pt.values[:6] == pytest.approx([11.0, -21.0, 31.0, 0.0, 46.0, 6.0]) and pt.note == "over the fixture"
+        text = await text_with(pilot, app, "GP0001", "11.00 -21.00")
+        assert "over the fix" in text
+
+
+async def test_bad_input_is_refused_in_the_form_naming_the_field_and_nothing_is_sent(tmp_path):
+    app = make_app(tmp_path)
+    async with app.run_test(size=(100, 30)) as pilot:
+        await open_page(pilot, app)
+        await pilot.press("n")
+        await wait_for(pilot, lambda: isinstance(app.screen.focused, FieldRow), what="form")
+        form = app.screen.query_one(ParamForm)
+        t0 = time.time()
+        await type_into(pilot, form, "posName", "P001")  # not a global point name
+        assert "posName" in form.errors
+        await pilot.press("ctrl+s")
+        await pilot.pause(0.3)
+        assert "global point name" in screen_text(app)
+        await type_into(pilot, form, "pos", "1 2 abc")  # a string in a numeric field
+        assert "pos" in form.errors
+        await pilot.press("ctrl+s")
+        await pilot.pause(0.3)
+        assert "'abc' is not a number" in screen_text(app)
+        # a Cartesian point in a tool that is not defined
+        await type_into(pilot, form, "posName", "GP0042")
+        await type_into(pilot, form, "pos", "400 0 500 180 0 0")
+        await type_into(pilot, form, "coord", "1")
+        await type_into(pilot, form, "tool", "7")
+        assert not form.errors
+        await pilot.press("ctrl+s")
+        await pilot.pause(0.4)
+        assert "tool 7 is not defined" in screen_text(app)
+        assert received(app.trace_path, "GLOBAL_POSITION_SET", since=t0) == []  # nothing sent
+
+
+async def test_an_int_variable_refuses_1_5_before_sending(tmp_path):
+    app = make_app(tmp_path)
+    async with app.run_test(size=(100, 30)) as pilot:
+        page = await open_page(pilot, app)
+        await pilot.press("2")
+        await pilot.press("n")
+        await wait_for(pilot, lambda: isinstance(app.screen.focused, FieldRow), what="form")
+        form = app.screen.query_one(ParamForm)
+        t0 = time.time()
+        await type_into(pilot, form, "varName", "GI001")
+        await type_into(pilot, form, "varType", "2")
+        await type_into(pilot, form, "varValue", "1.5")
+        assert "varValue" in form.errors
+        await pilot.press("ctrl+s")
+        await pilot.pause(0.3)
+        assert "whole number" in screen_text(app)
+        assert received(app.trace_path, "GLOBAL_VARIANT_SET", since=t0) == []
+        await type_into(pilot, form, "varValue", "7")
+        await pilot.press("ctrl+s")
+        await wait_for(pilot, lambda: "GI001" in app.store.points.state.gvars, what="GI001 read back")
+        assert app.store.points.state.gvars["GI001"].value == 7
+        await pilot.press("escape")
+        await wait_for(pilot, lambda: app.screen is page, what="back")
+        text = await text_with(pilot, app, "GI001")
+        assert "int" in text
+
+
+async def test_tool_calibration_by_seven_points_end_to_end_and_declined_writes_back(tmp_path):
+    from test_sim_calibration import TOOL, joints_for_tcp, seven_poses
+
+    app = make_app(tmp_path)
+    async with app.run_test(size=(100, 34)) as pilot:
+        page = await open_page(pilot, app)
+        await pilot.press("4")
+        await wait_for(pilot, lambda: len(app.store.points.state.tools) == 10, what="tools read")
+        page.table().select(2)
+        await pilot.press("k")
+        await text_with(pilot, app, "Tool 2: calibration by 7 points")
+        sim = sim_of(app)
+        for n, pose in enumerate(seven_poses()):
+            assert page._cal["step"] == n
+            q = joints_for_tcp(sim, TOOL, pose)
+            sim.robot(1).joints[: len(q)] = q
+            await pilot.press("l")
+            await wait_for(pilot, lambda: app.store.points.state.tool_marks.get(2, [0] * 7)[n] == 1, what=f"point {n}")
+            await pilot.pause(0.1)
+        await pilot.press("C")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="apply question")
+        text = screen_text(app)
+        assert "Apply the calibrated tool 2" in text and "RMS error 0.00" in text
+        await pilot.press("n")  # declined: the old (zero) values are written back
+        await wait_for(pilot, lambda: "old values were written back" in page.message, what="restored")
+        tool = app.store.points.state.tools[2]
+        assert tool.values == pytest.approx([0.0] * 6)
+        # again, applied this time
+        await pilot.pause(1.2)
+        await pilot.press("C")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="apply question")
+        await pilot.press("y")
+        await wait_for(pilot, lambda: app.store.points.state.tools[2].values[2] == pytest.approx(TOOL[2], abs=0.01), what="applied")
+        assert app.store.points.state.tools[2].values == pytest.approx(TOOL, abs=0.01)
+
+
+async def test_a_user_frame_from_collinear_points_is_refused_with_the_cause(tmp_path):
+    from test_sim_calibration import move_tcp_to
+
+    app = make_app(tmp_path)
+    async with app.run_test(size=(100, 34)) as pilot:
+        page = await open_page(pilot, app)
+        await pilot.press("5")
+        await wait_for(pilot, lambda: len(app.store.points.state.users) == 10, what="users read")
+        page.table().select(3)
+        await pilot.press("k")
+        await text_with(pilot, app, "User frame 3: calibration by 3 points")
+        sim = sim_of(app)
+        for n, xyz in enumerate(([400.0, 0.0, 300.0], [480.0, 0.0, 300.0], [520.0, 1.0, 300.0])):
+            await move_tcp_to(sim, xyz)
+            await pilot.press("l")
+            await wait_for(pilot, lambda: sum(app.store.points.state.user_marks.get(3, {}).values()) == n + 1, what=f"point {n}")
+        await pilot.press("C")
+        text = await text_with(pilot, app, "on one line")
+        assert "Calibration refused" in text
+        assert not isinstance(app.screen, Confirm)
+
+
+# --- snapshots --------------------------------------------------------------------------------------------
+
+
+def _with_points(pilot_app):
+    async def run(pilot):
+        app = pilot.app
+        await until_live(pilot, app)
+        await app.store.points.set_point({"robot": 1, "posName": "GP0001", "coord": 0, "pos": [10, -20, 30, 0, 45, 5], "note": "pick"})
+        await app.store.points.set_point({"robot": 1, "posName": "GP0002", "coord": 1, "pos": [400, 0, 500, 180, 0, 0], "note": "over the table"})
+        await pilot.press("f5")
+        await wait_for(pilot, lambda: len(app.store.points.state.gpoints) == 2 and app.store.points.state.gpoints_read, what="points")
+        await pilot.pause(0.4)
+
+    return run
+
+
+def test_positions_page_80x24(snap_compare, tmp_path):
+    app = make_app(tmp_path, preset="idle")
+    assert snap_compare(app, terminal_size=(80, 24), run_before=_with_points(app))
+
+
+def test_positions_page_160x48(snap_compare, tmp_path):
+    app = make_app(tmp_path, preset="idle")
+    assert snap_compare(app, terminal_size=(160, 48), run_before=_with_points(app))
+
+
+def test_positions_page_chinese_80x24(snap_compare, tmp_path):
+    from pendant_tui import i18n
+
+    app = make_app(tmp_path, preset="idle")
+    app.config.language = "zh"
+    i18n.set_language("zh")
+    try:
+        app.localize_bindings(app)
+        assert snap_compare(app, terminal_size=(80, 24), run_before=_with_points(app))
+    finally:
+        i18n.set_language("en")
