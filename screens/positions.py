@@ -241,14 +241,16 @@ class PositionsPage(PendantPage):
         self._cal: dict | None = None  # {"kind": "tool"|"user", "num": n, "step": i}
         self.last_outcome: Outcome | None = None
         self._msg_until = 0.0
+        self._selected: dict[str, Any] = {}  # view -> its selected row (one table shows them all)
 
     # ------------------------------------------------------------------ layout
     def compose_page(self) -> ComposeResult:
         yield Static("", id="pos-live")
         yield Static("", id="pos-tabs")
+        # One table for every view (its columns change with the view): a page of five tables took
+        # twice as long to open.
         with Vertical(id="pos-body"):
-            for v in VIEWS:
-                yield BigTable(COLUMNS[v], empty=t("pts.empty." + v), id=f"tbl-{v}")
+            yield BigTable(COLUMNS[self.view], empty=t("pts.empty." + self.view), id="pos-table")
         yield Static("", id="pos-cal")
         yield Static("", id="pos-msg")
         yield Static("", id="pos-legend")
@@ -257,24 +259,22 @@ class PositionsPage(PendantPage):
         super().on_mount()
         cfg = getattr(self.app, "config", None)
         self._keys = jog_keymap(cfg.keys if cfg else None)
-        if hasattr(self.app, "localize_bindings"):  # the tables' own keys (/ filter) in the footer
-            for v in VIEWS:
-                self.app.localize_bindings(self.table(v))
+        if hasattr(self.app, "localize_bindings"):  # the table's own key (/ filter) in the footer
+            self.app.localize_bindings(self.table())
         self._show_view(self.view)
 
     @property
     def domain(self):
         return self.store.points
 
-    def table(self, view: str | None = None) -> BigTable:
-        return self.query_one(f"#tbl-{view or self.view}", BigTable)
+    def table(self) -> BigTable:
+        return self.query_one("#pos-table", BigTable)
 
     def relabel(self) -> None:
         self._last.clear()
-        for v in VIEWS:
-            tbl = self.table(v)
-            tbl.empty = t("pts.empty." + v)
-            tbl.relabel()
+        tbl = self.table()
+        tbl.empty = t("pts.empty." + self.view)
+        tbl.relabel()
         self.store_changed({"*"})
 
     def on_screen_resume(self) -> None:
@@ -473,9 +473,15 @@ class PositionsPage(PendantPage):
 
     # ------------------------------------------------------------------ views
     def _show_view(self, view: str) -> None:
-        self.view = view
-        for v in VIEWS:
-            self.table(v).display = v == view
+        tbl = self.table()
+        if view != self.view or tbl.columns != COLUMNS[view]:
+            self._selected[self.view] = tbl.selected_key
+            tbl.clear_filter()
+            self.view = view
+            tbl.columns = list(COLUMNS[view])
+            tbl.empty = t("pts.empty." + view)
+            tbl.selected_key = self._selected.get(view)
+            tbl.relabel()
         self._paint_tabs()
         self._paint_table()
         self._paint_legend()
