@@ -32,8 +32,7 @@ from pendant_tui.axes import key_rows, state_layout
 from pendant_tui.domains.points import Outcome, Point, Var
 from pendant_tui.glyphs import g
 from pendant_tui.i18n import t, value_name
-from pendant_tui.jog import JogKey, JogState, jog_keymap
-from pendant_tui.widgets.confirm import Confirm
+from pendant_tui.jog import HoldMotion, JogKey, JogState, jog_keymap
 from pendant_tui.widgets.form import ParamForm
 from pendant_tui.widgets.table import BigTable, Column, Row
 from protocol.models import (
@@ -506,32 +505,10 @@ class PositionsPage(PendantPage):
     def _typing(self) -> bool:
         return isinstance(self.focused, Input)
 
-    def handle_jog_key(self, event: events.Key) -> bool:
-        """Jog keys jog here as on the Jog page (the app calls this before any binding)."""
-        jk = self._keys.get(event.key)
-        if jk is None or self.app.screen is not self or self.too_small or self._typing():
-            return False
-        store = self.store
-        engine = self.app.jog
-        now = time.monotonic()
-        reason = store.jog_block_reason() if store is not None else "why.disconnected"
-        engine.inching = bool(store and store.state.inching)
-        row = key_rows(state_layout(store.state), "robot").get(jk.axis)
-        if row is None:
-            reason = reason or "why.no_axis"
-        engine.key_event(JogKey(row.wire if row else 0, jk.direction), now, event.time, permitted=reason is None)
-        if reason is not None and engine.state is not JogState.LATCHED:
-            self._say(self._why(reason), bad=True, secs=2.0)
-        return True
-
-    def hold_motion(self, event: events.Key):
+    def hold_motion(self, event: events.Key) -> HoldMotion | None:
         """What a held key moves here (the app feeds it to its one hold-to-run engine): a jog key
         jogs its axis as on the Jog page; ``G`` goes to the selected global point (0x3003,
         re-sent while held; released or any other key: the jog stop). None: not a hold key."""
-        try:
-            from pendant_tui.jog import HoldMotion  # the kit's hold-to-run engine
-        except ImportError:  # before it is merged the app routes jog keys to handle_jog_key
-            return None
         if self.app.screen is not self or self.too_small or self._typing():
             return None
         app = self.app
@@ -575,17 +552,9 @@ class PositionsPage(PendantPage):
         self._say(t("jog.stopped"), secs=2.0)
 
     # ------------------------------------------------------------------ actions: points
-    def _confirm(self, question: str, on_yes, key: str) -> None:
-        log.info("confirm asked: %s", question)
-
-        def done(yes: bool | None) -> None:
-            log.info("confirm %s: %s", "yes" if yes else "no", question)
-            if yes:
-                on_yes()
-            else:
-                self._say(t("pts.cancelled"), secs=3.0)
-
-        self.app.push_screen(Confirm(question, held=(key, time.monotonic())), done)
+    def _confirm(self, question: str, on_yes, key: str = "") -> None:
+        """The kit's one confirmation (app.confirm: y confirms, it is logged); cancelled: said here."""
+        self.app.confirm(question, on_yes, on_no=lambda: self._say(t("pts.cancelled"), secs=3.0))
 
     def _run(self, coro, done=None) -> None:
         async def run() -> None:
@@ -962,11 +931,7 @@ class PositionsPage(PendantPage):
                     return
                 self._run(restore(), self._report(t("pts.cal.declined", what=f"{'T' if kind == 'tool' else 'U'}{n}")))
 
-            def answered(yes: bool | None) -> None:
-                log.info("calibration of %s %d: %s", kind, n, "kept" if yes else "declined")
-                keep() if yes else decline()
-
-            self.app.push_screen(Confirm(question, held=("C", time.monotonic())), answered)
+            self.app.confirm(question, keep, on_no=decline)
 
         self._run(dom.calibrate_tool(n) if kind == "tool" else dom.calibrate_user(n), done)
 

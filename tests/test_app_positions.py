@@ -10,7 +10,11 @@ import time
 
 import pytest
 
-from pendant_helpers import make_app, received, screen_text, text_with, until_live, wait_for
+import asyncio
+
+from pendant_helpers import LOADED_JOG, bring_up, hold, make_app, received, screen_text, text_with, until_live, wait_for
+from pendant_tui.jog import JogState
+from pendant_tui.store import Conn
 from pendant_tui.widgets.confirm import Confirm
 from pendant_tui.widgets.form import FieldRow, ParamForm
 
@@ -207,6 +211,111 @@ async def test_a_user_frame_from_collinear_points_is_refused_with_the_cause(tmp_
         text = await text_with(pilot, app, "on one line")
         assert "Calibration refused" in text
         assert not isinstance(app.screen, Confirm)
+
+
+# --- held go-to (G) ----------------------------------------------------------------------------------------
+
+FAR = [60.0, -10.0, 15.0, 0.0, 30.0, 0.0]  # seconds away at 10 %
+
+
+def joints(app):
+    sim = app.simulator
+    return sim.call(lambda: list(sim.sim.robot(1).joints))
+
+
+def moving(app) -> bool:
+    sim = app.simulator
+    return sim.call(lambda: sim.sim.motion.is_moving(1))
+
+
+async def goto_ready(pilot, app, name="GP0003", values=FAR):
+    await bring_up(pilot, app)
+    page = await open_page(pilot, app)
+    out = await app.store.points.set_point({"robot": 1, "posName": name, "coord": 0, "pos": values, "note": "far"})
+    assert out.ok, out.reason
+    await wait_for(pilot, lambda: page.table().select(name), what="row selected")
+    await wait_for(pilot, lambda: app.jog.state is JogState.IDLE, 3.0, what="page-change latch cleared")
+    return page
+
+
+async def test_held_g_goes_to_the_selected_point_and_release_stops_it(tmp_path):
+    app = make_app(tmp_path, **LOADED_JOG)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await goto_ready(pilot, app)
+        j0 = joints(app)
+        t0 = time.time()
+        await hold(pilot, "G", 10)
+        assert app.jog.state is JogState.MOVING and app.jog.motion_name == "go to GP0003"
+        sent = received(app.trace_path, "GO_POSITION", since=t0)
+        assert len(sent) >= 2, "sent and re-sent while held"
+        assert {r["payload"]["positionId"] for r in sent} == {"GP0003"} and sent[0]["payload"]["type"] == 1  # MOVJ to the point
+        await wait_for(pilot, lambda: moving(app), 2.0, what="the robot moves")
+        assert "going to GP0003" in screen_text(app)
+        last_key = time.time()
+        await wait_for(pilot, lambda: app.jog.state is JogState.IDLE, 2.0, what="release detected")
+        await wait_for(pilot, lambda: received(app.trace_path, "JOG_OPERATION_STOP", since=last_key), 2.0, what="0x2902")
+        await wait_for(pilot, lambda: not moving(app), 2.0, what="the robot stopped")
+        j1 = joints(app)
+        assert j1 != j0 and 0.0 < j1[0] < FAR[0], "moved part of the way, then stopped"
+        assert app.store.points.state.goto_target is None
+        t1 = time.time()
+        await pilot.pause(0.5)
+        assert not received(app.trace_path, "GO_POSITION", since=t1) and joints(app) == j1
+
+
+async def test_a_held_go_to_stops_on_another_key_and_on_a_lost_link(tmp_path):
+    app = make_app(tmp_path, **LOADED_JOG)
+    async with app.run_test(size=(80, 24)) as pilot:
+        page = await goto_ready(pilot, app)
+        await hold(pilot, "G", 8)
+        assert app.jog.state is JogState.MOVING
+        t = time.time()
+        await pilot.press("4")  # a view key: it only stops (the view stays)
+        assert app.jog.state is JogState.LATCHED and app.jog.latch_reason == "another key"
+        assert page.view == "points"
+        await wait_for(pilot, lambda: received(app.trace_path, "JOG_OPERATION_STOP", since=t), 2.0, what="0x2902")
+        await wait_for(pilot, lambda: not moving(app), 2.0, what="the robot stopped")
+        await wait_for(pilot, lambda: app.jog.state is JogState.IDLE, 3.0, what="latch cleared")
+        # a page change while held (the palette's way: no key of the page): stopped
+        await hold(pilot, "G", 8)
+        assert app.jog.state is JogState.MOVING
+        t = time.time()
+        await app.action_page("status")
+        assert app.jog.state is JogState.LATCHED and app.jog.latch_reason == "screen change"
+        await wait_for(pilot, lambda: received(app.trace_path, "JOG_OPERATION_STOP", since=t), 2.0, what="0x2902")
+        await wait_for(pilot, lambda: not moving(app), 2.0, what="the robot stopped")
+        await app.action_page("positions")
+        await wait_for(pilot, lambda: app.jog.state is JogState.IDLE, 3.0, what="latch cleared")
+        # the link goes while G is held: stopped (the controller stops on the lost link too)
+        await hold(pilot, "G", 8)
+        assert app.jog.state is JogState.MOVING
+        old, app.simulator = app.simulator, None
+
+        async def keep_holding():
+            while app.store.state.conn is not Conn.LOST:
+                await pilot.press("G")
+
+        holding = asyncio.get_running_loop().create_task(keep_holding())
+        await asyncio.to_thread(old.stop)
+        await wait_for(pilot, lambda: app.store.state.conn is Conn.LOST, 3.0, what="link lost")
+        await holding
+        assert app.jog.state is JogState.LATCHED and app.jog.latch_reason == "disconnected"
+        assert app.store.points.state.goto_target is None
+
+
+async def test_a_go_to_that_cannot_start_says_why_and_sends_nothing(tmp_path):
+    app = make_app(tmp_path, preset="idle", **LOADED_JOG)
+    async with app.run_test(size=(80, 24)) as pilot:
+        page = await open_page(pilot, app)
+        out = await app.store.points.set_point({"robot": 1, "posName": "GP0003", "coord": 0, "pos": FAR, "note": ""})
+        assert out.ok
+        await wait_for(pilot, lambda: page.table().select("GP0003"), what="row")
+        await wait_for(pilot, lambda: app.jog.state is JogState.IDLE, 3.0, what="latch cleared")
+        t0 = time.time()
+        await hold(pilot, "G", 6)
+        assert app.jog.state is not JogState.MOVING
+        assert "servo is stopped" in page.message
+        assert received(app.trace_path, "GO_POSITION", since=t0) == []
 
 
 # --- snapshots --------------------------------------------------------------------------------------------
