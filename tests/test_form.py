@@ -176,6 +176,9 @@ async def test_escape_cancels_an_edit_and_arrows_step_enums():
         row(form, "varType").focus()
         await pilot.press("right")
         await pilot.pause()
+        assert form.edits == {"varType": 4} and "4 string" in row_text(form, "varType")  # GS variables
+        await pilot.press("right")
+        await pilot.pause()
         assert form.edits == {"varType": 1} and "1 bool" in row_text(form, "varType")
         # A controller update does not overwrite the operator's edit; it shows beside it.
         form.current = {"varName": "GD002", "varType": 2, "varValue": 3.0, "varNote": ""}
