@@ -83,7 +83,7 @@ def var_value_text(v: Var) -> str:
 
 COLUMNS = {
     "points": [Column("name", "Point", "点", 6), Column("frame", "Frame", "坐标系", 12), Column("values", "Values", "数值", 10, flex=True),
-               Column("cfg", "Cfg", "形态", 3, "right"), Column("note", "Note", "注释", 14)],
+               Column("cfg", "Cfg", "形态", 4, "right"), Column("note", "Note", "注释", 14)],
     "vars": [Column("name", "Var", "变量", 6), Column("type", "Type", "类型", 7), Column("value", "Value", "数值", 18),
              Column("note", "Note", "注释", 10, flex=True)],
     "job": [Column("name", "Name", "名称", 6), Column("frame", "Frame/type", "坐标系/类型", 12),
@@ -724,9 +724,13 @@ class PositionsPage(PendantPage):
         if v is not None:
             only = ("varString", "varNote") if v.vtype == 4 else ("varValue", "varNote")
             form = ParamForm(GlobalVariantSet, fixed={"varName": v.name, "varType": v.vtype}, only=only, title=t("pts.form.var", name=v.name))
+            prefill = {}
         else:
             form = ParamForm(GlobalVariantSet, title=t("pts.form.new_var"))
-        self.app.push_screen(EditScreen([(form, wire(v), apply)], t("pts.form.hint")))
+            used = set(dom.state.gvars)
+            free = next((f"GI{i:03d}" for i in range(1, 1000) if f"GI{i:03d}" not in used), "GI999")
+            prefill = {(0, "varName"): free, (0, "varType"): "2"}  # an int: the most common; both editable
+        self.app.push_screen(EditScreen([(form, wire(v), apply)], t("pts.form.hint"), prefill))
 
     def _edit_job(self, key: Any) -> None:
         dom = self.domain
@@ -1031,13 +1035,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "pts.user.undefined": ("not defined", "未定义"),
     "pts.user.base_fixed": ("User frame 0 is the base frame: it cannot be changed.", "用户坐标 0 是基座坐标系，不能修改。"),
     "pts.on_jog_page": ("its key on the Jog page (f2)", "点动页面（f2）上的对应键"),
-    "pts.err.undefined": ("Cannot go to {name}: the point is not defined.", "无法移到 {name}：该点未定义。"),
     "pts.err.none_selected": ("No point selected.", "未选择点。"),
-    "pts.err.no_position": ("The current position is not known (not live): nothing recorded.", "当前位置未知（非实时）：未记录。"),
-    "pts.err.no_job": ("No job chosen: press o.", "未选择作业：按 o。"),
-    "pts.err.job_running": ("Job {job} is running: its points and variables are read-only.", "作业 {job} 正在运行：其点和变量只读。"),
-    "pts.err.tool_undefined": ("tool {n} is not defined: set or calibrate it first", "工具 {n} 未定义：请先设置或标定"),
-    "pts.err.user_undefined": ("user frame {n} is not defined: set or calibrate it first", "用户坐标 {n} 未定义：请先设置或标定"),
     "pts.learn.where": ("l learns into a global point (view 1) or a job point (view 3).", "l 示教到全局点（视图 1）或作业点（视图 3）。"),
     "pts.confirm.overwrite": ("Overwrite {name} with the current position?", "用当前位置覆盖 {name}？"),
     "pts.confirm.overwrite_job": ("Overwrite {name} of job {job} with the current position?", "用当前位置覆盖作业 {job} 的 {name}？"),

@@ -782,3 +782,24 @@ class PointsDomain(Domain):
         # A frame that was not defined before is written back as the identity (the base frame):
         # the protocol has no word that undefines a user frame.
         return await self.set_user(user, list(old[:6]) if old else [0.0] * 6)
+
+
+#: The words of the outcomes this domain gives (the Positions page has the rest).
+STRINGS: dict[str, tuple[str, str]] = {
+    "pts.err.undefined": ("Cannot go to {name}: the point is not defined.", "无法移到 {name}：该点未定义。"),
+    "pts.err.no_position": ("The current position is not known (not live): nothing recorded.", "当前位置未知（非实时）：未记录。"),
+    "pts.err.no_job": ("No job chosen: press o.", "未选择作业：按 o。"),
+    "pts.err.job_running": ("Job {job} is running: its points and variables are read-only.", "作业 {job} 正在运行：其点和变量只读。"),
+    "pts.err.tool_undefined": ("tool {n} is not defined: set or calibrate it first", "工具 {n} 未定义：请先设置或标定"),
+    "pts.err.user_undefined": ("user frame {n} is not defined: set or calibrate it first", "用户坐标 {n} 未定义：请先设置或标定"),
+}
+
+
+def _register() -> None:
+    from .. import i18n
+
+    for k, v in STRINGS.items():
+        i18n.STRINGS.setdefault(k, v)
+
+
+_register()
