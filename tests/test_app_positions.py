@@ -213,6 +213,49 @@ async def test_a_user_frame_from_collinear_points_is_refused_with_the_cause(tmp_
         assert not isinstance(app.screen, Confirm)
 
 
+async def test_a_jobs_points_and_variables_are_edited_and_read_back(tmp_path):
+    state = tmp_path / "state"
+    (state / "job" / "R1").mkdir(parents=True)
+    (state / "job" / "R1" / "WELD1.JBR").write_text(
+        "JOB WELD1\nROBOT 1\n/INST\nNOP\nMOVJ P0001 VJ=10% PL=0 ACC=10 DEC=10\nEND\n/POS\n"
+        'P0001 = {"ctype":0,"data":[1.0,2.0,3.0,4.0,5.0,6.0]}\n/VAR\nI001 = 3\nD001 = 0.25\n', "utf-8")
+    app = app_on(tmp_path, state)
+    async with app.run_test(size=(100, 30)) as pilot:
+        page = await open_page(pilot, app)
+        sim = sim_of(app)
+        await pilot.press("3")  # no job shown yet: the picker opens
+        await text_with(pilot, app, "Choose a job")
+        await text_with(pilot, app, "WELD1")
+        await pilot.press("enter")
+        await wait_for(pilot, lambda: "P0001" in app.store.points.state.job_points and "I001" in app.store.points.state.job_vars,
+                       what="job read")
+        text = await text_with(pilot, app, "P0001", "I001", "D001")
+        assert "job WELD1" in text and "1.00 2.00 3.00 4.00 5.00 6.00" in text
+        page.table().select("I001")
+        await pilot.press("enter")
+        await wait_for(pilot, lambda: isinstance(app.screen.focused, FieldRow), what="form")
+        form = app.screen.query_one(ParamForm)
+        t0 = time.time()
+        await type_into(pilot, form, "varValue", "1.5")
+        await pilot.press("ctrl+s")
+        await pilot.pause(0.3)
+        assert "varValue" in form.errors and received(app.trace_path, "JOB_MODIFY_VALUEVAR", since=t0) == []
+        await type_into(pilot, form, "varValue", "5")
+        await pilot.press("ctrl+s")
+        await wait_for(pilot, lambda: app.store.points.state.job_vars["I001"].value == 5, what="I001 read back")
+        await pilot.press("escape")
+        page.table().select("P0001")
+        await pilot.press("enter")
+        await wait_for(pilot, lambda: isinstance(app.screen.focused, FieldRow), what="form")
+        form = app.screen.query_one(ParamForm)
+        await type_into(pilot, form, "robotpos.data", "9 8 7 6 5 4")
+        await pilot.press("ctrl+s")
+        await wait_for(pilot, lambda: app.store.points.state.job_points["P0001"].values == [9, 8, 7, 6, 5, 4], what="P0001 read back")
+        await pilot.press("escape")
+        text = (sim.state_dir / "job" / "R1" / "WELD1.JBR").read_text("utf-8")
+        assert '"data":[9.0,8.0,7.0,6.0,5.0,4.0]' in text.replace(" ", "") and "I001 = 5" in text
+
+
 # --- held go-to (G) ----------------------------------------------------------------------------------------
 
 FAR = [60.0, -10.0, 15.0, 0.0, 30.0, 0.0]  # seconds away at 10 %
@@ -301,6 +344,19 @@ async def test_a_held_go_to_stops_on_another_key_and_on_a_lost_link(tmp_path):
         await holding
         assert app.jog.state is JogState.LATCHED and app.jog.latch_reason == "disconnected"
         assert app.store.points.state.goto_target is None
+
+
+async def test_the_jog_keys_jog_on_this_page(tmp_path):
+    app = make_app(tmp_path, **LOADED_JOG)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await goto_ready(pilot, app)
+        j0 = joints(app)
+        await hold(pilot, "q", 10)  # J1+
+        assert app.jog.state is JogState.MOVING and app.jog.motion_name == "J1 +"
+        await wait_for(pilot, lambda: app.jog.state is JogState.IDLE, 2.0, what="released")
+        await wait_for(pilot, lambda: not moving(app), 2.0, what="stopped")
+        assert joints(app)[0] > j0[0] and joints(app)[1:] == j0[1:]
+        await wait_for(pilot, lambda: "J1 " in screen_text(app) and f"{joints(app)[0]:.3f}" in screen_text(app), what="live position")
 
 
 async def test_a_go_to_that_cannot_start_says_why_and_sends_nothing(tmp_path):
