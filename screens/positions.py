@@ -423,7 +423,8 @@ class PositionsPage(PendantPage):
         elif self.view == "vars":
             items += [(k("pos.new"), t("pts.new.short"))]
         elif self.view == "job":
-            items += [(k("pos.open_job"), t("pts.open_job.short")), (k("pos.learn"), t("pts.learn.short"))]
+            items += [(k("pos.open_job"), t("pts.open_job.short")), (k("pos.learn"), t("pts.learn.short")),
+                      (k("pos.new"), t("pts.new_job_point"))]
         else:
             items += [(k("pos.current"), t("pts.current.short")), (k("pos.calibrate"), t("pts.calibrate.short"))]
         items += [("/", t("table.filter")), (k("pos.refresh"), t("pts.refresh.short")), ("q..j", t("pts.jog_keys"))]
@@ -644,6 +645,25 @@ class PositionsPage(PendantPage):
             self._edit_point(None)
         elif self.view == "vars":
             self._edit_var(None)
+        elif self.view == "job":
+            self._new_job_point()
+
+    def _new_job_point(self) -> None:
+        """n in the job view: a new point of the job (0x3124) at the current position."""
+        dom = self.domain
+        if not dom.state.job_name:
+            self._say(t("pts.err.no_job"), bad=True)
+            return
+        got = dom.learn_values()
+        if got is None or self.store.state.stale:
+            self._say(t("pts.err.no_position"), bad=True)
+            return
+        used = set(dom.state.job_points)
+        name = next((f"P{i:04d}" for i in range(1, 10000) if f"P{i:04d}" not in used), None)
+        if name is None:
+            return
+        coord, values = got
+        self._run(dom.set_job_point(name, coord, values, insert=True), self._report(t("pts.learned", name=name)))
 
     @on(BigTable.Activated)
     def _activated(self, event: BigTable.Activated) -> None:
@@ -998,6 +1018,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "act.pos.view": ("Positions: show a view", "位置：切换视图"),
     "pts.learn.short": ("learn", "示教"),
     "pts.new.short": ("new", "新建"),
+    "pts.new_job_point": ("new point here", "在此新建点"),
     "pts.clear.short": ("clear", "清除"),
     "pts.edit.short": ("edit", "编辑"),
     "pts.goto.short": ("(hold) go to", "（按住）移到"),

@@ -252,8 +252,53 @@ async def test_a_jobs_points_and_variables_are_edited_and_read_back(tmp_path):
         await pilot.press("ctrl+s")
         await wait_for(pilot, lambda: app.store.points.state.job_points["P0001"].values == [9, 8, 7, 6, 5, 4], what="P0001 read back")
         await pilot.press("escape")
+        # n: a new point of the job at the current position (0x3124)
+        await pilot.press("n")
+        await wait_for(pilot, lambda: "P0002" in app.store.points.state.job_points, what="P0002 inserted")
+        assert app.store.points.state.job_points["P0002"].values[:6] == pytest.approx(joints(app)[:6])
         text = (sim.state_dir / "job" / "R1" / "WELD1.JBR").read_text("utf-8")
-        assert '"data":[9.0,8.0,7.0,6.0,5.0,4.0]' in text.replace(" ", "") and "I001 = 5" in text
+        assert '"data":[9.0,8.0,7.0,6.0,5.0,4.0]' in text.replace(" ", "") and "I001 = 5" in text and "P0002" in text
+
+
+async def test_a_running_jobs_points_are_read_only(tmp_path):
+    state = tmp_path / "state"
+    (state / "job" / "R1").mkdir(parents=True)
+    (state / "job" / "R1" / "BUSY.JBR").write_text(
+        "JOB BUSY\nROBOT 1\n/INST\nNOP\nTIMER T=30\nEND\n/POS\n"
+        'P0001 = {"ctype":0,"data":[1.0,2.0,3.0,4.0,5.0,6.0]}\n/VAR\nI001 = 3\n', "utf-8")
+    app = app_on(tmp_path, state)
+    async with app.run_test(size=(100, 30)) as pilot:
+        page = await open_page(pilot, app)
+        await pilot.press("3")
+        await text_with(pilot, app, "BUSY")
+        await pilot.press("enter")
+        await wait_for(pilot, lambda: "P0001" in app.store.points.state.job_points, what="job read")
+        app.store.set_mode(2)
+        await wait_for(pilot, lambda: app.store.state.mode == 2, what="run mode")
+        await app.store.points.ask("START_JOB_RUN", {"robot": 1, "jobname": "BUSY", "line": 1, "continueRun": 0})
+        await wait_for(pilot, lambda: app.store.state.run_status == 2, 5.0, what="running")
+        await text_with(pilot, app, "running: read-only")
+        t0 = time.time()
+        page.table().select("I001")
+        await pilot.press("enter")
+        await pilot.pause(0.3)
+        assert app.screen is page, "no form for a running job"
+        assert "Job BUSY is running" in page.message
+        out = await app.store.points.set_job_point("P0001", 0, [0.0] * 6)
+        assert not out.ok and "BUSY is running" in out.reason
+        assert received(app.trace_path, "JOB_MODIFY_POS", since=t0) == [] and received(app.trace_path, "JOB_MODIFY_VALUEVAR", since=t0) == []
+        app.store.stop_job()
+
+
+async def test_the_live_position_is_polled_at_10_hz_or_more_while_the_page_is_shown(tmp_path):
+    app = make_app(tmp_path)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await open_page(pilot, app)
+        await pilot.pause(0.5)
+        t0 = time.time()
+        await pilot.pause(2.0)
+        n = len([r for r in received(app.trace_path, "CURRENTPOS_INQUIRE", since=t0) if r["payload"].get("coord") == 0])
+        assert n >= 2.0 * 9.5, f"{n} joint position queries in 2 s"
 
 
 # --- held go-to (G) ----------------------------------------------------------------------------------------
