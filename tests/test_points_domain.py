@@ -91,10 +91,24 @@ def test_replies_of_an_unexpected_shape_are_read_where_they_can_be_and_never_rai
     assert "points:" in caplog.text
 
 
-@pytest.mark.parametrize("coord, src", [(0, 0), (1, 1), (2, 1), (3, 3)])
-def test_learn_takes_the_position_of_the_current_frame(coord, src):
-    store = Store("127.0.0.1", 1, Config())
-    store.state.coord = coord
-    store.state.positions = {0: [1.0] * 6, 1: [2.0] * 6, 3: [3.0] * 6}
-    got = store.points.learn_values()
-    assert got == (1 if coord == 2 else coord, store.state.positions[src])  # the tool frame is answered as the base pose
+async def test_learn_takes_the_position_of_the_current_frame(tmp_path):
+    sim = await start_sim(tmp_path)
+    sim.robot(1).joints[:6] = [10.0, 20.0, 30.0, 0.0, 40.0, 5.0]
+    store = await live_store(sim)
+    try:
+        dom: PointsDomain = store.points
+        for coord, stored, src in ((0, 0, 0), (1, 1, 1), (2, 1, 1)):  # the tool frame is answered as the base pose
+            store.set_coord(coord)
+            deadline = time.monotonic() + 5
+            while store.state.coord != coord or not store.state.positions.get(src):
+                assert time.monotonic() < deadline, f"frame {coord}"
+                await asyncio.sleep(0.02)
+            await asyncio.sleep(0.3)  # a position poll in that frame
+            out = await dom.learn_point(f"GP000{coord + 1}")
+            assert out.ok, out.reason
+            pt = dom.state.gpoints[f"GP000{coord + 1}"]
+            assert pt.coord == stored and pt.values[:6] == pytest.approx(store.state.positions[src][:6], abs=1e-3)
+            assert stored == 0 or pt.tool == 0
+    finally:
+        await store.close()
+        await sim.stop()

@@ -98,7 +98,7 @@ class PointsState:
     job_name: str = ""  # the job whose points / variables are shown ("" none)
     job_points: dict[str, Point] = field(default_factory=dict)
     job_vars: dict[str, Var] = field(default_factory=dict)
-    jobs: list[str] = field(default_factory=list)  # job names of this robot (0x5532)
+    job_names: list[str] = field(default_factory=list)  # job names of this robot (0x5532)
     tool_marks: dict[int, list[int]] = field(default_factory=dict)  # tool -> 7 marks
     user_marks: dict[int, dict[str, bool]] = field(default_factory=dict)  # user -> {O, X, Y}
     cal_result: dict | None = None  # the last 0x3804 / 0x3C02 answer
@@ -252,7 +252,14 @@ class PointsDomain(Domain):
 
     # ---------------------------------------------------------------- helpers
     def _errors_since(self, t0: float) -> list[str]:
-        return [m.text for m in self.core.messages if m.time >= t0 and m.severity in ("error", "warning")]
+        """The controller's refusals (error / warning messages) heard since ``t0`` (epoch s)."""
+        out = []
+        for m in reversed(list(self.core.messages)):  # oldest first: the recent ones are at the end
+            if m.time < t0:
+                break
+            if m.severity in ("error", "warning"):
+                out.append(m.text)
+        return out[::-1]
 
     async def _set_then_read(self, set_name: str, payload: Any, read_name: str, read_payload: Any) -> tuple[Any, list[str]]:
         """Send a SET (no reply of its own), then its INQUIRE: (the read-back, refusals heard)."""
@@ -522,9 +529,9 @@ class PointsDomain(Domain):
                 name = entry.get("name") if isinstance(entry, dict) else entry
                 if isinstance(name, str) and name:
                     names.append(name)
-        self.set("jobs", sorted(set(names)))
+        self.set("job_names", sorted(set(names)))
         self.flush()
-        return self.state.jobs
+        return self.state.job_names
 
     def job_running(self) -> bool:
         s = self.core.state
