@@ -5,10 +5,12 @@ from __future__ import annotations
 
 from .base import Domain, Poll
 from .jobs import JobsDomain
+from .points import PointsDomain
 
 #: Domain classes every store gets, in sync order.
 DEFAULT_DOMAINS: tuple[type[Domain], ...] = (
     JobsDomain,
+    PointsDomain,
 )
 
 __all__ = ["DEFAULT_DOMAINS", "Domain", "Poll"]
