@@ -68,7 +68,12 @@ def page_class(page_id: str) -> type[Screen] | None:
     module, cls_name, _title, _key = PAGES[page_id]
     try:
         mod = importlib.import_module(module)
-    except ImportError:
+    except ImportError as exc:
+        if exc.name != module:  # the module is there but needs something that is not
+            _page_broken(page_id, exc)
+        return None
+    except Exception as exc:  # a broken page must not take the pendant (and its STOP) down
+        _page_broken(page_id, exc)
         return None
     cls = getattr(mod, cls_name, None)
     if isinstance(cls, type) and issubclass(cls, Screen):
@@ -80,13 +85,23 @@ def page_class(page_id: str) -> type[Screen] | None:
     return None
 
 
+#: page id -> why its module could not be loaded (the placeholder says so)
+PAGE_ERRORS: dict[str, str] = {}
+
+
+def _page_broken(page_id: str, exc: BaseException) -> None:
+    if page_id not in PAGE_ERRORS:
+        logging.getLogger("pendant.pages").error("page %s could not be loaded", page_id, exc_info=exc)
+    PAGE_ERRORS[page_id] = f"{type(exc).__name__}: {exc}"
+
+
 def _page_factory(page_id: str):
     def make() -> Screen:
         cls = page_class(page_id)
         if cls is None:
             from screens.base import PlaceholderPage
 
-            return PlaceholderPage(page_id, PAGES[page_id][2])
+            return PlaceholderPage(page_id, PAGES[page_id][2], error=PAGE_ERRORS.get(page_id))
         return cls()
 
     return make
@@ -752,6 +767,8 @@ STRINGS: dict[str, tuple[str, str]] = {
     "page.editor": ("Program editor", "程序编辑"),
     "page.parameters": ("Parameters", "参数"),
     "page.diagnostics": ("Diagnostics", "诊断"),
+    "page.broken": ("The {page} page could not be loaded ({error}). STOP and every other page still work.",
+                    "{page}页面无法加载（{error}）。停止键和其他页面仍可使用。"),
     "page.unavailable.named": ("The {page} page is not available yet: it comes in a later version of the pendant.",
                                "{page}页面尚不可用：将在以后的版本中提供。"),
     "act.stop_always": ("STOP all motion (also in a text field)", "停止所有运动（文本框中也有效）"),

@@ -237,15 +237,19 @@ def _key_cells(w: FooterKey) -> int:
 class PlaceholderPage(PendantPage):
     """Shown for a page whose module is not there (yet)."""
 
-    def __init__(self, page_id: str, title_key: str) -> None:
+    def __init__(self, page_id: str, title_key: str, error: str | None = None) -> None:
         super().__init__()
         self.PAGE_ID = page_id
         self.TITLE_KEY = title_key
+        self.error = error  # its module is there but could not be loaded
+
+    def _text(self) -> str:
+        if self.error:
+            return t("page.broken", page=t(self.TITLE_KEY), error=self.error)
+        return t("page.unavailable.named", page=t(self.TITLE_KEY))
 
     def compose_page(self):
-        from textual.widgets import Static
-
-        yield Static(t("page.unavailable.named", page=t(self.TITLE_KEY)), classes="placeholder", id="placeholder")
+        yield Static(self._text(), classes="placeholder", id="placeholder")
 
     def relabel(self) -> None:
-        self.query_one("#placeholder", Static).update(t("page.unavailable.named", page=t(self.TITLE_KEY)))
+        self.query_one("#placeholder", Static).update(self._text())

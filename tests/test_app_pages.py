@@ -39,6 +39,41 @@ def test_a_page_module_that_exists_is_used_whatever_its_class_is_called(monkeypa
     assert page_class("welding") is None
 
 
+async def test_a_broken_page_module_shows_why_and_the_pendant_keeps_working(tmp_path, monkeypatch):
+    """A page whose module fails on import (a bug, a missing dependency) is no reason for the
+    pendant not to start: its key shows why, the palette and STOP work."""
+    import importlib.abc
+    import importlib.util
+
+    from pendant_tui import app as app_module
+
+    class Broken(importlib.abc.MetaPathFinder, importlib.abc.Loader):
+        def find_spec(self, name, path=None, target=None):
+            return importlib.util.spec_from_loader(name, self) if name == "screens.vision" else None
+
+        def create_module(self, spec):
+            return None
+
+        def exec_module(self, module):
+            raise AttributeError("module 'pendant_tui.i18n' has no attribute 'SOMETHING'")
+
+    monkeypatch.delitem(sys.modules, "screens.vision", raising=False)
+    monkeypatch.setattr(sys, "meta_path", [Broken(), *sys.meta_path])
+    monkeypatch.setattr(app_module, "PAGE_ERRORS", {})
+    assert page_class("vision") is None and "AttributeError" in app_module.PAGE_ERRORS["vision"]
+    app = make_app(tmp_path, start_page="status")
+    async with app.run_test(size=(100, 30)) as pilot:
+        await until_live(pilot, app)
+        assert any(c.names["en"] == "Open the Vision page" for c in palette_commands(app))
+        await pilot.press("f9")
+        await wait_for(pilot, lambda: app.current_mode == "vision", what="vision page")
+        text = " ".join((await text_with(pilot, app, "could not be loaded")).split())
+        assert "The Vision page could not be loaded (AttributeError: module 'pendant_tui.i18n'" in text
+        t = time.time()
+        await pilot.press("space")
+        await wait_for(pilot, lambda: received(app.trace_path, "JOG_OPERATION_STOP", since=t), what="STOP")
+
+
 @pytest.mark.parametrize("pid", [p for p in KEYED if page_class(p) is None])
 async def test_the_key_of_a_page_not_there_yet_shows_a_page_that_says_so(tmp_path, pid):
     app = make_app(tmp_path, start_page="status")
