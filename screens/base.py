@@ -92,6 +92,15 @@ class PendantPage(Screen):
         # keys (STOP, quit, the pages) first, so at 80 columns a clipped footer loses page extras,
         # never STOP or the way to another page.
         merged = super().active_bindings
+        if not any(b.binding.id == "stop" for b in merged.values()):
+            # A focused text field consumes the space, and Textual then drops the STOP binding
+            # from the chain: the footer must still show STOP (and its always-STOP key).
+            from textual.binding import ActiveBinding
+
+            for key, bindings in self.app._bindings.key_to_bindings.items():
+                for b in bindings:
+                    if b.id == "stop":
+                        merged = {key: ActiveBinding(self.app, b, True), **merged}
         first = {k: b for k, b in merged.items() if b.node is self.app}
         first = dict(sorted(first.items(), key=lambda kb: kb[1].binding.id != "stop"))  # STOP leads
         return {**first, **{k: b for k, b in merged.items() if k not in first}}

@@ -83,6 +83,9 @@ async def test_a_space_in_a_note_is_text_while_nothing_moves_and_ctrl_c_still_st
         await pilot.press("a", "space", "b", "space", "space", "c")
         await pilot.pause(0.3)
         assert editor.value == "a b  c"
+        # The field consumes the space, so Textual drops the STOP binding: the footer still shows it.
+        footer = (await text_with(pilot, app, "space/^c STOP")).splitlines()[-1]
+        assert footer.lstrip().startswith("space/^c STOP"), footer
         assert not received(app.trace_path, "JOG_OPERATION_STOP", since=t), "a space typed as text sent a STOP"
         t = time.time()
         await pilot.press("ctrl+c")
@@ -138,6 +141,8 @@ async def test_the_table_filter_is_a_text_field_too(tmp_path):
         await pilot.press("p", "o", "i", "n", "t", "space", "2")
         await pilot.pause(0.3)
         assert app.text_field().value == "point 2"
+        footer = (await text_with(pilot, app, "space/^c STOP")).splitlines()[-1]
+        assert footer.lstrip().startswith("space/^c STOP"), footer
         assert not received(app.trace_path, "JOG_OPERATION_MOVE", since=t)
         assert not received(app.trace_path, "JOG_OPERATION_STOP", since=t)
         t = time.time()
