@@ -390,10 +390,15 @@ class RepeatFilter:
         self._last = -1e9
         self._repeats = 0  # auto-repeats seen since the fresh press of ``_key``
 
+    #: The first auto-repeat may come this late (a terminal's initial delay up to 1 s, before any
+    #: calibration set ``initial_window``): a second press of the same key sooner is taken for a
+    #: repeat, which only costs a deliberate double tap on a question, never a held key's answer.
+    FIRST_REPEAT_MIN = 1.1
+
     def feed(self, key: str, event_time: float) -> bool:
         """True when this event is a fresh press."""
         t = self.timing
-        limit = t.initial_window if self._repeats == 0 else t.repeat_timeout
+        limit = max(t.initial_window, self.FIRST_REPEAT_MIN) if self._repeats == 0 else t.repeat_timeout
         repeat = key == self._key and 0.0 <= event_time - self._last <= limit
         self._key, self._last = key, event_time
         self._repeats = self._repeats + 1 if repeat else 0

@@ -277,6 +277,16 @@ def test_repeat_filter_tells_fresh_presses_from_auto_repeat():
     assert f.feed("y", 12.00) is True  # quiet longer than the repeat timeout: pressed again
 
 
+def test_repeat_filter_takes_a_first_repeat_after_one_second_for_a_repeat_before_calibration():
+    from pendant_tui.jog import RepeatFilter
+
+    f = RepeatFilter(JogTiming(initial_window=0.75, repeat_timeout=0.18))  # the uncalibrated defaults
+    assert f.feed("y", 20.0) is True  # y (J6+) pressed and held...
+    assert f.feed("y", 21.0) is False  # ...a terminal with a 1 s initial delay: its first repeat is no answer
+    assert f.feed("y", 21.03) is False
+    assert f.feed("y", 23.0) is True  # released, then pressed again
+
+
 # -- calibrated timings: initial delays up to 1 s, repeat 10..60 per second (item 4) ----------------
 
 
