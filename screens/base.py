@@ -92,6 +92,15 @@ class PendantPage(Screen):
         # keys (STOP, quit, the pages) first, so at 80 columns a clipped footer loses page extras,
         # never STOP or the way to another page.
         merged = super().active_bindings
+        if not any(b.binding.id == "stop" for b in merged.values()):
+            # A focused text field consumes the space, and Textual then drops the STOP binding
+            # from the chain: the footer must still show STOP (and its always-STOP key).
+            from textual.binding import ActiveBinding
+
+            for key, bindings in self.app._bindings.key_to_bindings.items():
+                for b in bindings:
+                    if b.id == "stop":
+                        merged = {key: ActiveBinding(self.app, b, True), **merged}
         first = {k: b for k, b in merged.items() if b.node is self.app}
         first = dict(sorted(first.items(), key=lambda kb: kb[1].binding.id != "stop"))  # STOP leads
         return {**first, **{k: b for k, b in merged.items() if k not in first}}
@@ -237,15 +246,19 @@ def _key_cells(w: FooterKey) -> int:
 class PlaceholderPage(PendantPage):
     """Shown for a page whose module is not there (yet)."""
 
-    def __init__(self, page_id: str, title_key: str) -> None:
+    def __init__(self, page_id: str, title_key: str, error: str | None = None) -> None:
         super().__init__()
         self.PAGE_ID = page_id
         self.TITLE_KEY = title_key
+        self.error = error  # its module is there but could not be loaded
+
+    def _text(self) -> str:
+        if self.error:
+            return t("page.broken", page=t(self.TITLE_KEY), error=self.error)
+        return t("page.unavailable.named", page=t(self.TITLE_KEY))
 
     def compose_page(self):
-        from textual.widgets import Static
-
-        yield Static(t("page.unavailable.named", page=t(self.TITLE_KEY)), classes="placeholder", id="placeholder")
+        yield Static(self._text(), classes="placeholder", id="placeholder")
 
     def relabel(self) -> None:
-        self.query_one("#placeholder", Static).update(t("page.unavailable.named", page=t(self.TITLE_KEY)))
+        self.query_one("#placeholder", Static).update(self._text())
