@@ -42,6 +42,7 @@ PAGES: dict[str, tuple[str, str, str, str]] = {
     "status": ("screens.status", "StatusPage", "page.status", "f1"),
     "jog": ("screens.jog", "JogPage", "page.jog", "f2"),
     "messages": ("screens.messages", "MessagesPage", "page.messages", "f3"),
+    "io": ("screens.io", "IoPage", "page.io", "f6"),
 }
 
 

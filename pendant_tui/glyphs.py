@@ -26,6 +26,11 @@ GLYPHS: dict[str, tuple[str, str]] = {
     "ellipsis": ("…", "~"),  # a cut text
     "none": ("—", "-"),  # no value (no line number)
     "times": ("×", "x"),  # a repeated toast: "×3"
+    "io.on": ("●", "#"),  # a digital port that is ON (the word ON follows)
+    "io.off": ("○", "."),
+    "io.absent": ("·", " "),  # a port the controller does not have (-1)
+    "io.pending": ("→", ">"),  # a write not read back yet
+    "io.refused": ("✖", "x"),  # a write the controller did not take
     # bars: 0..8 eighths of a cell, then the empty part of a bar and a sparkline's 0..8 levels
     "bar.eighths": (" ▏▎▍▌▋▊▉█", "   ---==#"),
     "bar.empty": ("░", "."),
