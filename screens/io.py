@@ -234,11 +234,13 @@ class IoPage(PendantPage):
         if w is not None:
             mark = g("io.pending") if w.taken is None else g("io.refused")
             style = "bold yellow" if w.taken is None else "bold reverse"
-        board = io.board_of(kind, port) if wide else None
         head = f"{port:>3}{mark}{sym} {word:<7}" if kind not in DIGITAL else f"{port:>3}{mark}{sym} {word:<3}"
-        if board is not None:
-            head += f" {board[0]}.{board[1]:<2}"
-        text = _fit(f"{head} {io.name(kind, port)}", width)
+        name = io.name(kind, port)
+        board = io.board_of(kind, port) if wide else None
+        if board is not None:  # wide: the whole name, then where the port is (board.port)
+            text = _fit(f"{head} {_fit(name, 16)} {t('io.board.short', board=board[0], port=board[1])}", width)
+        else:
+            text = _fit(f"{head} {name}", width)
         if selected:
             style = (style + " reverse").strip() if "reverse" not in style else "bold underline"
         return [(text, style)]
@@ -661,6 +663,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "io.absent.long": ("no such port (the controller reports -1)", "无此端口（控制器返回 -1）"),
     "io.stale": ("STALE", "已过期"),
     "io.board": ("board {board} port {port}", "板 {board} 端口 {port}"),
+    "io.board.short": ("B{board}.{port}", "板{board}.{port}"),
     "io.write.pending": ("set {want}: waiting for the read-back", "设为{want}：等待回读"),
     "io.write.refused": ("NOT TAKEN: asked {want}, controller has {got}", "未生效：请求{want}，控制器为{got}"),
     "io.filters": ("showing {which}", "筛选：{which}"),
@@ -690,8 +693,8 @@ STRINGS: dict[str, tuple[str, str]] = {
     "io.form.safety": ("Safety monitoring of robot {robot}", "机器人 {robot} 的安全监测"),
     "io.form.noanswer": ("The controller did not answer the read-back: not confirmed.", "控制器未应答回读：未确认。"),
     # the page's keys (the footer at 80 columns has room for the app's keys only)
-    "io.keys": ("enter toggle/set  1/0 ON/OFF  g go to  / name  o only ON  n named  e rename  p port  f functions",
-                "回车 切换/设置  1/0 开/关  g 转到  / 名称  o 仅开  n 已命名  e 命名  p 端口  f 功能"),
+    "io.keys": ("enter toggle/set  1/0 ON/OFF  g go to  / find  o only ON  n named  e name  p port  f func",
+                "回车 切换  1/0 开关  g 转到  / 查找  o 仅开  n 已命名  e 命名  p 端口  f 功能"),
     "io.act.activate": ("Toggle/set", "切换/设置"),
     "io.act.on": ("Set ON", "设为开"),
     "io.act.off": ("Set OFF", "设为关"),

@@ -112,7 +112,9 @@ class IoState:
 class IoDomain(Domain):
     NAME = "io"
     STATE = IoState
-    POLLS = {"io": Poll(fast=0.2, background=None)}
+    # 0.15 s, not 0.2: a change the controller does not push is painted within 200 ms (period +
+    # answer + the app's <= 50 ms paint coalescing; bench/bench_io.py). Hidden: not polled at all.
+    POLLS = {"io": Poll(fast=0.15, background=None)}
 
     def handlers(self):
         out = {C("IO_TYPE_RESPOND"): self._on_boards}
