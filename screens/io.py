@@ -148,7 +148,7 @@ class IoPage(PendantPage):
         Binding("1", "force(1)", "io.act.on", show=False, id="io.on"),
         Binding("0", "force(0)", "io.act.off", show=False, id="io.off"),
         Binding("g", "goto", "io.act.goto", id="io.goto"),
-        Binding("slash", "filter", "io.act.filter", id="io.filter"),
+        Binding("slash", "filter", "io.act.filter", id="io.filter", key_display="/"),
         Binding("o", "only_on", "io.act.only_on", id="io.only_on"),
         Binding("n", "only_named", "io.act.only_named", id="io.only_named"),
         Binding("e", "edit_name", "io.act.name", id="io.name"),
