@@ -240,3 +240,33 @@ async def test_a_write_the_controller_did_not_take_is_shown(tmp_path):
         await text_with(pilot, app, "NOT TAKEN")
         assert "✖" in row_of(app, "dout", 6)
         assert want_on == (app.store.io.state.io_writes[("dout", 6)].want == 1.0)
+
+
+async def test_io_function_and_port_settings_in_forms(tmp_path):
+    app = io_app(tmp_path)
+    async with app.run_test(size=(100, 40)) as pilot:
+        await until_io(pilot, app)
+        sim = app.simulator.sim
+        await pilot.press("f")  # status-indication outputs and safety monitoring
+        await wait_for(pilot, lambda: len(app.screen.query(ParamForm)) == 3, what="function forms")
+        top = app.screen.query(ParamForm)[0]
+        assert top.current.get("startUp") == 0
+        await pilot.press("enter")  # the first row: Controller up
+        await type_text(pilot, "9")
+        await pilot.press("enter", "ctrl+s")
+        await wait_for(pilot, lambda: sim.io_functions.status_outputs().get("startUp") == 9, what="startUp DOUT 9")
+        await wait_for(pilot, lambda: not top.edits and top.pending is None, what="read back")
+        await wait_for(pilot, lambda: app.store.io.value("dout", 9) == 1, what="the controller drives DOUT 9")
+        await pilot.press("escape")
+        await wait_for(pilot, lambda: not app.screen.query(ParamForm), what="closed")
+
+        await goto(pilot, app, "dout 4")
+        await pilot.press("p")  # DOUT 4: IO reset on stop (three tables) and its triggered message
+        await wait_for(pilot, lambda: len(app.screen.query(ParamForm)) == 4, what="port forms")
+        reset1 = app.screen.query(ParamForm)[0]
+        await pilot.press("right")  # Reset this DOUT: 0 -> 1 (a 0/1 row steps)
+        await pilot.press("ctrl+s")
+        await wait_for(pilot, lambda: (sim.io_functions.reset_table(1, 1).get("enable") or [0] * 4)[3:4] == [1],
+                       what="reset table 1 enables DOUT 4")
+        await wait_for(pilot, lambda: not reset1.edits and reset1.pending is None, what="read back")
+        assert received(app.trace_path, "IO_CONTROL_IORESET_SET")[-1]["payload"]["type"] == 1
