@@ -372,6 +372,7 @@ class IoPage(PendantPage):
         box.placeholder = placeholder
         box.value = value
         box.disabled = False
+        box.takes_space = what == "filter"  # a name has spaces; the app's STOP rule reads this (as for FieldInput)
         box.add_class("-open")
         box.focus()
 

@@ -148,8 +148,8 @@ class IoDomain(Domain):
         self.touch("io_read_at")
         self.set_value_list(kind, values)
         for (k, port), w in list(self.state.io_writes.items()):
-            if k == kind and w.taken is None and self.value(kind, port) == w.want:
-                del self.state.io_writes[(k, port)]  # confirmed by the read
+            if k == kind and self.value(kind, port) == w.want:
+                del self.state.io_writes[(k, port)]  # confirmed by the read (or, not taken, set since)
                 self.touch("io_writes")
 
     def set_value_list(self, kind: str, values: list[float]) -> None:
