@@ -45,6 +45,10 @@ PAGES: dict[str, tuple[str, str, str, str]] = {
     "io": ("screens.io", "IoPage", "page.io", "f6"),
 }
 
+#: Pages whose key the footer names: at 80 columns more would leave no room for a page's own keys
+#: (the other page keys work everywhere and are in the command palette, the README and on their page).
+FOOTER_PAGES = ("status", "jog", "messages")
+
 
 def page_class(page_id: str) -> type[Screen] | None:
     """The page's class (None when its module is not there yet)."""
@@ -186,7 +190,7 @@ class PendantApp(App):
         Binding("ctrl+o", "next_robot", "act.robot_next", show=False, id="robot.next"),
         # Textual's own palette binding, with an id and a description in both languages
         Binding("ctrl+p", "command_palette", "act.palette.short", show=False, priority=True, id="palette"),
-        *[Binding(key, f"page('{pid}')", title, show=True, id=f"page.{pid}") for pid, (_m, _c, title, key) in PAGES.items()],
+        *[Binding(key, f"page('{pid}')", title, show=pid in FOOTER_PAGES, id=f"page.{pid}") for pid, (_m, _c, title, key) in PAGES.items()],
     ]
 
     def __init__(

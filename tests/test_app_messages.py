@@ -158,7 +158,7 @@ async def test_history_pages_through_the_whole_log_and_exports_all_of_it(tmp_pat
 
 async def test_page_actions_are_in_the_command_palette(tmp_path):
     app = messages_app(tmp_path)
-    async with app.run_test(size=(110, 30)) as pilot:
+    async with app.run_test(size=(100, 30)) as pilot:
         await until_live(pilot, app)
         await pilot.press("ctrl+p")
         await pilot.pause(0.2)
@@ -169,7 +169,7 @@ async def test_page_actions_are_in_the_command_palette(tmp_path):
         await pilot.press("enter")  # runs the page's action, as the key would
         await wait_for(pilot, lambda: list((tmp_path / "exports").glob("messages-*.csv")), what="export from the palette")
         footer = screen_text(app).splitlines()[-1]
-        # at 110 columns (f1-f3 and f6) STOP, quit and the page keys come first; Export (in the palette) is left out
+        # at 100 columns STOP, quit and the page keys come first; Export (in the palette) is left out
         assert "Filter" in footer and "Ack" in footer and "f3 Messages" in footer
         await pilot.press("ctrl+l")  # Chinese: headers, bar and footer follow
         await wait_for(pilot, lambda: "类别" in screen_text(app) and "导出" in screen_text(app).splitlines()[-1],
