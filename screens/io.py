@@ -119,14 +119,20 @@ class FormModal(ModalScreen[None]):
         self.dismiss(None)
 
     @on(ParamForm.Apply)
-    async def _apply(self, event: ParamForm.Apply) -> None:
+    def _apply(self, event: ParamForm.Apply) -> None:
         event.stop()
         for form, apply in self.forms:
             if form is event.form:
-                try:
-                    await apply(form, event.payload)
-                except Exception as exc:  # a failed apply keeps every edit and says why
-                    form.apply_failed(f"{type(exc).__name__}: {exc}")
+                # A worker, not awaited here: the apply may open a Confirm over this modal, which
+                # needs this screen's message pump free.
+                self.run_worker(self._run(form, apply, event.payload), group="io-apply")
+
+    @staticmethod
+    async def _run(form: ParamForm, apply, payload) -> None:
+        try:
+            await apply(form, payload)
+        except Exception as exc:  # a failed apply keeps every edit and says why
+            form.apply_failed(f"{type(exc).__name__}: {exc}")
 
 
 class IoPage(PendantPage):
@@ -510,7 +516,10 @@ class IoPage(PendantPage):
 
         async def apply(form: ParamForm, payload) -> None:
             if risk is not None:
-                ok = await self.app.push_screen_wait(Confirm(t("io.confirm", port=self._label("aout", port), value=f"{payload.value:g} V", risk=risk)))
+                answer: asyncio.Future = asyncio.get_running_loop().create_future()
+                question = t("io.confirm", port=self._label("aout", port), value=f"{payload.value:g} V", risk=risk)
+                self.app.push_screen(Confirm(question), lambda ok: answer.done() or answer.set_result(bool(ok)))
+                ok = await answer
                 if not ok:
                     form.apply_failed(t("io.force.cancelled", port=self._label("aout", port)))
                     return

@@ -270,3 +270,50 @@ async def test_io_function_and_port_settings_in_forms(tmp_path):
                        what="reset table 1 enables DOUT 4")
         await wait_for(pilot, lambda: not reset1.edits and reset1.pending is None, what="read back")
         assert received(app.trace_path, "IO_CONTROL_IORESET_SET")[-1]["payload"]["type"] == 1
+
+
+async def test_forcing_while_a_job_runs_asks_naming_the_job(tmp_path):
+    app = io_app(tmp_path)
+    async with app.run_test(size=(100, 30)) as pilot:
+        await until_io(pilot, app)
+        sim = app.simulator.sim
+
+        def job_runs():  # the controller reports job Q1 running (as while a program runs)
+            sim.io_functions.set_names("dout", ["", "", "", "", "gripper close"])
+            sim.push("DOUT_ANNOTATION_NAME_RESPOND", {"name": sim.io_functions.names("dout")})
+            sim.push("INSTRUCTION_COMPLETION", {"robot": 1, "jobname": "Q1", "line": 3})
+            sim.set_run_status(1, 2)
+
+        await sim_call(app, job_runs)
+        await wait_for(pilot, lambda: app.store.state.run_status == 2 and app.store.state.job == "Q1", what="job runs")
+        await goto(pilot, app, "dout 5")
+        await pilot.press("1")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="confirmation")
+        assert app.screen.question == "DOUT 5 gripper close: set ON while job Q1 runs?"
+        await pilot.press("y")
+        await wait_for(pilot, lambda: sim.io.dout[4] == 1, what="DOUT 5 on")
+
+
+async def test_setting_an_aout_in_remote_mode_asks_first(tmp_path):
+    app = io_app(tmp_path)
+    async with app.run_test(size=(100, 30)) as pilot:
+        await until_io(pilot, app)
+        sim = app.simulator.sim
+        await sim_call(app, sim.set_mode, 1)
+        await wait_for(pilot, lambda: app.store.state.mode == 1, what="remote mode")
+        await goto(pilot, app, "aout 2")
+        await pilot.press("enter")
+        await wait_for(pilot, lambda: app.screen.query(ParamForm), what="AOUT form")
+        await pilot.press("enter")
+        await type_text(pilot, "3.5")
+        await pilot.press("enter", "ctrl+s")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="confirmation")
+        assert app.screen.question == "AOUT 2: set 3.5 V in remote mode?"
+        await pilot.press("n")
+        form = app.screen.query_one(ParamForm)
+        await wait_for(pilot, lambda: form.pending is None and "cancelled" in form.form_error, what="kept, not sent")
+        assert received(app.trace_path, "ANALOG_OUT_SET") == [] and form.edits  # the edit is kept
+        await pilot.press("ctrl+s")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="confirmation again")
+        await pilot.press("y")
+        await wait_for(pilot, lambda: sim.io.aout[1] == 3.5, what="AOUT 2 = 3.5 V")
