@@ -403,7 +403,10 @@ class IoPage(PendantPage):
 
     @on(Input.Submitted, "#io-input")
     def _submitted(self, event: Input.Submitted) -> None:
-        what, text = self._input_for, event.value.strip()
+        self._submit(event.value)
+
+    def _submit(self, value: str) -> None:
+        what, text = self._input_for, value.strip()
         if what == "goto":
             why = self.goto(text)
             if why:
@@ -413,7 +416,33 @@ class IoPage(PendantPage):
         self._close_input()
         self.paint()
 
+    def _keys_for(self, action: str) -> set[str]:
+        return {k for k, bs in self._bindings.key_to_bindings.items() for b in bs if b.action == action}
+
     def on_key(self, event: events.Key) -> None:
+        box = self.query_one("#io-input", Input)
+        if self._input_for is None and not self.too_small:
+            # g and / open the line at once, not as a binding's action (which runs after the keys
+            # already queued): "g dout5 enter" typed in one burst all lands in the line.
+            for action in ("goto", "filter"):
+                if event.key in self._keys_for(action):
+                    event.stop()
+                    event.prevent_default()
+                    getattr(self, f"action_{action}")()
+                    return
+        if self._input_for is not None and not box.has_focus:
+            # Typed right after g or / (a paste, a fast typist): the focus has not reached the
+            # line yet. The keys are the line's, not the page's (o, n, 1, 0 would act on ports).
+            if event.key == "enter":
+                event.stop()
+                event.prevent_default()
+                self._submit(box.value)
+                return
+            if event.is_printable and event.character:
+                event.stop()
+                event.prevent_default()
+                box.insert_text_at_cursor(event.character)
+                return
         if event.key == "escape" and self._input_for is not None:
             event.stop()
             if self._input_for == "filter":

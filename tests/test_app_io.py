@@ -317,3 +317,16 @@ async def test_setting_an_aout_in_remote_mode_asks_first(tmp_path):
         await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="confirmation again")
         await pilot.press("y")
         await wait_for(pilot, lambda: sim.io.aout[1] == 3.5, what="AOUT 2 = 3.5 V")
+
+
+async def test_go_to_typed_in_one_burst_lands_in_the_line(tmp_path):
+    """g, the port and enter arriving together (a fast typist, a paste) go to the port: none of
+    the typed letters acts on the page (o is "only ON", n "only named")."""
+    app = io_app(tmp_path)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until_io(pilot, app)
+        for key in ("g", "d", "o", "u", "t", "7", "enter"):
+            app.simulate_key(key)
+        await wait_for(pilot, lambda: app.screen.kind == "dout" and app.screen.port["dout"] == 7, what="DOUT 7 selected")
+        assert not app.screen.only_on and not app.screen.only_named
+        assert not app.screen.query_one("#io-input").has_class("-open")
