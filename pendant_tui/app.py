@@ -52,7 +52,7 @@ PAGES: dict[str, tuple[str, str, str, str]] = {
     "messages": ("screens.messages", "MessagesPage", "page.messages", "f3"),
     "programs": ("screens.programs", "ProgramsPage", "page.programs", "f4"),
     "positions": ("screens.positions", "PositionsPage", "page.positions", "f5"),
-    "io": ("screens.io", "IOPage", "page.io", "f6"),
+    "io": ("screens.io", "IoPage", "page.io", "f6"),
     "welding": ("screens.welding", "WeldingPage", "page.welding", "f7"),
     "palletizing": ("screens.palletizing", "PalletizingPage", "page.palletizing", "f8"),
     "vision": ("screens.vision", "VisionPage", "page.vision", "f9"),
@@ -60,6 +60,9 @@ PAGES: dict[str, tuple[str, str, str, str]] = {
     "parameters": ("screens.parameters", "ParametersPage", "page.parameters", ""),
     "diagnostics": ("screens.diagnostics", "DiagnosticsPage", "page.diagnostics", ""),
 }
+
+#: Pages whose key the footer names: at 80 columns more would leave no room for a page's own keys
+#: (the other page keys work everywhere and are in the command palette, the README and on their page).
 
 
 def page_class(page_id: str) -> type[Screen] | None:

@@ -4,6 +4,7 @@ controller state adds its module here and one entry below; the core (store.py) i
 from __future__ import annotations
 
 from .base import Domain, Poll
+from .io import IoDomain
 from .jobs import JobsDomain
 from .points import PointsDomain
 
@@ -11,6 +12,7 @@ from .points import PointsDomain
 DEFAULT_DOMAINS: tuple[type[Domain], ...] = (
     JobsDomain,
     PointsDomain,
+    IoDomain,
 )
 
 __all__ = ["DEFAULT_DOMAINS", "Domain", "Poll"]
