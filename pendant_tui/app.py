@@ -61,9 +61,6 @@ PAGES: dict[str, tuple[str, str, str, str]] = {
     "diagnostics": ("screens.diagnostics", "DiagnosticsPage", "page.diagnostics", ""),
 }
 
-#: Pages whose key the footer names: at 80 columns more would leave no room for a page's own keys
-#: (the other page keys work everywhere and are in the command palette, the README and on their page).
-
 
 def page_class(page_id: str) -> type[Screen] | None:
     """The page's class (None when its module is not there yet). The class is the one named in
