@@ -270,6 +270,7 @@ class Store:
                 self._set("synced_at", time.monotonic())
                 self._flush()
                 pollers = [asyncio.create_task(self._poller(k), name=f"poll-{k}") for k in self._poll_owner]
+                pollers.append(asyncio.create_task(self._sync_pages(), name="sync-pages"))
                 for d in self.domains:  # what a domain watches while the link is up (motion: silence, limits)
                     pollers += [asyncio.create_task(c, name=f"{d.NAME}-task") for c in d.live_tasks()]
                 await self._lost.wait()
@@ -431,10 +432,22 @@ class Store:
             self._mark_lost()
 
     async def sync(self) -> None:
-        """Re-read the whole controller state: every domain's connect-time queries, in order."""
+        """Re-read the controller state the link's liveness stands on (the core domains: motion,
+        messages). The page domains read theirs once the link is live (``_sync_pages``): a word
+        one controller does not answer must not keep the pendant from going live."""
         for d in self.domains:
-            await d.sync()
-            self._flush()
+            if isinstance(d, CORE_DOMAINS):
+                await d.sync()
+                self._flush()
+
+    async def _sync_pages(self) -> None:
+        for d in self.domains:
+            if not isinstance(d, CORE_DOMAINS):
+                try:
+                    await d.sync()
+                except Exception:  # a domain's odd answer must not end the link's tasks
+                    pass
+                self._flush()
 
     def _period(self, kind: str) -> float | None:
         owner = self._poll_owner.get(kind)

@@ -398,7 +398,10 @@ async def test_clear_all_confirms_twice_and_a_no_keeps_every_job(tmp_path):
         await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="first question")
         await pilot.press("y")
         await wait_for(pilot, lambda: isinstance(app.screen, Confirm) and "Really" in app.screen.question, what="second question")
-        await asyncio.sleep(app.jog.timing.initial_window + 0.1)  # a y this soon after the first is its auto-repeat
+        from pendant_tui.jog import RepeatFilter
+
+        # a y sooner than a first auto-repeat can come is taken for the first y still held
+        await asyncio.sleep(max(app.jog.timing.initial_window, RepeatFilter.FIRST_REPEAT_MIN) + 0.1)
         await pilot.press("y")
         await wait_for(pilot, lambda: not names(app), what="list empty")
         assert not list(d.glob("*.JBR"))
