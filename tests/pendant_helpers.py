@@ -105,12 +105,23 @@ async def bring_up(pilot, app):
     await pilot.pause(0.05)
 
 
-async def hold(pilot, key: str, presses: int):
-    """A held key as a terminal delivers it: one press, then auto-repeats (pilot.press ~50 ms apart)."""
+async def hold(pilot, key: str, presses: int, interval: float = 0.04):
+    """A held key as a terminal delivers it: one press, then auto-repeats ``interval`` apart.
+
+    The events go to the driver as a terminal's would, paced by the clock: ``pilot.press`` waits for
+    the whole process to go idle after each key (up to ~1 s on a loaded machine), and such a gap is,
+    rightly, a release to the hold engine."""
+    from textual import events
+
+    app = pilot.app
     last = time.time()
     for _ in range(presses):
-        await pilot.press(key)
+        event = events.Key(key, key if len(key) == 1 else None)
+        event.set_sender(app)
+        app._driver.send_message(event)
         last = time.time()
+        await asyncio.sleep(interval)
+    await pilot.pause()
     return last
 
 
