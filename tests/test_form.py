@@ -124,6 +124,9 @@ async def test_edit_shows_controller_value_and_apply_sends_the_strict_payload():
         await pilot.press("ctrl+s")
         await pilot.pause()
         assert len(app.applied) == 1, "no second Apply while one is pending"
+        form.apply_failed("try again")
+        await pilot.pause()
+        assert "[ Apply ] 1 change(s)" in str(form.query_one("#pf-apply").render()), "the row's text is not read as markup"
 
 
 async def test_fields_the_controller_did_not_take_are_marked_and_keep_the_edit():

@@ -360,11 +360,11 @@ class ParamForm(Widget):
         apply_row = self.query_one(ApplyRow)
         n = len(self.edits) + len(self.texts)
         if self.pending is not None:
-            apply_row.update(t("form.applying"))
+            apply_row.update(Text(t("form.applying")))
         elif not self.valid:
-            apply_row.update(t("form.invalid", n=len(self.errors) or 1))
+            apply_row.update(Text(t("form.invalid", n=len(self.errors) or 1)))
         else:
-            apply_row.update(t("form.apply_row", n=n))
+            apply_row.update(Text(t("form.apply_row", n=n)))  # plain text: "[ Apply ]" is no markup
         apply_row.set_class(not self.valid, "-invalid")
         self.query_one(".pf-status", Static).update(Text(self.form_error, style="bold red") if self.form_error else "")
 
