@@ -170,6 +170,7 @@ class Section(Static):
         self._pending: tuple[Any, Any] | None = None
         self._due = 0.0  # when the pending change is painted
         self._handle: asyncio.TimerHandle | None = None
+        self._lines: int | None = None  # lines of the last no-wrap Text shown (None: unknown)
 
     def show(self, signature: Any, build, min_interval: float = 0.0) -> bool:
         """Repaint with ``build()`` if ``signature`` changed; at most every ``min_interval`` s
@@ -198,7 +199,17 @@ class Section(Static):
     def _apply(self, signature: Any, build) -> None:
         self.signature = signature
         self._last = time.monotonic()
-        self.update(build())
+        content = build()
+        # A layout pass only when the section's height may change: no-wrap text or a no-wrap table
+        # with as many lines as before keeps its size (a full layout cost 8-19 ms a frame here).
+        if isinstance(content, Text) and content.no_wrap:
+            lines = content.plain.count("\n") + 1
+        elif isinstance(content, Table) and all(c.no_wrap for c in content.columns):
+            lines = content.row_count + (1 if content.show_header else 0)
+        else:
+            lines = None
+        self.update(content, layout=lines is None or lines != self._lines)
+        self._lines = lines
 
     def _cancel(self) -> None:
         if self._handle is not None:

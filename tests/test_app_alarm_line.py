@@ -22,7 +22,8 @@ async def test_an_alarm_does_not_wait_for_the_paint_tick(tmp_path, monkeypatch, 
     app = make_app(tmp_path, start_page=page)
     async with app.run_test(size=(80, 24), notifications=True) as pilot:
         await until_live(pilot, app)
-        await text_with(pilot, app, "Speed 10%")
+        # "Speed 10%" also matches the stale "Speed 10%?" painted before live: wait for the live bar
+        await text_with(pilot, app, "No alarms")
         assert alarm_line(app) == "" and "No alarms" in screen_text(app)
         # From now on a state change waits 5 s for its paint (a paint tick far away)...
         monkeypatch.setattr(app_module, "PAINT_HZ", 0.2)

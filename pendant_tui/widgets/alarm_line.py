@@ -31,6 +31,7 @@ class AlarmLine(Static):
         sig = (id(newest), len(s.alarms), s.stale, i18n.language())
         if sig == self._sig:
             return
+        shown_before = self.has_class("-alarm")
         self._sig = sig
         self.set_class(newest is not None, "-alarm")
         if newest is None:
@@ -42,7 +43,8 @@ class AlarmLine(Static):
         out.append(": " + (newest.text or newest.source).replace("\n", " "), "bold" if not s.stale else "italic")
         if len(s.alarms) > 1:
             out.append("  " + t("alarm.line.more", n=len(s.alarms) - 1), "dim")
-        self.update(out)
+        # One line: a layout pass only when the line appears (an alarm must paint at once)
+        self.update(out, layout=not shown_before)
 
 
 STRINGS: dict[str, tuple[str, str]] = {

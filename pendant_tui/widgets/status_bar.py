@@ -80,7 +80,7 @@ class StatusBar(Static):
         text = self.render_state(s, self.size.width or 80)
         if self._last is None or text.plain != self._last.plain or text.spans != self._last.spans:
             self._last = text
-            self.update(text)
+            self.update(text, layout=False)  # always two lines: no layout pass for a new value
 
     def on_resize(self) -> None:
         app = self.app
