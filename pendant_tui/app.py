@@ -42,6 +42,7 @@ PAGES: dict[str, tuple[str, str, str, str]] = {
     "status": ("screens.status", "StatusPage", "page.status", "f1"),
     "jog": ("screens.jog", "JogPage", "page.jog", "f2"),
     "messages": ("screens.messages", "MessagesPage", "page.messages", "f3"),
+    "editor": ("screens.editor", "EditorPage", "page.editor", ""),  # from Programs (f4) or ctrl+p
 }
 
 
@@ -185,7 +186,7 @@ class PendantApp(App):
         Binding("ctrl+o", "next_robot", "act.robot_next", show=False, id="robot.next"),
         # Textual's own palette binding, with an id and a description in both languages
         Binding("ctrl+p", "command_palette", "act.palette.short", show=False, priority=True, id="palette"),
-        *[Binding(key, f"page('{pid}')", title, show=True, id=f"page.{pid}") for pid, (_m, _c, title, key) in PAGES.items()],
+        *[Binding(key, f"page('{pid}')", title, show=True, id=f"page.{pid}") for pid, (_m, _c, title, key) in PAGES.items() if key],
     ]
 
     def __init__(

@@ -15,6 +15,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "page.status": ("Status", "状态"),
     "page.jog": ("Jog", "点动"),
     "page.messages": ("Messages", "消息"),
+    "page.editor": ("Program editor", "程序编辑"),
     "page.unavailable": ("This page is not available yet.", "此页面尚不可用。"),
     "page.open": ("Open the {page} page", "打开{page}页面"),
     "palette.page_action": ("{page}: {action}", "{page}：{action}"),

@@ -404,3 +404,31 @@ __all__ = [
     "parse_job_listing",
     "same_listing",
 ]
+
+
+def job_file_points(data: bytes | str) -> dict[str, dict[str, Any]]:
+    """The ``/POS`` section of a job file (docs/job-format.md): point name -> its JSON
+    (``ctype``, ``data``...). Lines that are not ``NAME = {json}`` are skipped; a file without
+    sections has no points."""
+    if isinstance(data, bytes):
+        data = data.decode("utf-8", errors="replace")
+    points: dict[str, dict[str, Any]] = {}
+    inside = False
+    for raw in data.split("\n"):
+        line = raw.strip()
+        if line.startswith("/"):
+            inside = line.upper() == "/POS"
+            continue
+        if not inside or "=" not in line:
+            continue
+        name, _, rest = line.partition("=")
+        try:
+            value = json.loads(rest)
+        except ValueError:
+            continue
+        if isinstance(value, dict) and name.strip():
+            points[name.strip()] = value
+    return points
+
+
+__all__.append("job_file_points")

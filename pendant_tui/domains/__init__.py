@@ -4,8 +4,9 @@ controller state adds its module here and one entry below; the core (store.py) i
 from __future__ import annotations
 
 from .base import Domain, Poll
+from .editor import EditorDomain
 
 #: Domain classes every store gets, in sync order.
-DEFAULT_DOMAINS: tuple[type[Domain], ...] = ()
+DEFAULT_DOMAINS: tuple[type[Domain], ...] = (EditorDomain,)
 
 __all__ = ["DEFAULT_DOMAINS", "Domain", "Poll"]
