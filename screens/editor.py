@@ -270,7 +270,7 @@ class EditorPage(PendantPage):
         self._rows_version = -1
         self._live: int | None = None  # the running line shown
         self._follow = True
-        self._follow_key: Any = None
+        self._follow_keys: set[Any] = set()  # lines the page selected itself (following the run)
         self._anchor: int | None = None  # range selection: the other end (a line number)
         self._last_detail = self._last_head = self._last_msg = None
         self._asked_name = False
@@ -417,8 +417,7 @@ class EditorPage(PendantPage):
         self._marked = marks
         self.table.rows = rows
         if live is not None and self._follow and live != self._live:
-            self._follow_key = live
-            self.table.select(live)
+            self._select_live(live)
         self._live = live
 
     _marked: dict[int, str] = {}
@@ -520,7 +519,7 @@ class EditorPage(PendantPage):
             lines.append((t("ed.msg.problem", line=p.line, text=p.text), "red"))
         if len(s.ed_problems) > 5:
             lines.append((t("ed.msg.more", n=len(s.ed_problems) - 5), "red"))
-        for d in s.ed_diff[:6]:
+        for d in [d for d in s.ed_diff if not d.startswith(("---", "+++"))][:6]:
             lines.append((d, "red" if d.startswith("-") else ("green" if d.startswith("+") else "dim")))
         key = (tuple(lines), i18n.language())
         if key == self._last_msg:
@@ -533,10 +532,17 @@ class EditorPage(PendantPage):
             text.append(line, style)
         self.query_one("#ed-msg", Static).update(text)
 
+    def _select_live(self, line: int) -> None:
+        if self.table.selected_key != line:
+            self._follow_keys.add(line)
+            self.table.select(line)
+
     def on_big_table_selected(self, event: BigTable.Selected) -> None:
-        if event.key != self._follow_key and self.ed.running():
+        if event.key in self._follow_keys:
+            self._follow_keys.discard(event.key)
+        elif self.ed.running():
             self._follow = False  # the operator moved away from the running line
-        self._follow_key = None
+            self._follow_keys.clear()
         self._paint_detail()
         self._paint_head()
 
@@ -772,8 +778,7 @@ class EditorPage(PendantPage):
         self._follow = True
         live = self._live_line()
         if live is not None:
-            self._follow_key = live
-            self.table.select(live)
+            self._select_live(live)
         self._paint_head()
 
     # ------------------------------------------------------------------ running
@@ -848,8 +853,13 @@ class EditorPage(PendantPage):
         try:
             with os.fdopen(fd, "w", encoding="utf-8") as f:
                 f.write(text)
-            with self.app.suspend():
-                rc = subprocess.call([*shlex.split(editor), path])
+            from textual.app import SuspendNotSupported
+
+            try:
+                with self.app.suspend():
+                    rc = subprocess.call([*shlex.split(editor), path])
+            except SuspendNotSupported:  # no terminal to hand over (headless, a test): run it as it is
+                rc = subprocess.call([*shlex.split(editor), path], stdin=subprocess.DEVNULL)
             if rc != 0:
                 return None
             with open(path, encoding="utf-8") as f:
