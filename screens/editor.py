@@ -8,7 +8,7 @@ domain's (``store.editor``, pendant_tui/domains/editor.py); this page only shows
 The listing is a BigTable (virtual: a 10,000-line job costs what a screenful does): line numbers
 NOP = 1 .. END, commented lines dimmed with their ``//``, the cursor line, the running line
 marked live (the core's ``state.job``/``state.line``, from 0x3501/0x3504) and followed unless the
-operator moved the cursor away (ctrl+f follows again). The detail panel of a motion line (point,
+operator moved the cursor (ctrl+f follows again, and puts the cursor on it). The detail panel of a motion line (point,
 frame, values, parameters) sits beside the listing from 120 columns, under it below.
 
 Jog keys work here as on the Jog page (the app gives them to ``handle_jog_key`` first), so the
@@ -88,7 +88,7 @@ TEMPLATES: tuple[str, ...] = (
 )
 
 COLUMNS = [
-    Column("line", "Line", "行", width=5, align="right"),
+    Column("line", "#", "#", width=5, align="right"),
     Column("mark", "", "", width=1),
     Column("text", "Instruction", "指令", flex=True),
 ]
@@ -232,6 +232,7 @@ class EditorPage(PendantPage):
 
     DEFAULT_CSS = """
     EditorPage #ed-head { height: 1; padding: 0 1; text-style: bold; }
+    EditorPage #ed-keys { height: 1; padding: 0 1; color: $text-muted; }
     EditorPage #ed-body { height: 1fr; }
     EditorPage #ed-listing { width: 1fr; }
     EditorPage #ed-detail { height: auto; max-height: 4; padding: 0 1; color: $text-muted; }
@@ -270,7 +271,6 @@ class EditorPage(PendantPage):
         self._rows_version = -1
         self._live: int | None = None  # the running line shown
         self._follow = True
-        self._follow_keys: set[Any] = set()  # lines the page selected itself (following the run)
         self._anchor: int | None = None  # range selection: the other end (a line number)
         self._last_detail = self._last_head = self._last_msg = None
         self._asked_name = False
@@ -279,6 +279,7 @@ class EditorPage(PendantPage):
     # ------------------------------------------------------------------ layout
     def compose_page(self) -> ComposeResult:
         yield Static("", id="ed-head")
+        yield Static("", id="ed-keys")
         with Horizontal(id="ed-body"):
             yield BigTable(COLUMNS, empty=t("ed.empty"), id="ed-listing")
             yield Static("", id="ed-detail")
@@ -288,6 +289,7 @@ class EditorPage(PendantPage):
         super().on_mount()
         cfg = getattr(self.app, "config", None)
         self._keys = jog_keymap(cfg.keys if cfg else None)
+        self.query_one("#ed-keys", Static).update(Text(t("ed.keys"), no_wrap=True, overflow="ellipsis"))
         self._layout()
 
     def on_resize(self, event) -> None:
@@ -301,6 +303,7 @@ class EditorPage(PendantPage):
         body.styles.layout = "horizontal" if wide else "vertical"
 
     def relabel(self) -> None:
+        self.query_one("#ed-keys", Static).update(Text(t("ed.keys"), no_wrap=True, overflow="ellipsis"))
         self._last_detail = self._last_head = self._last_msg = None
         self.query_one(BigTable).relabel()
         self.store_changed({"*"})
@@ -321,8 +324,9 @@ class EditorPage(PendantPage):
             self.ed.file_port = int(ports["file_port"])
         self._follow, self._anchor = True, None
         ok = await self.ed.open(job, robot)
+        self.store_changed({"*"})  # the rows first, then the cursor on the first instruction
         self._move_cursor(2)
-        self.store_changed({"*"})
+        self._paint_detail()
         return ok
 
     def on_screen_resume(self) -> None:
@@ -379,6 +383,11 @@ class EditorPage(PendantPage):
         if not hasattr(self.store, "editor"):
             return
         self._paint_rows()
+        err = self.ed.state.ed_runtime_error
+        if err is not None and err != self._shown_error:
+            self._shown_error = err
+            self._follow = False  # the cursor stays on the line that failed
+            self._move_cursor(err[0])
         self._paint_head()
         self._paint_detail()
         self._paint_msg()
@@ -416,11 +425,12 @@ class EditorPage(PendantPage):
                 rows[ln - 1] = Row(base.key, (base.cells[0], mark, base.cells[2]), style, base.search)
         self._marked = marks
         self.table.rows = rows
-        if live is not None and self._follow and live != self._live:
+        if live is not None and self._follow and live != self._live and not self.table.filter_text:
             self._select_live(live)
         self._live = live
 
     _marked: dict[int, str] = {}
+    _shown_error: tuple[int, str] | None = None
 
     def _base_row(self, ln: int) -> Row:
         return self._rows[ln - 1]
@@ -451,7 +461,7 @@ class EditorPage(PendantPage):
             elif s.ed_readonly:
                 parts.append(t("ed.head.readonly"))
             elif self.ed.running():
-                parts.append(t("ed.head.running", line=self.store.state.line or "?"))
+                parts.append(t("ed.head.running"))  # the line is in the status bar and marked: not a third time
                 parts.append(t("ed.head.follow") if self._follow else t("ed.head.nofollow"))
             if s.ed_busy:
                 parts.append(t(s.ed_busy))
@@ -533,16 +543,18 @@ class EditorPage(PendantPage):
         self.query_one("#ed-msg", Static).update(text)
 
     def _select_live(self, line: int) -> None:
-        if self.table.selected_key != line:
-            self._follow_keys.add(line)
-            self.table.select(line)
+        """Keep the running line in view. The view follows, not the cursor: moving the cursor
+        repaints the whole listing and the detail panel at every line (tens of KiB/s while a
+        job runs); scrolling only when the line leaves the view costs a marker row or two."""
+        body = self.table.body
+        top, height = body.scroll_offset.y, max(1, body.scrollable_content_region.height)
+        index = line - 1  # rows are the lines 1..END in order (no filter while following)
+        if not top <= index < top + height:
+            body.scroll_to(y=max(0, index - height // 3), animate=False)
 
     def on_big_table_selected(self, event: BigTable.Selected) -> None:
-        if event.key in self._follow_keys:
-            self._follow_keys.discard(event.key)
-        elif self.ed.running():
+        if self.ed.running() and event.key != self._live:
             self._follow = False  # the operator moved away from the running line
-            self._follow_keys.clear()
         self._paint_detail()
         self._paint_head()
 
@@ -778,6 +790,7 @@ class EditorPage(PendantPage):
         self._follow = True
         live = self._live_line()
         if live is not None:
+            self.table.select(live)
             self._select_live(live)
         self._paint_head()
 
@@ -897,12 +910,14 @@ def _v(ins: Instruction) -> str:
 
 
 STRINGS: dict[str, tuple[str, str]] = {
+    "ed.keys": ("l teach  enter edit  i insert  del delete  c comment  ^z undo  k check  o run  / search  ^g line  ^e text  jog keys move",
+                "l 示教  回车 编辑  i 插入  del 删除  c 注释  ^z 撤销  k 检测  o 运行  / 搜索  ^g 转行  ^e 文本  点动键移动"),
     "ed.empty": ("No job open (ctrl+n opens one).", "未打开作业（ctrl+n 打开）。"),
     "ed.head.none": ("No job open: ctrl+n opens one, or Enter on a job in Programs (f4).", "未打开作业：ctrl+n 打开，或在程序页面（f4）按回车。"),
     "ed.head.job": ("{job} (robot {robot}, {n} lines)", "{job}（机器人 {robot}，{n} 行）"),
     "ed.head.loading": ("reading...", "读取中……"),
     "ed.head.readonly": ("READ-ONLY", "只读"),
-    "ed.head.running": ("RUNNING line {line}", "运行中 第{line}行"),
+    "ed.head.running": ("RUNNING", "运行中"),
     "ed.head.follow": ("following", "跟随"),
     "ed.head.nofollow": ("not following (ctrl+f)", "未跟随（ctrl+f）"),
     "ed.head.undo": ("{n} undo", "可撤销 {n}"),

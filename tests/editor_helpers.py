@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from tests.pendant_helpers import make_app, screen_text, until_live, wait_for
+from pendant_helpers import make_app, screen_text, until_live, wait_for
 
 
 def job_file(name: str, lines: list[str], points: dict[str, str] | None = None, robot: int = 1) -> str:

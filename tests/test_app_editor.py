@@ -9,8 +9,8 @@ import sys
 
 import pytest
 
-from tests.editor_helpers import editor_app, job_file, listing, open_editor, settled
-from tests.pendant_helpers import bring_up, hold, screen_text, text_with, until, wait_for
+from editor_helpers import editor_app, job_file, listing, open_editor, settled
+from pendant_helpers import bring_up, hold, screen_text, text_with, until, wait_for
 
 P1 = '{"ctype":0,"data":[0,0,0,0,-90,0]}'
 P2 = '{"ctype":0,"data":[10,0,0,0,-90,0]}'
@@ -77,8 +77,13 @@ async def test_teach_from_nothing_run_follow_and_stop(tmp_path):
         seen = set()
 
         def marker_follows():
+            # the running line is marked and in view (the view follows it)
             ln = app.store.state.line
-            if ln and app.screen.cursor_line() == ln:
+            page = app.screen
+            body = page.table.body
+            top, height = body.scroll_offset.y, body.scrollable_content_region.height
+            rows = page.table.rows
+            if ln and top <= ln - 1 < top + height and rows[ln - 1].cells[1] == "\u25b6":
                 seen.add(ln)
             return len(seen) >= 3
 
@@ -223,7 +228,7 @@ async def test_syntax_check_lists_problems_and_refuses_the_run(tmp_path):
         since = __import__("time").time()
         await pilot.press("o")
         text = await text_with(pilot, app, "Not run")
-        from tests.pendant_helpers import received
+        from pendant_helpers import received
 
         assert received(app.trace_path, "START_JOB_RUN", since) == []
 
@@ -280,7 +285,7 @@ async def test_text_mode_applies_the_smallest_edit_sequence(tmp_path, monkeypatc
         await pilot.press("ctrl+e")
         await settled(pilot, app)
         assert listing(app) == ["MOVJ P0001 VJ=10% PL=0 ACC=10 DEC=10", "TIMER T=3.0", "DOUT OT#(1) ON", "DOUT OT#(2) OFF"]
-        from tests.pendant_helpers import received
+        from pendant_helpers import received
 
         assert len(received(app.trace_path, "JOB_MODIFY_INSTR", since)) == 1
         assert len(received(app.trace_path, "JOB_INSERT_INSTR", since)) == 1
@@ -307,7 +312,25 @@ async def test_text_mode_parse_error_reopens_with_the_error_and_sends_nothing(tm
         second = seen.read_text()
         assert second.startswith("; [pendant] not applied, nothing sent: line 3: unknown instruction 'TIMR'")
         assert "TIMR T=1" in second  # what the user typed is kept
-        from tests.pendant_helpers import received
+        from pendant_helpers import received
 
         assert received(app.trace_path, "JOB_MODIFY_INSTR", since) == []
         assert listing(app)[1] == "TIMER T=0.1"
+
+
+async def test_runtime_error_moves_the_cursor_to_its_line(tmp_path):
+    jobs = {"E1.JBR": job_file("E1", ["SET D001 0", "SET D002 1", "TIMER T=0.1", "DIV D002 D001", "TIMER T=0.1"])}
+    app = editor_app(tmp_path, jobs)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until(pilot, lambda: app.store is not None and app.store.state.live, 8)
+        page = await open_editor(pilot, app, "E1")
+        app.store.set_mode(2)
+        await wait_for(pilot, lambda: app.store.state.mode == 2, what="run mode")
+        if app.store.state.servo not in (1, 3):
+            app.store.set_servo_ready()
+            await wait_for(pilot, lambda: app.store.state.servo in (1, 3), what="servo ready")
+        page._move_cursor(1)
+        await pilot.press("o")
+        await wait_for(pilot, lambda: app.store.editor.state.ed_runtime_error is not None, what="the runtime error")
+        await wait_for(pilot, lambda: page.cursor_line() == 5, what="cursor on the failing line")
+        assert "line 5" in await text_with(pilot, app, "Controller error at line 5")
