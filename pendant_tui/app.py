@@ -13,13 +13,15 @@ from __future__ import annotations
 
 import asyncio
 import dataclasses
+import importlib
+import logging
 import os
 import select
 import signal
 import sys
 import time
 import weakref
-from typing import Any, Iterable
+from typing import TYPE_CHECKING, Any, Iterable
 
 from textual import events
 from textual.app import App
@@ -32,27 +34,65 @@ from textual.screen import Screen
 from . import glyphs, i18n
 from .config import Config, ConfigError, load as load_config
 from .i18n import t
-from .jog import JogEngine, JogState, RepeatFilter
+from .jog import JogEngine, JogKey, JogState, RepeatFilter
 from .store import Conn, Store
+
+_hold_log = logging.getLogger("pendant.hold")
+
+if TYPE_CHECKING:
+    from .widgets.confirm import Confirm
 
 PAINT_HZ = 20.0  # repaint at most this often (telemetry may arrive faster)
 
-#: page id -> (module, class, i18n title, direct key)
+#: page id -> (module, class, i18n title, direct key ("" = from the command palette only)).
+#: A page whose module is not there yet shows a placeholder page that says so.
 PAGES: dict[str, tuple[str, str, str, str]] = {
     "status": ("screens.status", "StatusPage", "page.status", "f1"),
     "jog": ("screens.jog", "JogPage", "page.jog", "f2"),
     "messages": ("screens.messages", "MessagesPage", "page.messages", "f3"),
-    "editor": ("screens.editor", "EditorPage", "page.editor", ""),  # from Programs (f4) or ctrl+p
+    "programs": ("screens.programs", "ProgramsPage", "page.programs", "f4"),
+    "positions": ("screens.positions", "PositionsPage", "page.positions", "f5"),
+    "io": ("screens.io", "IoPage", "page.io", "f6"),
+    "welding": ("screens.welding", "WeldingPage", "page.welding", "f7"),
+    "palletizing": ("screens.palletizing", "PalletizingPage", "page.palletizing", "f8"),
+    "vision": ("screens.vision", "VisionPage", "page.vision", "f9"),
+    "editor": ("screens.editor", "EditorPage", "page.editor", ""),
+    "parameters": ("screens.parameters", "ParametersPage", "page.parameters", ""),
+    "diagnostics": ("screens.diagnostics", "DiagnosticsPage", "page.diagnostics", ""),
 }
 
 
 def page_class(page_id: str) -> type[Screen] | None:
-    """The page's class (None when its module is not there yet)."""
+    """The page's class (None when its module is not there yet). The class is the one named in
+    ``PAGES``, or else the module's page whose ``PAGE_ID`` is ``page_id`` (whatever its name)."""
     module, cls_name, _title, _key = PAGES[page_id]
     try:
-        return getattr(__import__(module, fromlist=[cls_name]), cls_name)
-    except (ImportError, AttributeError):
+        mod = importlib.import_module(module)
+    except ImportError as exc:
+        if exc.name != module:  # the module is there but needs something that is not
+            _page_broken(page_id, exc)
         return None
+    except Exception as exc:  # a broken page must not take the pendant (and its STOP) down
+        _page_broken(page_id, exc)
+        return None
+    cls = getattr(mod, cls_name, None)
+    if isinstance(cls, type) and issubclass(cls, Screen):
+        return cls
+    for value in vars(mod).values():
+        if isinstance(value, type) and issubclass(value, Screen) and getattr(value, "PAGE_ID", None) == page_id \
+                and value.__module__ == mod.__name__:
+            return value
+    return None
+
+
+#: page id -> why its module could not be loaded (the placeholder says so)
+PAGE_ERRORS: dict[str, str] = {}
+
+
+def _page_broken(page_id: str, exc: BaseException) -> None:
+    if page_id not in PAGE_ERRORS:
+        logging.getLogger("pendant.pages").error("page %s could not be loaded", page_id, exc_info=exc)
+    PAGE_ERRORS[page_id] = f"{type(exc).__name__}: {exc}"
 
 
 def _page_factory(page_id: str):
@@ -61,7 +101,7 @@ def _page_factory(page_id: str):
         if cls is None:
             from screens.base import PlaceholderPage
 
-            return PlaceholderPage(page_id, PAGES[page_id][2])
+            return PlaceholderPage(page_id, PAGES[page_id][2], error=PAGE_ERRORS.get(page_id))
         return cls()
 
     return make
@@ -161,13 +201,8 @@ class PendantCommands(Provider):
                 yield Hit(score, matcher.highlight(label), cmd.run, text=label)
 
 
-#: binding id -> i18n id of the long (palette) description; footer shows ``<id>.short``
-ACTION_DESCRIPTIONS: dict[str, str] = {
-    "stop": "act.stop",
-    "quit": "act.quit",
-    "retry": "act.retry",
-    "language": "act.language",
-}
+#: binding id -> i18n id of the long (palette) description; footer shows ``<id>.short`` (pages add theirs)
+ACTION_DESCRIPTIONS = i18n.ACTION_DESCRIPTIONS
 
 
 class PendantApp(App):
@@ -179,7 +214,11 @@ class PendantApp(App):
 
     BINDINGS = [
         # Space is the STOP key on every page (priority: no widget may swallow it). Never Esc.
+        # In a text field a space is text while nothing moves (on_event); ctrl+c is STOP always,
+        # text fields included (it reaches the app from every terminal and through tmux as ^C:
+        # raw mode, no signal; no input method takes it, unlike ctrl+space). The footer shows both.
         Binding("space", "stop", "act.stop.short", priority=True, id="stop"),
+        Binding("ctrl+c", "stop", "act.stop.short", priority=True, show=False, id="stop.always"),
         Binding("ctrl+q", "quit", "act.quit.short", priority=True, id="quit"),
         Binding("ctrl+r", "retry", "act.retry.short", show=False, id="retry"),
         Binding("ctrl+l", "language", "act.language", show=False, id="language"),
@@ -210,7 +249,9 @@ class PendantApp(App):
         self.sim_config = sim_config
         self.simulator: Any = None
         self.store: Store | None = None
+        # The one hold-to-run engine: every held motion of every page (jog, go to a point...).
         self.jog = JogEngine(self._jog_start, self._jog_stop, self.config.jog, on_change=self._jog_changed)
+        self.jog.on_hold = self._hold_logged
         self._repeats = RepeatFilter(self.config.jog)
         # key event -> fresh press? (events may queue: the app reads several before a modal gets one)
         self._fresh: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -416,8 +457,8 @@ class PendantApp(App):
             self.jog.trigger("no answer", time.monotonic(), secs=f"{self.store.silent_for() or 0.0:.1f}")
         elif s is not None and s.frozen_since is not None and (self.jog.moving or "frozen_since" in changed):
             self.jog.trigger("positions frozen", time.monotonic())
-        elif s is not None and self.jog.moving and self.store.jog_block_reason() is not None:
-            self.jog.trigger("jogging not permitted", time.monotonic())
+        elif s is not None and self.jog.moving and self._hold_refusal() is not None:
+            self.jog.trigger("jogging not permitted" if isinstance(self.jog.key, JogKey) else "not permitted", time.monotonic())
         if s is not None and "conn" in changed and s.conn.value == "connected" and s.synced_at and self._had_link:
             self.notify(t("conn.restored"), severity="information", timeout=4)
         if s is not None and "conn" in changed and s.conn.value == "connected":
@@ -500,10 +541,24 @@ class PendantApp(App):
         if isinstance(event, events.Key) and not event.is_forwarded:
             self._repeats.timing = self.jog.timing  # calibration may have changed it
             self._fresh[event] = self._repeats.feed(event.key, event.time)
-            screen = self.screen
-            handler = getattr(screen, "handle_jog_key", None)
-            if handler is not None and handler(event):
-                return  # a jog key on the jog page: the engine has it
+            field = self.text_field()
+            if field is not None and event.key in self._stop_keys():
+                # Textual drops every binding of a key a focused Input consumes (a space, a
+                # letter), priority or not: the text field rule is decided here, not by bindings.
+                if event.character == " " and getattr(field, "takes_space", True) and self.nothing_moves():
+                    # A space typed in a text field while nothing moves is text (STOP would stop
+                    # nothing; the always-STOP key in the footer still works here).
+                    self.jog.other_key(time.monotonic(), event.time)
+                    if field.selection.is_empty:
+                        field.insert_text_at_cursor(" ")
+                    else:
+                        field.replace(" ", *field.selection)
+                else:
+                    self.action_stop()
+                return
+            # In a text field letters are text: never a hold (jog) key, so no page motion.
+            if field is None and self._hold_key(event):
+                return  # a hold key of the page on screen: the engine has it
             if event.key not in self._stop_keys() | self._app_keys("quit", "ctrl+q"):
                 if self.jog.other_key(time.monotonic(), event.time):
                     # It stopped a jog (or the latch is on): it only stops. Its own action needs
@@ -511,12 +566,72 @@ class PendantApp(App):
                     return
         await super().on_event(event)
 
+    def _hold_key(self, event: events.Key) -> bool:
+        """A key the page on screen holds a motion with (``hold_motion``) goes to the one engine."""
+        screen = self.screen
+        get = getattr(screen, "hold_motion", None)
+        if get is None or getattr(screen, "too_small", False):
+            return False
+        motion = get(event)
+        if motion is None:
+            return False
+        self.jog.inching = motion.inching
+        self.jog.key_event(motion.identity, time.monotonic(), event.time, permitted=motion.blocked is None, motion=motion)
+        fed = getattr(screen, "hold_fed", None)
+        if fed is not None:
+            fed(motion)
+        return True
+
+    def _hold_refusal(self) -> str | None:
+        """Why the held motion may no longer move (its own ``check``; a jog: the store's reason)."""
+        m = self.jog.motion
+        if m is not None and m.check is not None:
+            return m.check()
+        if isinstance(self.jog.key, JogKey) and self.store is not None:
+            return self.store.jog_block_reason()
+        return None
+
+    def _hold_logged(self, what: str, name: str, reason: str) -> None:
+        """A held motion that a trigger stopped goes in the message log (why did it stop?);
+        starts and releases only in the debug log (a jog is many of them)."""
+        _hold_log.debug("hold %s: %s %s", what, name, reason)
+        if what == "stop" and reason not in ("released", "new press"):
+            why = t("reason." + reason, **self.jog.last_stop_args) if "reason." + reason in i18n.STRINGS else reason
+            self.log_pendant(t("hold.stopped", name=name, reason=why))
+
+    def text_field(self):
+        """The focused text field (an ``Input``: a form's editor, a table's filter line), or None."""
+        from textual.widgets import Input
+
+        try:
+            focused = self.screen.focused
+        except Exception:
+            return None
+        return focused if isinstance(focused, Input) else None
+
+    def nothing_moves(self) -> bool:
+        """No held motion (or a hold about to start), no direct move, no program running or
+        paused: the only state in which space may be text instead of STOP."""
+        if self.jog.state not in (JogState.IDLE, JogState.LATCHED):
+            return False
+        s = self.store.state if self.store is not None else None
+        return s is None or (s.direct_move is None and s.run_status not in (1, 2))
+
+    def stop_key_display(self) -> str:
+        """How the footer names STOP: the space key and the always-STOP key ("space/^c")."""
+        keys = []
+        for bid in ("stop", "stop.always"):
+            b = next((b for bs in self._bindings.key_to_bindings.values() for b in bs if b.id == bid), None)
+            if b is not None:
+                keys.append(self.get_key_display(b))
+        return "/".join(keys)
+
     def key_fresh(self, event: events.Key) -> bool:
         """Is this key event a fresh press (not the auto-repeat of a key already held)?"""
         return self._fresh.get(event, True)
 
     def _stop_keys(self) -> set[str]:
-        return self._app_keys("stop", "space")
+        return self._app_keys("stop", "space") | self._app_keys("stop.always", "ctrl+c")
 
     def _app_keys(self, binding_id: str, default: str) -> set[str]:
         keys = self.config.keys.get(binding_id, default)
@@ -528,11 +643,49 @@ class PendantApp(App):
     def on_resize(self, event: events.Resize) -> None:
         self.jog.trigger("resize", time.monotonic())
 
+    # ---------------------------------------------------------------- confirmations
+    def confirm(self, question: str, on_yes, *, on_no=None, log: str | None = None) -> "Confirm":
+        """Ask before a dangerous action (widgets/confirm.py): ``y`` runs ``on_yes()``, any other
+        key (or STOP) ``on_no()`` if given. Both outcomes go in the message log, named by ``log``
+        (default: the question), so what was confirmed is on record."""
+        from .widgets.confirm import Confirm
+
+        modal = Confirm(question)
+        what = log or question
+
+        def done(yes: bool | None) -> None:
+            key = "confirm.log.yes" if yes else ("confirm.log.stop" if modal.answered_by == "stop" else "confirm.log.no")
+            self.log_pendant(t(key, what=what), "info")
+            if yes:
+                on_yes()
+            elif on_no is not None:
+                on_no()
+
+        self.push_screen(modal, done)
+        return modal
+
+    def log_pendant(self, text: str, kind: str = "info") -> None:
+        """An entry of the pendant's own in the message log (never fails: the log must not)."""
+        log = getattr(self, "message_log", None)
+        if log is None:
+            return
+        from .messagelog import LogEntry
+
+        try:
+            log.add(LogEntry(time.time(), kind, text, source="pendant"))
+        except Exception:
+            pass
+
     # ---------------------------------------------------------------- actions
     def action_stop(self) -> None:
         self.jog.stop(time.monotonic())
         if self.store is not None:
             self.store.stop_all()
+        from .widgets.confirm import Confirm
+
+        for screen in self.screen_stack:  # STOP also answers "no" to an open question
+            if isinstance(screen, Confirm):
+                screen.cancel("stop")
         screen = self.screen
         if hasattr(screen, "stopped"):
             screen.stopped()
@@ -577,6 +730,10 @@ class PendantApp(App):
         self._toasts[key] = (n, count)
         self.post_message(Notify(n))
 
+    def page_available(self, page_id: str) -> bool:
+        """A page that exists (its module is there), for pages that open another one."""
+        return page_id in PAGES and page_class(page_id) is not None
+
     async def action_page(self, page_id: str) -> None:
         if page_id in PAGES and self.current_mode != page_id:
             self.jog.trigger("screen change", time.monotonic())
@@ -593,6 +750,33 @@ class PendantApp(App):
         if hasattr(screen, "apply_language"):
             screen.apply_language()
         self._store_changed({"*"})
+
+
+#: The app's own UI strings (registered here so i18n.py stays out of every page's diff).
+STRINGS: dict[str, tuple[str, str]] = {
+    "hold.stopped": ("{name} stopped: {reason}", "{name} 已停止：{reason}"),
+    # Page titles: the footer and the palette name a page before (or without) its module.
+    "page.programs": ("Programs", "程序"),
+    "page.positions": ("Positions", "位置"),
+    "page.io": ("IO", "IO"),
+    "page.welding": ("Welding", "焊接"),
+    "page.palletizing": ("Palletizing", "码垛"),
+    "page.vision": ("Vision", "视觉"),
+    "page.editor": ("Program editor", "程序编辑"),
+    "page.parameters": ("Parameters", "参数"),
+    "page.diagnostics": ("Diagnostics", "诊断"),
+    "page.broken": ("The {page} page could not be loaded ({error}). STOP and every other page still work.",
+                    "{page}页面无法加载（{error}）。停止键和其他页面仍可使用。"),
+    "page.unavailable.named": ("The {page} page is not available yet: it comes in a later version of the pendant.",
+                               "{page}页面尚不可用：将在以后的版本中提供。"),
+    "act.stop_always": ("STOP all motion (also in a text field)", "停止所有运动（文本框中也有效）"),
+    "reason.not permitted": ("the motion is no longer permitted", "不再允许该运动"),
+    "confirm.log.yes": ("Confirmed: {what}", "已确认：{what}"),
+    "confirm.log.no": ("Cancelled: {what}", "已取消：{what}"),
+    "confirm.log.stop": ("Cancelled by STOP: {what}", "已被停止键取消：{what}"),
+}
+for _k, _v in STRINGS.items():
+    i18n.STRINGS.setdefault(_k, _v)
 
 
 from textual.scrollbar import ScrollBarRender as _ScrollBarRender  # noqa: E402

@@ -92,6 +92,15 @@ class PendantPage(Screen):
         # keys (STOP, quit, the pages) first, so at 80 columns a clipped footer loses page extras,
         # never STOP or the way to another page.
         merged = super().active_bindings
+        if not any(b.binding.id == "stop" for b in merged.values()):
+            # A focused text field consumes the space, and Textual then drops the STOP binding
+            # from the chain: the footer must still show STOP (and its always-STOP key).
+            from textual.binding import ActiveBinding
+
+            for key, bindings in self.app._bindings.key_to_bindings.items():
+                for b in bindings:
+                    if b.id == "stop":
+                        merged = {key: ActiveBinding(self.app, b, True), **merged}
         first = {k: b for k, b in merged.items() if b.node is self.app}
         first = dict(sorted(first.items(), key=lambda kb: kb[1].binding.id != "stop"))  # STOP leads
         return {**first, **{k: b for k, b in merged.items() if k not in first}}
@@ -165,11 +174,24 @@ class PendantPage(Screen):
     def on_store_change(self, changed: frozenset[str] | set[str]) -> None:
         """Override: update the body in place. ``"*" in changed`` means everything."""
 
+    # ------------------------------------------------------------------ held motion
+    # A page with held motion (hold G to go to a point, hold to trial-run a job) defines
+    #     def hold_motion(self, event) -> HoldMotion | None
+    # (pendant_tui/jog.py): the app asks it for every key before any binding and feeds what it
+    # returns to the one hold-to-run engine; None means the key is no hold key here.
+
+    def hold_fed(self, motion) -> None:
+        """After the engine took a hold key: a refused hold says why (a page may show it in place)."""
+        from pendant_tui.jog import JogState
+
+        if motion.blocked is not None and self.app.jog.state is not JogState.LATCHED:
+            self.app.notify(t(motion.blocked), severity="warning", timeout=3)
+
 
 class PendantFooter(Footer):
-    """The footer, never clipped mid-key: page keys that do not fit the width are left out (the
-    app's STOP, quit and page keys always stay; the left-out ones are in the command palette and
-    on the page itself)."""
+    """The footer, never clipped mid-key: STOP and quit always stay, then the page keys (f1...) and
+    the page's own keys as many as fit the width, in order; the left-out ones are in the command
+    palette (and on the page itself)."""
 
     _width = 0
 
@@ -179,17 +201,27 @@ class PendantFooter(Footer):
             yield from items  # binding groups: leave Textual's layout alone
             return
         app_actions = {b.binding.action for b in self.screen.active_bindings.values() if b.node is self.app}
+        stop_display = getattr(self.app, "stop_key_display", None)
+        for w in items:  # STOP names its second key, the one that works in a text field too
+            if w.action == "stop" and stop_display is not None:
+                w.key_display = stop_display() or w.key_display
         width = self.size.width or self.app.size.width or 80
         palette = [w for w in items if w.has_class("-command-palette")]
-        app_cells = sum(_key_cells(w) for w in items if w.action in app_actions and w not in palette)
-        if app_cells + sum(_key_cells(w) for w in palette) > width:
-            palette = []  # a narrow terminal: the app's keys win (ctrl+p still opens the palette)
-        room = width - sum(_key_cells(w) for w in palette)  # its border takes the padding it lacks
+        # STOP and quit always; then the app's page keys in order, then the page's own, as many as
+        # fit (the rest are in the palette and on the pages).
+        must = [w for w in items if w.action in app_actions and w.action in _ALWAYS and w not in palette]
+        must_cells = sum(_key_cells(w) for w in must)
+        if must_cells + sum(_key_cells(w) for w in palette) > width:
+            palette = []  # a narrow terminal: STOP and quit win (ctrl+p still opens the palette)
+        room = width - must_cells - sum(_key_cells(w) for w in palette)  # its border takes the padding it lacks
         for w in items:
             if w.has_class("-command-palette"):
                 continue
+            if w in must:
+                yield w
+                continue
             need = _key_cells(w)
-            if w.action in app_actions or need <= room:
+            if need <= room:
                 room -= need
                 yield w
             else:
@@ -202,6 +234,10 @@ class PendantFooter(Footer):
             self.refresh(recompose=True)
 
 
+#: the app's actions the footer never leaves out
+_ALWAYS = ("stop", "quit")
+
+
 def _key_cells(w: FooterKey) -> int:
     # " key " + "description " as FooterKey renders them (non-compact)
     return cell_len(w.key_display) + cell_len(w.description) + 3
@@ -210,12 +246,19 @@ def _key_cells(w: FooterKey) -> int:
 class PlaceholderPage(PendantPage):
     """Shown for a page whose module is not there (yet)."""
 
-    def __init__(self, page_id: str, title_key: str) -> None:
+    def __init__(self, page_id: str, title_key: str, error: str | None = None) -> None:
         super().__init__()
         self.PAGE_ID = page_id
         self.TITLE_KEY = title_key
+        self.error = error  # its module is there but could not be loaded
+
+    def _text(self) -> str:
+        if self.error:
+            return t("page.broken", page=t(self.TITLE_KEY), error=self.error)
+        return t("page.unavailable.named", page=t(self.TITLE_KEY))
 
     def compose_page(self):
-        from textual.widgets import Static
+        yield Static(self._text(), classes="placeholder", id="placeholder")
 
-        yield Static(t("page.unavailable"), classes="placeholder")
+    def relabel(self) -> None:
+        self.query_one("#placeholder", Static).update(self._text())

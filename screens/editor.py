@@ -11,7 +11,7 @@ marked live (the core's ``state.job``/``state.line``, from 0x3501/0x3504) and fo
 operator moved the cursor (ctrl+f follows again, and puts the cursor on it). The detail panel of a motion line (point,
 frame, values, parameters) sits beside the listing from 120 columns, under it below.
 
-Jog keys work here as on the Jog page (the app gives them to ``handle_jog_key`` first), so the
+Jog keys work here as on the Jog page (the app asks ``hold_motion`` first), so the
 page's own keys stay off q/a w/s e/d r/f t/g y/h u/j and z: ``l`` teaches (learns) a point.
 """
 
@@ -37,7 +37,7 @@ from pendant_tui import i18n
 from pendant_tui.axes import key_rows, state_layout
 from pendant_tui.glyphs import g
 from pendant_tui.i18n import t, value_name
-from pendant_tui.jog import JogKey, jog_keymap
+from pendant_tui.jog import HoldMotion, JogKey, jog_keymap
 from pendant_tui.widgets.confirm import Confirm
 from pendant_tui.widgets.form import ParamForm
 from pendant_tui.widgets.table import BigTable, Column, Row
@@ -348,24 +348,79 @@ class EditorPage(PendantPage):
             self.run_worker(self.ed.reload(), group="editor")
 
     # ------------------------------------------------------------------ jog keys
-    def handle_jog_key(self, event: events.Key) -> bool:
-        """As the Jog page: the app gives every key here first; True = a jog key, taken."""
-        jk = self._keys.get(event.key)
-        if jk is None or self.app.screen is not self or self.too_small:
-            return False
-        if isinstance(self.focused, Input):
-            return False  # the table's filter line is being typed into
+    def hold_motion(self, event: events.Key) -> HoldMotion | None:
+        """The app asks this before any binding. Jog keys jog (as on the Jog page); in teach mode
+        a held ``o`` is the trial run: lines run one after another while it is held (and the
+        deadman is on), and the engine's stop triggers (release, another key, blur...) stop it."""
+        if self.app.screen is not self or self.too_small or isinstance(self.focused, Input):
+            return None
         store = self.store
-        engine = self.app.jog
+        app = self.app
+        if event.key == "o" and store is not None and store.state.mode == 0 and self.ed.state.ed_job:
+            return self._trial_run()
+        jk = self._keys.get(event.key)
+        if jk is None:
+            return None
         reason = store.jog_block_reason() if store is not None else "why.disconnected"
-        engine.inching = bool(store and store.state.inching)
         row = key_rows(state_layout(store.state), "robot").get(jk.axis) if store else None
         if row is None:
             reason = reason or "why.no_axis"
-        engine.key_event(JogKey(row.wire if row else 0, jk.direction), time.monotonic(), event.time, permitted=reason is None)
-        if reason is not None:
-            self._flash(t(reason) if reason in i18n.STRINGS else reason)
-        return True
+        wire, direction = (row.wire if row else 0), jk.direction
+
+        def send() -> None:
+            if app.store is not None:
+                app.store.jog(wire, direction)
+
+        def stop() -> None:
+            if app.store is not None:
+                app.store.jog_stop(wire)
+
+        name = f"{row.name if row else '?'} {'+' if direction > 0 else '-'}"
+        return HoldMotion(name, send, stop, key=JogKey(wire, direction), blocked=reason,
+                          inching=bool(store and store.state.inching),
+                          check=lambda: app.store.jog_block_reason() if app.store is not None else "why.disconnected")
+
+    def _trial_run(self) -> HoldMotion:
+        store, ed = self.store, self.ed
+        start = self.cursor_line()
+        state = {"line": start, "started": False}
+        why = None
+        if ed.state.ed_readonly:
+            why = "ed.why.readonly"
+        elif check_problems := ed.check():
+            why = t("ed.st.run_refused", n=len(check_problems))
+        elif store.state.deadman != 1 or store.state.servo != 3:
+            why = "why.deadman_off" if store.state.deadman != 1 else "why.servo_not_running"
+
+        def send() -> None:
+            # One line per 0x2501 in teach mode: start the next when the last has finished.
+            s = store.state
+            if s.run_status == 2:
+                return
+            if state["started"]:
+                done = s.line if s.line else state["line"]
+                state["line"] = done + 1 if done + 1 <= len(ed.state.ed_lines) + 2 else 2
+            state["started"] = True
+            ed.queue("START_JOB_RUN", {"robot": ed.state.ed_robot, "jobname": ed.word_name(), "line": state["line"], "continueRun": 0})
+
+        def stop() -> None:
+            ed.stop_run()
+
+        def check() -> str | None:
+            s = store.state
+            return None if s.connected and s.deadman == 1 and s.servo == 3 and s.mode == 0 else "why.deadman_off"
+
+        return HoldMotion(t("ed.trial", job=ed.state.ed_job, line=start), send, stop, key=("trial", ed.state.ed_job),
+                          blocked=why, check=check)
+
+    def hold_fed(self, motion: HoldMotion) -> None:
+        if motion.blocked is not None:
+            self._flash(t(motion.blocked) if motion.blocked in i18n.STRINGS else motion.blocked)
+
+    def open_job(self, job: str, robot: int | None = None) -> None:
+        """What the Programs page calls once this page is shown (it has sent 0x3114 itself)."""
+        self._asked_name = True
+        self.run_worker(self.open(job, robot), group="editor")
 
     def stopped(self) -> None:
         self._flash(t("ed.stopped"))
@@ -645,7 +700,7 @@ class EditorPage(PendantPage):
             if yes:
                 self._work(self.ed.retouch(ln))
 
-        self.app.push_screen(Confirm(t("ed.confirm.retouch", point=ins.positionId, line=ln), held=("L", time.monotonic())), done)
+        self.app.push_screen(Confirm(t("ed.confirm.retouch", point=ins.positionId, line=ln)), done)
 
     def on_big_table_activated(self, event: BigTable.Activated) -> None:
         event.stop()
@@ -800,7 +855,7 @@ class EditorPage(PendantPage):
         if not self.ed.state.ed_job:
             return "ed.why.no_job"
         if s.mode == 0:
-            return "ed.why.teach_run"  # trial runs are hold-to-run (the kit's hold engine)
+            return "ed.why.teach_run"  # a trial run is hold-to-run: hold_motion takes a held o
         if self.ed.running():
             return "ed.why.running"
         return None
@@ -931,7 +986,8 @@ STRINGS: dict[str, tuple[str, str]] = {
     "ed.why.running": ("The job is running: edits wait until it stops.", "作业运行中：停止后才能编辑。"),
     "ed.why.busy": ("An edit is being verified: wait for it.", "编辑正在校验：请稍候。"),
     "ed.why.offline": ("Not connected to the controller.", "未连接控制器。"),
-    "ed.why.teach_run": ("Teach mode: trial runs are hold-to-run (not available on this page yet); switch to run mode to run.", "示教模式：试运行需按住运行（本页尚不可用）；切换到运行模式再运行。"),
+    "ed.why.teach_run": ("Teach mode: hold o to trial-run (deadman on); release stops.", "示教模式：按住 o 试运行（使能接通）；松开即停。"),
+    "ed.trial": ("trial run {job} from line {line}", "试运行 {job} 自第{line}行"),
     "ed.st.no_name": ("Give a job name.", "请输入作业名。"),
     "ed.st.opened": ("Opened {job}: {n} lines.", "已打开 {job}：{n} 行。"),
     "ed.st.read_failed": ("Cannot read {job}: {why}", "无法读取 {job}：{why}"),
@@ -1021,12 +1077,10 @@ for _k, _v2 in STRINGS.items():
 
 
 def _register_palette() -> None:
-    from pendant_tui import app as app_module
-
     for bid, long_id in (("editor.teach", "ed.act.teach"), ("editor.insert", "ed.act.insert"), ("editor.delete", "ed.act.delete"),
                          ("editor.comment", "ed.act.comment"), ("editor.undo", "ed.act.undo"), ("editor.check", "ed.act.check"),
                          ("editor.run", "ed.act.run")):
-        app_module.ACTION_DESCRIPTIONS.setdefault(bid, long_id)
+        i18n.ACTION_DESCRIPTIONS.setdefault(bid, long_id)
 
 
 _register_palette()

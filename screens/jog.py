@@ -1,8 +1,9 @@
 """Jog page: hold-to-jog axis keys, frame / speed / tool / user / mode / servo / deadman keys,
 a live axis table with soft-limit bars, and why jogging is impossible when it is.
 
-Axis keys go straight to the app's JogEngine (``handle_jog_key``, called by the app before any
-binding); every other key stops a jog first (the app does that too). Widgets are updated in
+Axis keys are held motions: ``hold_motion`` (asked by the app before any binding) names the jog
+of the key's axis and the app feeds it to the one hold-to-run engine (pendant_tui/jog.py);
+every other key stops a jog first (the app does that too). Widgets are updated in
 place from the store at the app's paint rate; rows repaint only when their text changes.
 """
 
@@ -24,7 +25,7 @@ from pendant_tui import i18n
 from pendant_tui.axes import MAX_ROWS, TOOL, Axis, axis_layout, key_rows, state_layout
 from pendant_tui.glyphs import g
 from pendant_tui.i18n import t, value_name
-from pendant_tui.jog import MAX_INITIAL_WINDOW, JogEngine, JogKey, JogState, jog_keymap, timing_from_calibration
+from pendant_tui.jog import MAX_INITIAL_WINDOW, HoldMotion, JogEngine, JogKey, JogState, jog_keymap, timing_from_calibration
 from pendant_tui.widgets.status_bar import speed_text
 from screens.base import PendantPage
 
@@ -196,27 +197,41 @@ class JogPage(PendantPage):
         return min(max(width - 60, BAR_WIDTH), 61)
 
     # ------------------------------------------------------------------ key path
-    def handle_jog_key(self, event: events.Key) -> bool:
-        """Called by the app for every key before bindings; True = it was a jog key."""
+    def hold_motion(self, event: events.Key) -> HoldMotion | None:
+        """An axis key is the jog of its row's axis (None: not an axis key here)."""
         jk = self._keys.get(event.key)
         if jk is None or self.app.screen is not self or self.too_small:
-            return False  # too small: the key is "another key" (it stops a jog, never starts one)
+            return None  # too small: the key is "another key" (it stops a jog, never starts one)
         store = self.store
-        engine: JogEngine = self.app.jog
-        now = time.monotonic()
         reason = store.jog_block_reason() if store is not None else "why.disconnected"
-        engine.inching = bool(store and store.state.inching)
         # A key pair moves the axis of its row; a pair with no row sends nothing (axis 0 is
         # never permitted, and still stops a jog of another key).
         row = self._key_rows().get(jk.axis)
         if row is None:
             reason = reason or "why.no_axis"
-        engine.key_event(JogKey(row.wire if row else 0, jk.direction), now, event.time, permitted=reason is None)
-        if reason is not None and engine.state is not JogState.LATCHED:
+        wire, direction = (row.wire if row else 0), jk.direction
+        app = self.app
+
+        def send() -> None:
+            if app.store is not None:
+                app.store.jog(wire, direction)
+
+        def stop() -> None:
+            if app.store is not None:
+                app.store.jog_stop(wire)
+
+        name = f"{row.name if row else '?'} {'+' if direction > 0 else '-'}"
+        return HoldMotion(name, send, stop, key=JogKey(wire, direction), blocked=reason,
+                          inching=bool(store and store.state.inching),
+                          check=lambda: app.store.jog_block_reason() if app.store is not None else "why.disconnected")
+
+    def hold_fed(self, motion: HoldMotion) -> None:
+        """After the engine took the key: say why it cannot move (unless the latch says more)."""
+        reason = motion.blocked
+        if reason is not None and self.app.jog.state is not JogState.LATCHED:
             # "no such axis" stays true whatever the store says; the store's reasons can pass
             self._flash(self._why_text(reason), reason=None if reason == "why.no_axis" else reason)
         self._update_rows()
-        return True
 
     def jog_changed(self, engine: JogEngine) -> None:
         self._update_head()
@@ -268,7 +283,7 @@ class JogPage(PendantPage):
         s = self.store.state
         if st is not JogState.LATCHED and s.direct_move and s.run_status == 2:
             return t("jog.moving_home")  # a direct move the pendant started (space stops it)
-        if st in (JogState.MOVING, JogState.INCHING) and engine.key:
+        if st in (JogState.MOVING, JogState.INCHING) and isinstance(engine.key, JogKey):
             wire = engine.key.axis
             name = next((r.name for r in self._layout() if r.wire == wire), f"E{wire - 7}" if wire >= 8 else str(wire))
             return t("jog.state." + st.value, axis=name, dir="+" if engine.key.direction > 0 else "-")
@@ -365,8 +380,9 @@ class JogPage(PendantPage):
             plus = self._axis_keys.get(JogKey(pair, 1), "?") if pair else ""
             minus = self._axis_keys.get(JogKey(pair, -1), "?") if pair else ""
             line = Text(no_wrap=True, overflow="ellipsis")
-            moving = engine.moving and engine.key is not None and engine.key.axis == ax.wire
-            armed = engine.state is JogState.ARMED and engine.key is not None and engine.key.axis == ax.wire
+            mine = isinstance(engine.key, JogKey) and engine.key.axis == ax.wire
+            moving = engine.moving and mine
+            armed = engine.state is JogState.ARMED and mine
             line.append((f"{plus}/{minus}" if pair else "").ljust(7), "bold")
             line.append(f"{ax.name:<5}", "bold cyan" if pair else "dim cyan")
             if tool:
@@ -493,13 +509,12 @@ class JogPage(PendantPage):
             return
         cur_name = value_name("mode", current).upper()
 
-        def done(go: bool | None) -> None:
-            if go:
-                self._sent(self.store.set_mode(mode), t("bring.mode_sent", mode=name))
-            else:
-                self._flash(t("bring.mode_kept", mode=cur_name))
-
-        self.app.push_screen(ConfirmModal(t("mode.confirm", mode=name, current=cur_name), ("y",)), done)
+        self.app.confirm(
+            t("mode.confirm", mode=name, current=cur_name),
+            lambda: self._sent(self.store.set_mode(mode), t("bring.mode_sent", mode=name)),
+            on_no=lambda: self._flash(t("bring.mode_kept", mode=cur_name)),
+            log=t("mode.confirm.log", mode=name, current=cur_name),
+        )
 
     def action_servo(self) -> None:
         """v: servo ready (idempotent: ready or running stays as it is)."""
@@ -549,48 +564,16 @@ class JogPage(PendantPage):
             self._flash(self._why_text(reason), reason=reason)
             return
 
-        def done(go: bool | None) -> None:
-            if go and self.store.jog_block_reason() is None:
+        def go() -> None:
+            if self.store.jog_block_reason() is None:  # still true after the question?
                 self.store.go_home()
                 self._flash(t("jog.home.sent"), 4.0)
 
-        self.app.push_screen(ConfirmHome(self.store.state.robot), done)
+        robot = self.store.state.robot
+        self.app.confirm(t("jog.home.confirm", robot=robot), go, log=t("jog.home.log", robot=robot))
 
     def action_calibrate(self) -> None:
         self.app.push_screen(CalibrationScreen())
-
-
-class ConfirmModal(ModalScreen[bool]):
-    """A question that names what will happen: a confirm key says yes, any other key no.
-
-    The auto-repeat of a key already held when it opened (the key that opened it, a held jog key)
-    is no answer: only a fresh press counts (the app's ``key_fresh``)."""
-
-    DEFAULT_CSS = """
-    ConfirmModal { align: center middle; }
-    ConfirmModal > Static { width: 70; max-width: 95%; height: auto; padding: 1 2; border: heavy $warning; background: $surface; }
-    """
-
-    def __init__(self, text: str, confirm_keys: tuple[str, ...] = ("y",)) -> None:
-        super().__init__()
-        self.text = text
-        self.confirm_keys = confirm_keys
-
-    def compose(self) -> ComposeResult:
-        yield Static(self.text)
-
-    def on_key(self, event: events.Key) -> None:
-        event.stop()
-        fresh = getattr(self.app, "key_fresh", None)
-        if fresh is not None and not fresh(event):
-            return  # a held key repeating
-        self.dismiss(event.key in self.confirm_keys)
-
-
-class ConfirmHome(ConfirmModal):
-    def __init__(self, robot: int) -> None:
-        super().__init__(t("jog.home.confirm", robot=robot), ("enter",))
-        self.robot = robot
 
 
 class CalibrationScreen(ModalScreen[None]):
@@ -700,6 +683,8 @@ def measure_repeat(times: list[float]) -> tuple[float, float] | None:
 
 STRINGS: dict[str, tuple[str, str]] = {
     "jog.value.base": ("Base pose", "基座位姿"),
+    "mode.confirm.log": ("switch from {current} to {mode} mode", "从{current}切换到{mode}模式"),
+    "jog.home.log": ("move robot {robot} home", "机器人 {robot} 回原点"),
     "jog.tool_note": ("Tool frame: keys move along TX..TC; values are the base pose (X..C).",
                       "工具坐标系：按键沿 TX..TC 移动；数值为基座位姿（X..C）。"),
     "why.no_axis.which": ("Cannot jog: no axis on this key (this robot: {axes}).", "无法点动：此按键没有轴（本机器人：{axes}）。"),

@@ -204,7 +204,7 @@ async def test_retouch_confirms_and_moves_the_point(tmp_path):
         await pilot.press("L")
         await pilot.pause(0.2)
         assert "Overwrite P0001" in screen_text(app)
-        await pilot.pause(1.2)  # the confirm ignores a key that was auto-repeating when it opened
+        await pilot.pause(1.2)  # a fresh press, not a repeat of L
         await pilot.press("y")
         await settled(pilot, app)
         now = app.store.state.positions[0]
@@ -295,7 +295,7 @@ async def test_text_mode_applies_the_smallest_edit_sequence(tmp_path, monkeypatc
 async def test_text_mode_parse_error_reopens_with_the_error_and_sends_nothing(tmp_path, monkeypatch):
     # first save: an unknown instruction; the editor is reopened with the error on top; second: quit unsaved (exit 1)
     script = _script(tmp_path, (
-        "import os\np = sys.argv[1]\nt = open(p).read()\nmark = p + '.seen'\n"
+        "import os\np = sys.argv[1]\nt = open(p).read()\nmark = os.environ['SEEN_TEXT'] + '.mark'\n"
         "if not os.path.exists(mark):\n    open(mark, 'w').write('1')\n    open(p, 'w').write(t.replace('TIMER T=0.1', 'TIMR T=1'))\n"
         "else:\n    open(os.environ['SEEN_TEXT'], 'w').write(t)\n    sys.exit(1)"
     ))

@@ -5,8 +5,16 @@ from __future__ import annotations
 
 from .base import Domain, Poll
 from .editor import EditorDomain
+from .io import IoDomain
+from .jobs import JobsDomain
+from .points import PointsDomain
 
 #: Domain classes every store gets, in sync order.
-DEFAULT_DOMAINS: tuple[type[Domain], ...] = (EditorDomain,)
+DEFAULT_DOMAINS: tuple[type[Domain], ...] = (
+    JobsDomain,
+    PointsDomain,
+    IoDomain,
+    EditorDomain,
+)
 
 __all__ = ["DEFAULT_DOMAINS", "Domain", "Poll"]
