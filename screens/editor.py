@@ -274,6 +274,7 @@ class EditorPage(PendantPage):
         self._anchor: int | None = None  # range selection: the other end (a line number)
         self._last_detail = self._last_head = self._last_msg = None
         self._asked_name = False
+        self._job_given = False  # a job was handed over by another page
         self._pending_edit_text: str | None = None  # an instruction line whose send failed
 
     # ------------------------------------------------------------------ layout
@@ -334,7 +335,12 @@ class EditorPage(PendantPage):
         self.table.focus()
         if not self.ed.state.ed_job and not self._asked_name:
             self._asked_name = True
-            self.call_after_refresh(self.action_open_job)
+            self.call_after_refresh(self._ask_for_a_job)
+
+    def _ask_for_a_job(self) -> None:
+        # Shown with no job: ask for one, unless a page opened one meanwhile (Programs' enter)
+        if not self.ed.state.ed_job and not self._job_given:
+            self.action_open_job()
 
     def action_open_job(self) -> None:
         def done(name: str | None) -> None:
@@ -419,7 +425,7 @@ class EditorPage(PendantPage):
 
     def open_job(self, job: str, robot: int | None = None) -> None:
         """What the Programs page calls once this page is shown (it has sent 0x3114 itself)."""
-        self._asked_name = True
+        self._asked_name = self._job_given = True
         self.run_worker(self.open(job, robot), group="editor")
 
     def stopped(self) -> None:
