@@ -121,7 +121,13 @@ async def hold(pilot, key: str, presses: int, interval: float = 0.04):
         app._driver.send_message(event)
         last = time.time()
         await asyncio.sleep(interval)
-    await pilot.pause()
+    # Let the app handle what was sent, but not ``pilot.pause()``: it waits for the whole process
+    # to go idle, which a moving robot (simulator thread, polls, repaints) rarely is for 1 s, and
+    # a gap that long after the last repeat is, rightly, a release.
+    settle = time.monotonic() + 0.5
+    while app._message_queue.qsize() and time.monotonic() < settle:
+        await asyncio.sleep(0.005)
+    await asyncio.sleep(0.01)
     return last
 
 
