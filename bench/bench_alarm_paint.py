@@ -83,6 +83,7 @@ def main() -> None:
     ap.add_argument("--size", default="80x24")
     ap.add_argument("--page", choices=sorted(PAGE_KEYS), default="status")
     ap.add_argument("--gap", type=float, default=0.3, help="seconds between pushes")
+    ap.add_argument("--reset-every", type=int, default=10, help="faults reset (x) after this many alarms")
     a = ap.parse_args()
     cols, rows = (int(x) for x in a.size.lower().split("x"))
     emb = EmbeddedSimulator(SimConfig(port=0, file_port=0, control_port=None, preset="ready"))
@@ -103,6 +104,8 @@ def main() -> None:
         sim.set_speed(sim.current_robot, speed)
 
     alarm_ms: list[float] = []
+    first: set[int] = {0}  # pushes that find no current alarm (the alarm line appears)
+    first_ms: list[float] = []
     state_ms: list[float] = []
     missed = {"alarm": 0, "state": 0}
     try:
@@ -129,9 +132,20 @@ def main() -> None:
                 missed["alarm"] += 1
             else:
                 alarm_ms.append((got - sent["t"]) * 1000)
+                if i in first:
+                    first_ms.append(alarm_ms[-1])
             time.sleep(a.gap)
-            if i % 10 == 9:
+            if i % a.reset_every == a.reset_every - 1:
+                # The operator resets the faults (x on the Status page): the alarm line goes, and
+                # the next alarm is a first one again (the line appears, the page moves down).
                 emb.call(sim.fault, "clear")
+                term.send(PAGE_KEYS["status"])
+                time.sleep(0.5)
+                term.send(b"x")
+                time.sleep(0.8)
+                term.send(PAGE_KEYS[a.page])
+                time.sleep(0.8)
+                first.add(i + 1)
     finally:
         term.close()
         emb.stop()
@@ -142,6 +156,8 @@ def main() -> None:
                   f"   ({len(xs)} painted, {missed['alarm' if 'alarm' in name else 'state']} missed)")
         else:
             print(f"{name:32s} nothing painted")
+    if first_ms:
+        print(f"{'of which first alarms (line appears)':32s} p50 {pct(first_ms, 50):6.1f} ms   max {max(first_ms):6.1f} ms   ({len(first_ms)})")
     if alarm_ms and state_ms:
         print(f"alarm / state change:            p50 x{pct(alarm_ms, 50) / pct(state_ms, 50):.2f}   "
               f"p99 x{pct(alarm_ms, 99) / pct(state_ms, 99):.2f}   (target: alarm p99 under 20 ms)")

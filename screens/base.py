@@ -20,14 +20,14 @@ from textual.widgets import Footer, Static
 from textual.widgets._footer import FooterKey
 
 from pendant_tui.i18n import language, t
-from pendant_tui.widgets import AlarmLine, ConnectionBanner, StatusBar
+from pendant_tui.widgets import AlarmLine, AlarmRoom, ConnectionBanner, StatusBar
 
 ALL: frozenset[str] = frozenset({"*"})
 
 #: The smallest terminal a page is laid out for; below it the page body is replaced by a notice.
 MIN_COLS, MIN_ROWS = 80, 24
 #: The shell's widgets: shown at any size (the status bar and the footer's STOP stay usable).
-_SHELL = ("status-bar", "conn-banner", "alarm-line", "too-small", "textual-toastrack", "textual-tooltip")
+_SHELL = ("status-bar", "alarm-room", "conn-banner", "alarm-line", "too-small", "textual-toastrack", "textual-tooltip")
 
 
 class PendantPage(Screen):
@@ -39,6 +39,7 @@ class PendantPage(Screen):
     WANTS: ClassVar[tuple[str, ...]] = ()
 
     DEFAULT_CSS = """
+    PendantPage { layers: default alarm; }
     PendantPage > #too-small { display: none; height: 1fr; padding: 1 2; color: $warning; text-style: bold; }
     PendantPage.-too-small > #too-small { display: block; }
     PendantPage.-too-small > .-page-body { display: none !important; }
@@ -50,11 +51,13 @@ class PendantPage(Screen):
 
     def compose(self) -> ComposeResult:
         yield StatusBar(id="status-bar")
+        yield AlarmRoom(id="alarm-room")  # in the flow, right under the bar: where the alarm line floats
         yield ConnectionBanner(id="conn-banner")
-        yield AlarmLine(id="alarm-line")
         yield Static("", id="too-small")
         yield from self.compose_page()
         yield PendantFooter()
+        # Last: its showing changes no other widget's paint order, so only its own row repaints.
+        yield AlarmLine(id="alarm-line")
 
     # ------------------------------------------------------------------ terminal too small
     @property
@@ -166,6 +169,15 @@ class PendantPage(Screen):
         bar.show_state(store.state)
         banner.show_state(store.state)
         alarm.show_state(store.state)
+        if "alarms" in changed and "*" not in changed:
+            # A new alarm goes out in a frame of its own (alarm line, status bar: fixed size, no
+            # layout pass); the body (an alarm list that grows, a toast) follows a frame later, so
+            # its layout and full-screen repaint (15-25 ms here) do not delay the alarm.
+            self.call_after_refresh(self._body_changed, changed)
+        else:
+            self._body_changed(changed)
+
+    def _body_changed(self, changed: frozenset[str] | set[str]) -> None:
         try:
             self.on_store_change(changed)
         except NoMatches:  # the body is still being composed; the next paint catches up

@@ -68,3 +68,27 @@ async def test_alarm_line_shows_the_newest_counts_the_rest_and_goes_with_a_reset
         await pilot.press("f1", "x")  # fault reset on the Status page
         await wait_for(pilot, lambda: not app.store.state.alarms, what="reset")
         await wait_for(pilot, lambda: alarm_line(app) == "" and "No alarms" in screen_text(app), what="line gone")
+
+
+@pytest.mark.parametrize("page", ["status", "jog"])
+async def test_the_alarm_line_covers_nothing_of_the_page(tmp_path, page):
+    """The line floats over the row under the status bar and the page makes room for it a frame
+    later (so the alarm does not wait for the page to move): once shown, no row of the page is
+    hidden under it, and with the reset the page moves back up."""
+    app = make_app(tmp_path, start_page=page)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until_live(pilot, app)
+        await text_with(pilot, app, "No alarms")
+        await pilot.pause(0.3)
+        before = screen_text(app).splitlines()
+        first_body_row = before[2]
+        assert first_body_row.strip() and "⚠" not in first_body_row
+        sim = app.simulator
+        sim.call(sim.sim.fault, "alarm", "covers nothing (test)")
+        await wait_for(pilot, lambda: "covers nothing (test)" in alarm_line(app), what="alarm line")
+        await wait_for(pilot, lambda: screen_text(app).splitlines()[3] == first_body_row, what="the page moved down a row")
+        rows = screen_text(app).splitlines()
+        assert "covers nothing (test)" in rows[2]
+        await pilot.press("x")  # fault reset (the Status and Jog pages both have it)
+        await wait_for(pilot, lambda: alarm_line(app) == "", what="line gone")
+        await wait_for(pilot, lambda: screen_text(app).splitlines()[2] == first_body_row, what="the page moved back up")

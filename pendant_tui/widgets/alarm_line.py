@@ -3,6 +3,11 @@
 "Current" is what the store keeps in ``state.alarms``: the errors since the last fault reset.
 The line is always mounted (hidden while there is no alarm) and updated in place, so an alarm is
 painted in the frame after it arrives; a toast, mounted per message, appears frames later.
+
+The line floats on a layer of its own over the row under the status bar, and an empty
+``AlarmRoom`` in the page's flow makes room for it: a first alarm shows the line at once (only its
+own row is repainted) and opens the room a frame later (every row below moves down, a full layout
+and repaint of 15-40 ms here), so the alarm does not wait for the page to move.
 """
 
 from __future__ import annotations
@@ -16,10 +21,21 @@ from ..i18n import t
 from ..state import StoreState
 
 
-class AlarmLine(Static):
+class AlarmRoom(Static):
+    """The alarm line's row in the page's flow (the line itself floats over it)."""
+
     DEFAULT_CSS = """
-    AlarmLine { height: 1; width: 1fr; padding: 0 1; display: none; background: $error 35%; color: $text; }
-    AlarmLine.-alarm { display: block; }
+    AlarmRoom { height: 1; width: 1fr; display: none; }
+    AlarmRoom.-alarm { display: block; }
+    """
+
+
+class AlarmLine(Static):
+    #: the status bar's two rows above it (StatusBar: always two lines)
+    DEFAULT_CSS = """
+    AlarmLine { layer: alarm; dock: top; offset-y: 2; height: 1; width: 1fr; padding: 0 1; visibility: hidden;
+                background: $error 35%; color: $text; }
+    AlarmLine.-alarm { visibility: visible; }
     """
 
     def __init__(self, **kw) -> None:
@@ -34,9 +50,14 @@ class AlarmLine(Static):
         shown_before = self.has_class("-alarm")
         self._sig = sig
         self.set_class(newest is not None, "-alarm")
+        room = self.screen.query(AlarmRoom).first() if self.is_attached else None
         if newest is None:
             self.update("")
+            if room is not None:
+                room.remove_class("-alarm")
             return
+        if room is not None and not room.has_class("-alarm"):
+            self.call_after_refresh(room.add_class, "-alarm")
         out = Text(no_wrap=True, overflow="ellipsis")
         code = "" if newest.code is None else f" {newest.code}"
         out.append(f"{g('alarm')} {t('alarm.line.title')}{code}", "bold")
