@@ -10,6 +10,8 @@ is shown.
 
 from __future__ import annotations
 
+import asyncio
+
 from typing import ClassVar, Iterable
 
 from textual.app import ComposeResult
@@ -173,9 +175,21 @@ class PendantPage(Screen):
             # A new alarm goes out in a frame of its own (alarm line, status bar: fixed size, no
             # layout pass); the body (an alarm list that grows, a toast) follows a frame later, so
             # its layout and full-screen repaint (15-25 ms here) do not delay the alarm.
+            for w in (bar, alarm):
+                # What the widget's idle handler does a moment later: the screen hears now that
+                # it repaints, so the callback below waits for that frame (Textual runs "after
+                # refresh" callbacks as soon as the screen is idle with nothing it knows is dirty).
+                check = getattr(w, "_check_refresh", None)
+                if check is not None:
+                    check()
             self.call_after_refresh(self._body_changed, changed)
         else:
             self._body_changed(changed)
+
+    def after_alarm_frame(self, callback) -> None:
+        """Run ``callback`` after the frame that shows an alarm arriving now (for a page's own
+        listeners, which hear of a message before the app paints the alarm: see store_changed)."""
+        asyncio.get_running_loop().call_soon(self.call_after_refresh, callback)
 
     def _body_changed(self, changed: frozenset[str] | set[str]) -> None:
         try:

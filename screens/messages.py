@@ -13,6 +13,8 @@ a filter, view or acknowledge change.
 
 from __future__ import annotations
 
+from functools import partial
+
 import time
 from typing import Iterable
 
@@ -21,6 +23,7 @@ from rich.style import Style
 from rich.text import Text
 from textual import events
 from textual.binding import Binding
+from textual.css.query import NoMatches
 from textual.geometry import Size
 from textual.message import Message
 from textual.scroll_view import ScrollView
@@ -312,11 +315,19 @@ class MessagesPage(PendantPage):
         self._show_detail(lst.highlighted)
 
     def _new_entry(self, e: LogEntry) -> None:
+        # After the frame that shows an alarm in the alarm line: the list's new row, its scroll
+        # and the detail panel are a layout pass that would delay that frame.
+        self.after_alarm_frame(partial(self._add_entry, e))
+
+    def _add_entry(self, e: LogEntry) -> None:
+        try:
+            msg_list = self.msg_list
+        except NoMatches:  # the page is going (or not composed yet): its next rebuild reads the log
+            return
+        if msg_list.rows and msg_list.rows[-1].seq >= e.seq:
+            return  # a rebuild since it arrived has it already
         if self._matches(e):
-            try:
-                self.msg_list.append(e)
-            except Exception:
-                return
+            msg_list.append(e)
         self._show_bar()
 
     def on_message_list_highlighted(self, event: MessageList.Highlighted) -> None:
