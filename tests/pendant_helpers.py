@@ -131,6 +131,31 @@ async def hold(pilot, key: str, presses: int, interval: float = 0.04):
     return last
 
 
+#: Latches a loaded machine causes: a stalled loop makes key events stale or bursty, a starved
+#: simulator thread answers late. The safety net working, not the behaviour a test is about.
+LOAD_LATCHES = frozenset({"stale key event", "burst of key events", "no answer", "positions frozen"})
+
+
+async def hold_until_moving(pilot, key: str, presses: int = 8, attempts: int = 3) -> None:
+    """Hold ``key`` until the hold engine moves, for tests about what happens *during* a held
+    motion. A start that a loaded machine stopped (a release seen in a late key, a load latch)
+    is tried again once the latch has cleared; any other outcome fails at once, with the reason."""
+    from pendant_tui.jog import JogState
+
+    app = pilot.app
+    seen = []
+    for _ in range(attempts):
+        await hold(pilot, key, presses)
+        jog = app.jog
+        if jog.state is JogState.MOVING:
+            return
+        seen.append(f"{jog.state.value}" + (f" ({jog.latch_reason})" if jog.latch_reason else ""))
+        if jog.state is JogState.LATCHED and jog.latch_reason not in LOAD_LATCHES:
+            break
+        await wait_for(pilot, lambda: app.jog.state is JogState.IDLE, 5.0, what="latch cleared")
+    raise AssertionError(f"holding {key!r} did not move: {', '.join(seen)}")
+
+
 #: Jog timings at their configurable maxima (JogTiming.validated): for tests about *what* stops a
 #: jog, not how fast a release is seen, so a loaded machine's gap between two Pilot key presses
 #: (or a late event) is not taken for a release or a stalled loop before the trigger under test.

@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from pendant_helpers import LOADED_JOG, hold, make_app, received, until_live, wait_for
+from pendant_helpers import LOADED_JOG, hold, hold_until_moving, make_app, received, until_live, wait_for
 from pendant_tui.app import resolve_target, run_app
 from pendant_tui.config import Config, ConfigError, load, save_values
 from pendant_tui.jog import JogState
@@ -97,7 +97,7 @@ async def test_remapped_jog_key_jogs_and_default_key_does_not(tmp_path):
         await until_live(pilot, app)
         await pilot.pause(0.1)
         t0 = time.time()
-        await hold(pilot, "z", 6)
+        await hold_until_moving(pilot, "z", 6)
         assert app.jog.state is JogState.MOVING and app.jog.key.axis == 1
         await wait_for(pilot, lambda: app.jog.state is JogState.IDLE, 2.0)
         assert received(app.trace_path, "JOG_OPERATION_MOVE", since=t0)

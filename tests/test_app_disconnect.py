@@ -5,7 +5,7 @@ from __future__ import annotations
 import asyncio
 import time
 
-from pendant_helpers import LOADED_JOG, hold, make_app, read_trace, received, screen_text, until, until_live, wait_for
+from pendant_helpers import LOADED_JOG, hold, hold_until_moving, make_app, read_trace, received, screen_text, until, until_live, wait_for
 from pendant_tui.jog import JogState
 from pendant_tui.simulator.server import EmbeddedSimulator, SimConfig
 from pendant_tui.store import Conn
@@ -15,7 +15,7 @@ async def test_simulator_restart_during_jog(tmp_path):
     app = make_app(tmp_path, **LOADED_JOG)
     async with app.run_test(size=(80, 24)) as pilot:
         await until_live(pilot, app)
-        await hold(pilot, "q", 8)
+        await hold_until_moving(pilot, "q", 8)
         assert app.jog.state is JogState.MOVING
         port = app.port
 

@@ -9,7 +9,7 @@ import time
 
 from textual import events
 
-from pendant_helpers import LOADED_JOG, bring_up, hold, make_app, received, wait_for
+from pendant_helpers import LOADED_JOG, bring_up, hold, hold_until_moving, make_app, received, wait_for
 from pendant_tui.jog import HoldMotion, JogState
 from protocol.instructions import Instruction
 from protocol.models import RobotInstruction
@@ -65,7 +65,7 @@ async def test_held_g_goes_to_the_point_and_release_stops_it(tmp_path):
         await open_goto_page(pilot, app)
         j0 = joints(app)
         t0 = time.time()
-        await hold(pilot, "G", 10)
+        await hold_until_moving(pilot, "G", 10)
         assert app.jog.state is JogState.MOVING and app.jog.motion_name == "go to GP0001", (app.jog.latch_reason, app.store.jog_block_reason())
         assert len(received(app.trace_path, "GO_POSITION", since=t0)) >= 2, "sent and re-sent while held"
         await wait_for(pilot, lambda: moving(app), 2.0, what="the robot moves")
@@ -85,7 +85,7 @@ async def test_another_key_stops_a_held_go_to_and_only_stops(tmp_path):
     app = make_app(tmp_path, **LOADED_JOG)
     async with app.run_test(size=(80, 24)) as pilot:
         await open_goto_page(pilot, app)
-        await hold(pilot, "G", 8)
+        await hold_until_moving(pilot, "G", 8)
         assert app.jog.state is JogState.MOVING
         t = time.time()
         await pilot.press("f3")  # a page key: it stops the go-to and does not change the page
@@ -101,7 +101,7 @@ async def test_focus_loss_stops_a_held_go_to(tmp_path):
     app = make_app(tmp_path, **LOADED_JOG)
     async with app.run_test(size=(80, 24)) as pilot:
         await open_goto_page(pilot, app)
-        await hold(pilot, "G", 8)
+        await hold_until_moving(pilot, "G", 8)
         assert app.jog.state is JogState.MOVING
         t = time.time()
         app.post_message(events.AppBlur())

@@ -13,7 +13,7 @@ import time
 import pytest
 from textual import events
 
-from pendant_helpers import LOADED_JOG, LoopStalls, bring_up, hold, make_app, received, screen_text, until_live, wait_for
+from pendant_helpers import LOADED_JOG, LoopStalls, bring_up, hold, hold_until_moving, make_app, received, screen_text, until_live, wait_for
 from pendant_tui.jog import JogState
 
 
@@ -26,7 +26,7 @@ async def start_jog(pilot, app, key="q", presses=8):
     await bring_up(pilot, app)
     j0 = joints(app)
     t_press = time.time()
-    await hold(pilot, key, presses)
+    await hold_until_moving(pilot, key, presses)
     assert app.jog.state is JogState.MOVING
     assert received(app.trace_path, "JOG_OPERATION_MOVE", since=t_press)
     return j0

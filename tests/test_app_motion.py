@@ -12,7 +12,7 @@ import time
 import pytest
 from textual import events
 
-from pendant_helpers import LOADED_JOG, bring_up, hold, make_app, received, screen_text, text_with, until_live, wait_for
+from pendant_helpers import LOADED_JOG, bring_up, hold, hold_until_moving, make_app, received, screen_text, text_with, until_live, wait_for
 from pendant_tui.jog import JogState
 
 
@@ -23,7 +23,7 @@ def sim_call(app, fn, *args):
 async def start_jog(pilot, app, key="q", presses=8):
     await bring_up(pilot, app)
     t = time.time()
-    await hold(pilot, key, presses)
+    await hold_until_moving(pilot, key, presses)
     assert app.jog.state is JogState.MOVING
     assert received(app.trace_path, "JOG_OPERATION_MOVE", since=t)
 

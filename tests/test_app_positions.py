@@ -12,7 +12,7 @@ import pytest
 
 import asyncio
 
-from pendant_helpers import LOADED_JOG, bring_up, hold, make_app, received, screen_text, text_with, until_live, wait_for
+from pendant_helpers import LOADED_JOG, bring_up, hold, hold_until_moving, make_app, received, screen_text, text_with, until_live, wait_for
 from pendant_tui.jog import JogState
 from pendant_tui.store import Conn
 from pendant_tui.widgets.confirm import Confirm
@@ -332,7 +332,7 @@ async def test_held_g_goes_to_the_selected_point_and_release_stops_it(tmp_path):
         await goto_ready(pilot, app)
         j0 = joints(app)
         t0 = time.time()
-        await hold(pilot, "G", 10)
+        await hold_until_moving(pilot, "G", 10)
         assert app.jog.state is JogState.MOVING and app.jog.motion_name == "go to GP0003"
         sent = received(app.trace_path, "GO_POSITION", since=t0)
         assert len(sent) >= 2, "sent and re-sent while held"
@@ -355,7 +355,7 @@ async def test_a_held_go_to_stops_on_another_key_and_on_a_lost_link(tmp_path):
     app = make_app(tmp_path, **LOADED_JOG)
     async with app.run_test(size=(80, 24)) as pilot:
         page = await goto_ready(pilot, app)
-        await hold(pilot, "G", 8)
+        await hold_until_moving(pilot, "G", 8)
         assert app.jog.state is JogState.MOVING
         t = time.time()
         await pilot.press("4")  # a view key: it only stops (the view stays)
@@ -365,7 +365,7 @@ async def test_a_held_go_to_stops_on_another_key_and_on_a_lost_link(tmp_path):
         await wait_for(pilot, lambda: not moving(app), 2.0, what="the robot stopped")
         await wait_for(pilot, lambda: app.jog.state is JogState.IDLE, 3.0, what="latch cleared")
         # a page change while held (the palette's way: no key of the page): stopped
-        await hold(pilot, "G", 8)
+        await hold_until_moving(pilot, "G", 8)
         assert app.jog.state is JogState.MOVING
         t = time.time()
         await app.action_page("status")
@@ -375,7 +375,7 @@ async def test_a_held_go_to_stops_on_another_key_and_on_a_lost_link(tmp_path):
         await app.action_page("positions")
         await wait_for(pilot, lambda: app.jog.state is JogState.IDLE, 3.0, what="latch cleared")
         # the link goes while G is held: stopped (the controller stops on the lost link too)
-        await hold(pilot, "G", 8)
+        await hold_until_moving(pilot, "G", 8)
         assert app.jog.state is JogState.MOVING
         old, app.simulator = app.simulator, None
 
@@ -396,7 +396,7 @@ async def test_the_jog_keys_jog_on_this_page(tmp_path):
     async with app.run_test(size=(80, 24)) as pilot:
         await goto_ready(pilot, app)
         j0 = joints(app)
-        await hold(pilot, "q", 10)  # J1+
+        await hold_until_moving(pilot, "q", 10)  # J1+
         assert app.jog.state is JogState.MOVING and app.jog.motion_name == "J1 +"
         await wait_for(pilot, lambda: app.jog.state is JogState.IDLE, 2.0, what="released")
         await wait_for(pilot, lambda: not moving(app), 2.0, what="stopped")
