@@ -104,9 +104,11 @@ class EditError(ValueError):
     """An edit that does not fit the listing it is applied to (a line that does not exist)."""
 
 
-def apply_edits(instructions: Sequence[Instruction], edits: Iterable[Edit]) -> list[Instruction]:
+def apply_edits(instructions: Sequence[Instruction], edits: Iterable[Edit], *, strict: bool = False) -> list[Instruction]:
     """What the controller holds after ``edits`` (a new list). Raises :class:`EditError` for a
-    modify/delete of a line that does not exist or an insert beyond ``END``."""
+    modify/delete of a line that does not exist or an insert beyond ``END``; with ``strict``,
+    also for a modify/delete whose ``previous`` is not what the line holds (the job changed
+    since the edit was made: an undo, or a form opened before a reload)."""
     out = list(instructions)
     for e in edits:
         i = e.line - FIRST_LINE
@@ -116,6 +118,9 @@ def apply_edits(instructions: Sequence[Instruction], edits: Iterable[Edit]) -> l
             out.insert(i, e.instruction)
         elif not 0 <= i < len(out):
             raise EditError(f"{e.op} of line {e.line}: the job has no instruction there")
+        elif strict and e.previous is not None and instruction_key(out[i]) != instruction_key(e.previous):
+            raise EditError(f"{e.op} of line {e.line}: the line is now {out[i].to_listing()!r}, "
+                            f"not {e.previous.to_listing()!r} (the job changed)")
         elif e.op == "modify":
             out[i] = e.instruction
         else:

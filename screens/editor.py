@@ -228,7 +228,7 @@ class MotionForm(ModalScreen[dict | None]):
 class EditorPage(PendantPage):
     PAGE_ID = "editor"
     TITLE_KEY = "page.editor"
-    WANTS = ("positions",)
+    WANTS = ("positions", "edjob")  # edjob: has the job changed on the controller (job list MD5)?
 
     DEFAULT_CSS = """
     EditorPage #ed-head { height: 1; padding: 0 1; text-style: bold; }
@@ -247,6 +247,11 @@ class EditorPage(PendantPage):
         Binding("i", "insert", "ed.act.insert.short", id="editor.insert"),
         Binding("delete", "delete", "ed.act.delete.short", id="editor.delete"),
         Binding("c", "comment", "ed.act.comment.short", show=False, id="editor.comment"),
+        # vi's cut / yank / put: y is a jog key (J6+), so copy is Y; p/P paste after/before the cursor
+        Binding("x", "cut", "ed.act.cut.short", show=False, id="editor.cut"),
+        Binding("Y", "copy", "ed.act.copy.short", show=False, id="editor.copy"),
+        Binding("p", "paste(1)", "ed.act.paste.short", show=False, id="editor.paste"),
+        Binding("P", "paste(0)", "ed.act.paste_before", show=False, id="editor.paste_before"),
         Binding("ctrl+z", "undo", "ed.act.undo.short", show=False, id="editor.undo"),
         Binding("ctrl+y", "redo", "ed.act.redo", show=False, id="editor.redo"),
         Binding("shift+up", "extend(-1)", "ed.act.select_up", show=False, id="editor.select_up"),
@@ -351,7 +356,8 @@ class EditorPage(PendantPage):
 
     def action_reload(self) -> None:
         if self.ed.state.ed_job:
-            self.run_worker(self.ed.reload(), group="editor")
+            # changed elsewhere: the undo batches describe the old job
+            self.run_worker(self.ed.reload(forget_undo=bool(self.ed.state.ed_elsewhere)), group="editor")
 
     # ------------------------------------------------------------------ jog keys
     def hold_motion(self, event: events.Key) -> HoldMotion | None:
@@ -452,6 +458,7 @@ class EditorPage(PendantPage):
         self._paint_head()
         self._paint_detail()
         self._paint_msg()
+        self._offer_reload()
 
     def _live_line(self) -> int | None:
         return self.store.state.line if self.ed.running() else None
@@ -524,6 +531,8 @@ class EditorPage(PendantPage):
             elif self.ed.running():
                 parts.append(t("ed.head.running"))  # the line is in the status bar and marked: not a third time
                 parts.append(t("ed.head.follow") if self._follow else t("ed.head.nofollow"))
+            if s.ed_elsewhere:
+                parts.append(t("ed.head.elsewhere"))
             if s.ed_busy:
                 parts.append(t(s.ed_busy))
             if s.ed_undo:
@@ -578,6 +587,8 @@ class EditorPage(PendantPage):
             lines.append((self._flash_text, "bold yellow"))
         if s.ed_readonly:
             lines.append((t("ed.msg.readonly", why=s.ed_readonly), "bold red"))
+        if s.ed_elsewhere:
+            lines.append((t("ed.msg.elsewhere", job=s.ed_job), "bold red"))
         if s.ed_runtime_error:
             lines.append((t("ed.msg.runtime", line=s.ed_runtime_error[0], text=s.ed_runtime_error[1]), "bold red"))
         if s.ed_status:
@@ -649,6 +660,33 @@ class EditorPage(PendantPage):
             self._anchor = None
             self.store_changed({"ed_selection"})
 
+    # ------------------------------------------------------------------ changed elsewhere
+    _offered: tuple[str, int] | None = None  # the change (MD5, refusals) the reload was offered for
+
+    def _offer_reload(self) -> None:
+        """The job changed on the controller by someone else: offer to read it again, once per
+        change and again each time an edit was not sent because of it. Whatever form is open
+        stays open under the question (nothing typed is lost)."""
+        s = self.ed.state
+        if not s.ed_elsewhere:
+            self._offered = None
+            return
+        key = (s.ed_elsewhere, s.ed_elsewhere_refused)
+        top = self.app.screen
+        if key == self._offered or isinstance(top, Confirm):
+            return  # one question at a time: asked at the next change once it is answered
+        if top is not self and not isinstance(top, (MotionForm, AskText, InsertList)):
+            return  # another page is shown: offered when the editor is back
+        self._offered = key
+        job = s.ed_job
+        question = t("ed.confirm.elsewhere_gone" if s.ed_elsewhere == "gone" else "ed.confirm.elsewhere", job=job)
+
+        def reload() -> None:
+            if self.ed.state.ed_job == job:
+                self.run_worker(self.ed.reload(forget_undo=True), group="editor")
+
+        self.app.confirm(question, reload, log=t("ed.log.elsewhere", job=job))
+
     # ------------------------------------------------------------------ actions
     def _blocked(self) -> bool:
         why = self.ed.edit_block()
@@ -658,7 +696,14 @@ class EditorPage(PendantPage):
         return False
 
     def _work(self, coro) -> None:
-        self.run_worker(coro, group="editor", exclusive=False)
+        async def run() -> None:
+            try:
+                await coro
+            finally:
+                # after the failure path has put its form back: the reload offer goes on top of it
+                self._offer_reload()
+
+        self.run_worker(run(), group="editor", exclusive=False)
 
     def action_teach(self) -> None:
         if self._blocked():
@@ -724,7 +769,7 @@ class EditorPage(PendantPage):
             def apply(form: MotionForm, payload: TeachMotion) -> None:
                 async def go() -> None:
                     new = payload.instruction(ins.positionId).model_copy(update={"logout": ins.logout})
-                    if await self.ed.modify(ln, new):
+                    if await self.ed.modify(ln, new, ins):
                         form.done()
                     else:
                         form.failed(self._status_text())
@@ -732,7 +777,7 @@ class EditorPage(PendantPage):
 
             self.app.push_screen(MotionForm(t("ed.form.edit", line=ln), TeachMotion.of(ins), apply))
             return
-        self._line_editor(t("ed.ask.edit", line=ln), ins.to_listing(), lambda new: self.ed.modify(ln, new))
+        self._line_editor(t("ed.ask.edit", line=ln), ins.to_listing(), lambda new: self.ed.modify(ln, new, ins))
 
     def _line_editor(self, question: str, text: str, send) -> None:
         """An instruction line in a one-line form: parsed and validated before anything is sent;
@@ -754,7 +799,7 @@ class EditorPage(PendantPage):
             async def go() -> None:
                 if not await send(ins):
                     modal = AskText(question, value, check)
-                    await self.app.push_screen(modal)
+                    await self.app.push_screen(modal, done)  # enter sends again
                     modal.show_error(self._status_text())
             self._work(go())
 
@@ -807,6 +852,61 @@ class EditorPage(PendantPage):
         lines = self._edit_lines()
         if lines:
             self._work(self.ed.toggle_comment(lines))
+
+    # -- the clipboard (store.editor.state.ed_clip: kept when another job is opened)
+    def action_copy(self) -> None:
+        # Copying changes nothing on the controller: allowed while the job runs.
+        if not self.ed.state.ed_job or self.ed.state.ed_readonly:
+            self._flash(t("ed.why.readonly" if self.ed.state.ed_readonly else "ed.why.no_job"))
+            return
+        lines = self._edit_lines()
+        if not lines:
+            self._flash(t("ed.st.no_line", line=self.cursor_line()))
+            return
+        self.ed.copy(lines)
+        self._anchor = None
+        self.store_changed({"ed_selection"})
+
+    def action_cut(self) -> None:
+        """Copy, then delete: NOP and END stay; more than one line asks first, like delete."""
+        if self._blocked():
+            return
+        lines = self._edit_lines()
+        if not lines:
+            self._flash(t("ed.st.no_line", line=self.cursor_line()))
+            return
+        if len(lines) == 1:
+            self._work(self.ed.cut(lines))
+            return
+
+        def done(yes: bool | None) -> None:
+            if yes:
+                self._anchor = None
+                self._work(self.ed.cut(lines))
+
+        self.app.push_screen(Confirm(t("ed.confirm.cut", n=len(lines), lo=lines[0], hi=lines[-1])), done)
+
+    def action_paste(self, after_cursor: int) -> None:
+        """``p`` inserts the clipboard after the cursor line, ``P`` before it (one undo)."""
+        if self._blocked():
+            return
+        if not self.ed.state.ed_clip:
+            self._flash(t("ed.st.clip_empty"))
+            return
+        cur = self.cursor_line()
+        end = len(self.ed.state.ed_lines) + 2
+        after = cur if after_cursor else cur - 1
+        if after < 1 or after >= end:  # before NOP, after END
+            self._flash(t("ed.st.paste_where"))
+            return
+        n = len(self.ed.state.ed_clip)
+
+        async def go() -> None:
+            if await self.ed.paste(after):
+                self._anchor = None
+                self.store_changed({"ed_lines"})  # the rows first: the last line pasted may be new
+                self._move_cursor(after + n)
+        self._work(go())
 
     def action_move_lines(self, delta: int) -> None:
         if self._blocked():
@@ -971,8 +1071,8 @@ def _v(ins: Instruction) -> str:
 
 
 STRINGS: dict[str, tuple[str, str]] = {
-    "ed.keys": ("l teach  enter edit  i insert  del delete  c comment  ^z undo  k check  o run  / search  ^g line  ^e text  jog keys move",
-                "l 示教  回车 编辑  i 插入  del 删除  c 注释  ^z 撤销  k 检测  o 运行  / 搜索  ^g 转行  ^e 文本  点动键移动"),
+    "ed.keys": ("l teach  enter edit  i insert  del delete  c comment  x Y p cut copy paste  ^z undo  k check  o run  / search  ^g line  ^e text  jog keys move",
+                "l 示教  回车 编辑  i 插入  del 删除  c 注释  x Y p 剪切 复制 粘贴  ^z 撤销  k 检测  o 运行  / 搜索  ^g 转行  ^e 文本  点动键移动"),
     "ed.empty": ("No job open (ctrl+n opens one).", "未打开作业（ctrl+n 打开）。"),
     "ed.head.none": ("No job open: ctrl+n opens one, or Enter on a job in Programs (f4).", "未打开作业：ctrl+n 打开，或在程序页面（f4）按回车。"),
     "ed.head.job": ("{job} (robot {robot}, {n} lines)", "{job}（机器人 {robot}，{n} 行）"),
@@ -1013,6 +1113,21 @@ STRINGS: dict[str, tuple[str, str]] = {
     "ed.st.not_job_point": ("Line {line} has no job point to re-teach.", "第{line}行没有可重新示教的作业点。"),
     "ed.st.retouched": ("{point} re-taught to the current position, verified.", "{point} 已重新示教为当前位置，已校验。"),
     "ed.st.unchanged": ("No change.", "没有变化。"),
+    "ed.st.copied": ("Copied {n} line(s) ({lo}..{hi}): p pastes after the cursor, P before.", "已复制 {n} 行（{lo}..{hi}）：p 粘贴到光标后，P 粘贴到光标前。"),
+    "ed.st.cut": ("Cut {n} line(s) ({lo}..{hi}), verified: p pastes them.", "已剪切 {n} 行（{lo}..{hi}），已校验：p 粘贴。"),
+    "ed.st.clip_empty": ("Nothing to paste: Y copies, x cuts.", "没有可粘贴的内容：Y 复制，x 剪切。"),
+    "ed.st.paste_where": ("Nothing goes before NOP or after END: paste on another line.", "NOP 之前和 END 之后不能放指令：请在其他行粘贴。"),
+    "ed.st.pasted": ("Pasted {n} line(s) as {lo}..{hi}, verified.", "已粘贴 {n} 行为第{lo}..{hi}行，已校验。"),
+    "ed.st.pasted_points": ("Pasted {n} line(s) as {lo}..{hi}, verified; they move to the same points: {points}.", "已粘贴 {n} 行为第{lo}..{hi}行，已校验；运动到相同的点：{points}。"),
+    "ed.st.pasted_missing": ("Pasted {n} line(s) as {lo}..{hi}, verified; this job has no {missing} (k checks: teach them or copy the points).", "已粘贴 {n} 行为第{lo}..{hi}行，已校验；此作业没有 {missing}（k 检测：请示教或复制这些点）。"),
+    "ed.st.no_list": ("Not sent: the controller did not answer the job list, so a change made elsewhere cannot be ruled out.", "未发送：控制器未应答作业列表，无法排除他处的修改。"),
+    "ed.st.elsewhere_refused": ("Not sent: {job} was changed on the controller since it was read here. Reload it (ctrl+t) first.", "未发送：{job} 读取后已在控制器上被修改。请先重新读取（ctrl+t）。"),
+    "ed.head.elsewhere": ("CHANGED ON CONTROLLER", "控制器上已修改"),
+    "ed.msg.elsewhere": ("{job} was changed on the controller by someone else: what is shown is old; ctrl+t reloads.", "{job} 已在控制器上被他人修改：显示的是旧内容；ctrl+t 重新读取。"),
+    "ed.confirm.elsewhere": ("{job} was changed on the controller by someone else since it was read here. Reload it? (the undo history is cleared; n keeps editing, but no edit is sent until it is reloaded)", "{job} 读取后已在控制器上被他人修改。重新读取？（撤销记录将清除；n 继续编辑，但重新读取前不会发送任何编辑）"),
+    "ed.confirm.elsewhere_gone": ("{job} is no longer in the controller's job list (deleted or renamed elsewhere). Try to read it again?", "{job} 已不在控制器的作业列表中（已在他处删除或改名）。尝试重新读取？"),
+    "ed.log.elsewhere": ("reload {job}, changed on the controller", "重新读取 {job}（控制器上已修改）"),
+    "ed.confirm.cut": ("Cut {n} lines ({lo}..{hi})? (they stay on the clipboard)", "剪切 {n} 行（{lo}..{hi}）？（保留在剪贴板）"),
     "ed.st.checked": ("Syntax check: {n} problem(s).", "语法检测：{n} 个问题。"),
     "ed.st.check_ok": ("Syntax check: no problems.", "语法检测：没有问题。"),
     "ed.st.run_refused": ("Not run: the syntax check found {n} problem(s).", "未运行：语法检测发现 {n} 个问题。"),
@@ -1059,6 +1174,13 @@ STRINGS: dict[str, tuple[str, str]] = {
     "ed.act.delete": ("Delete the line(s)", "删除行"),
     "ed.act.comment.short": ("Comment", "注释"),
     "ed.act.comment": ("Comment / uncomment the line(s)", "注释 / 取消注释"),
+    "ed.act.cut.short": ("Cut", "剪切"),
+    "ed.act.cut": ("Cut the line(s) to the clipboard", "剪切行到剪贴板"),
+    "ed.act.copy.short": ("Copy", "复制"),
+    "ed.act.copy": ("Copy the line(s) to the clipboard", "复制行到剪贴板"),
+    "ed.act.paste.short": ("Paste", "粘贴"),
+    "ed.act.paste": ("Paste the clipboard after the cursor line", "在光标行后粘贴"),
+    "ed.act.paste_before": ("Paste the clipboard before the cursor line", "在光标行前粘贴"),
     "ed.act.undo.short": ("Undo", "撤销"),
     "ed.act.undo": ("Undo the last edit", "撤销上一编辑"),
     "ed.act.redo": ("Redo", "重做"),
@@ -1084,7 +1206,8 @@ for _k, _v2 in STRINGS.items():
 
 def _register_palette() -> None:
     for bid, long_id in (("editor.teach", "ed.act.teach"), ("editor.insert", "ed.act.insert"), ("editor.delete", "ed.act.delete"),
-                         ("editor.comment", "ed.act.comment"), ("editor.undo", "ed.act.undo"), ("editor.check", "ed.act.check"),
+                         ("editor.comment", "ed.act.comment"), ("editor.cut", "ed.act.cut"), ("editor.copy", "ed.act.copy"),
+                         ("editor.paste", "ed.act.paste"), ("editor.undo", "ed.act.undo"), ("editor.check", "ed.act.check"),
                          ("editor.run", "ed.act.run")):
         i18n.ACTION_DESCRIPTIONS.setdefault(bid, long_id)
 

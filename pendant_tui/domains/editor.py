@@ -8,6 +8,18 @@ difference is kept as a unified diff (``ed_diff``) and the editor shows what the
 holds (the job is reloaded); an edit that was verified goes on the undo stack, whose entries are
 the inverse sequences of edit words (``protocol.jobedit.invert``).
 
+A job changed on the controller by someone else (a second pendant, ``pendant job apply``) is
+noticed by the MD5 the job list (0x5532) gives for it, compared with the MD5 of the bytes this
+editor read (``ed_md5``, updated by every verified edit and reload): the cheapest honest signal,
+one list frame per ten jobs, no download. It is asked while the editor page is shown (poll kind
+``edjob``, every 5 s, at once when the page is shown) and before every edit is sent: an edit to
+a job that changed underneath is not sent (``ed_elsewhere`` holds the MD5 listed now).
+
+The clipboard (``ed_clip``: instructions, copied or cut) is the editor's, not the job's: it
+survives opening another job. A pasted motion line keeps its point name (the same ``P0001``):
+in the job it came from that is the same point; in another job the point of that name is used,
+or, when the job has none, the syntax check reports it undefined.
+
 Pages read ``store.editor.state`` (fields start with ``ed_``) and call the intents below; every
 intent that talks to the controller is a coroutine (run it in a worker). Status texts are i18n
 ids with their arguments (``ed_status = ("ed.st.verified", {...})``): the page translates them.
@@ -26,6 +38,7 @@ from typing import Any, Sequence
 from protocol.filetransfer import download
 from protocol.instructions import Instruction, ListingError
 from protocol.jobcheck import Problem, check_program
+from protocol.jobfiles import parse_job_list
 from protocol.jobedit import (
     Edit,
     EditError,
@@ -42,7 +55,7 @@ from protocol.models import dump_outbound
 from protocol.models.base import PayloadError
 from protocol.models.jobs import split_job_name
 
-from .base import Domain, num
+from .base import Domain, Poll, num
 
 #: The file port of a real controller (the embedded simulator's is set by the page).
 DEFAULT_FILE_PORT = 5000
@@ -69,11 +82,17 @@ class EditorState:
     ed_redo: list[list[Edit]] = field(default_factory=list)
     ed_runtime_error: tuple[int, str] | None = None  # (line, message) the controller pushed
     ed_kind: str = "MOVJ"  # the motion type the last teach used
+    ed_clip: list[Instruction] = field(default_factory=list)  # the clipboard: kept across jobs
+    ed_clip_from: str = ""  # the job the clipboard was copied from
+    ed_elsewhere: str = ""  # changed on the controller by someone else: the MD5 listed now ("gone": not listed)
+    ed_elsewhere_refused: int = 0  # bumps when an edit was not sent because of it (the page offers the reload)
 
 
 class EditorDomain(Domain):
     NAME = "editor"
     STATE = EditorState
+    # While the editor page is shown: has the open job changed on the controller (job list MD5)?
+    POLLS = {"edjob": Poll(fast=5.0, background=None)}
 
     def __init__(self, core) -> None:
         super().__init__(core)
@@ -169,9 +188,13 @@ class EditorDomain(Domain):
         self.flush()
         return ok
 
-    async def reload(self) -> bool:
-        """Read the job again (the controller is the truth)."""
+    async def reload(self, forget_undo: bool = False) -> bool:
+        """Read the job again (the controller is the truth). ``forget_undo``: the job changed
+        elsewhere, so the undo/redo batches (line numbers of the old job) no longer apply."""
         s = self.state
+        if forget_undo:
+            self.set("ed_undo", [])
+            self.set("ed_redo", [])
         self.set("ed_loading", True)
         self.flush()
         try:
@@ -194,6 +217,7 @@ class EditorDomain(Domain):
         except ListingError as exc:
             lines, readonly = None, str(exc)
         self.set("ed_md5", hashlib.md5(data).hexdigest())
+        self.set("ed_elsewhere", "")  # what is shown is what the controller holds now
         self.set("ed_readonly", readonly)
         self.set("ed_points", job_file_points(data))
         if lines is None:
@@ -211,6 +235,40 @@ class EditorDomain(Domain):
         return lines
 
     raw_text = ""  # the unparsed listing of a read-only job
+
+    # ---------------------------------------------------------------- changed elsewhere
+    async def poll(self, kind: str) -> None:
+        if kind == "edjob":
+            await self.check_elsewhere()
+
+    async def check_elsewhere(self) -> bool | None:
+        """Has the open job changed on the controller since this editor read it? True/False,
+        None when the job list did not answer. Skipped (False) while an edit is in flight: its
+        own change is not someone else's."""
+        s = self.state
+        if not s.ed_job or not s.ed_md5 or s.ed_loading or self._lock.locked() or not self.core.state.connected:
+            return False
+        async with self._lock:
+            changed = await self._elsewhere()
+        self.flush()
+        return changed
+
+    async def _elsewhere(self) -> bool | None:
+        s = self.state
+        reply = await self.ask("JOBFILE_LIST_INQUIRE", None, timeout=self.timeout)
+        if not isinstance(reply, dict):
+            return None
+        by_robot, _problems = parse_job_list(reply)
+        row = next((r for r in by_robot.get(s.ed_robot, []) if r.name.upper() == s.ed_job.upper()), None)
+        if row is None:
+            listed = "gone"
+        elif not row.md5:
+            listed = s.ed_md5  # a controller that lists no MD5 gives no signal
+        else:
+            listed = row.md5.lower()
+        changed = listed != s.ed_md5
+        self.set("ed_elsewhere", listed if changed else "")
+        return changed
 
     # ---------------------------------------------------------------- editing
     async def apply(
@@ -233,7 +291,7 @@ class EditorDomain(Domain):
             return False
         s = self.state
         try:
-            expected = apply_edits(s.ed_lines, edits)
+            expected = apply_edits(s.ed_lines, edits, strict=True)
             check_instructions([e.instruction for e in edits if e.instruction is not None],
                                [e.line for e in edits if e.instruction is not None])
         except (EditError, ListingError, PayloadError) as exc:
@@ -245,6 +303,15 @@ class EditorDomain(Domain):
             self.set("ed_diff", [])
             self.flush()
             try:
+                # Not sent blindly to a job someone else changed since it was read
+                changed = await self._elsewhere()
+                if changed is None:
+                    self._status("ed.st.no_list", error=True)
+                    return False
+                if changed:
+                    self.set("ed_elsewhere_refused", s.ed_elsewhere_refused + 1)
+                    self._status("ed.st.elsewhere_refused", error=True, job=s.ed_job)
+                    return False
                 return await self._send_and_verify(list(edits), expected, points, undoable, redo)
             finally:
                 self.set("ed_busy", "")
@@ -354,13 +421,15 @@ class EditorDomain(Domain):
         line = min(max(after + 1, 2), len(self.state.ed_lines) + 2)
         return await self.apply([Edit("insert", line, instruction)])
 
-    async def modify(self, line: int, instruction: Instruction) -> bool:
+    async def modify(self, line: int, instruction: Instruction, previous: Instruction | None = None) -> bool:
+        """``previous``: the line as the form that edits it was opened on; when the line is no
+        longer that (the job was reloaded meanwhile) nothing is sent."""
         old = self.instruction_at(line)
         if old is None:
             self._status("ed.st.no_line", error=True, line=line)
             self.flush()
             return False
-        return await self.apply([Edit("modify", line, instruction, old)])
+        return await self.apply([Edit("modify", line, instruction, previous or old)])
 
     async def delete(self, lines: Sequence[int]) -> bool:
         edits = []
@@ -398,6 +467,62 @@ class EditorDomain(Domain):
             moved = self.instruction_at(hi + 1)
             edits = [Edit("delete", hi + 1, previous=moved), Edit("insert", lo, moved)]
         return await self.apply(edits)
+
+    # -- the clipboard
+    def copy(self, lines: Sequence[int]) -> int:
+        """Put the instruction lines ``lines`` on the clipboard (NOP and END are not instructions).
+        Returns how many; 0 leaves the clipboard as it was."""
+        got = [ins for ln in sorted(set(lines)) if (ins := self.instruction_at(ln)) is not None]
+        if got:
+            self.set("ed_clip", got)
+            self.set("ed_clip_from", self.state.ed_job)
+            self._status("ed.st.copied", n=len(got), lo=min(lines), hi=max(lines))
+        else:
+            self._status("ed.st.no_line", error=True, line=min(lines) if lines else 0)
+        self.flush()
+        return len(got)
+
+    async def cut(self, lines: Sequence[int]) -> bool:
+        """Copy, then delete (one undoable batch); the clipboard keeps them even if the delete fails."""
+        if not self.copy(lines):
+            return False
+        ok = await self.delete(lines)
+        if ok:
+            self._status("ed.st.cut", n=len(self.state.ed_clip), lo=min(lines), hi=max(lines))
+            self.flush()
+        return ok
+
+    def clip_points(self) -> tuple[list[str], list[str]]:
+        """The job point names the clipboard's motion lines refer to: (all, those this job lacks)."""
+        names: list[str] = []
+        for ins in self.state.ed_clip:
+            pid = ins.positionId or ""
+            if ins.is_motion and pid and not pid.upper().startswith("G") and pid not in names:
+                names.append(pid)
+        return names, [nm for nm in names if nm not in self.state.ed_points]
+
+    async def paste(self, after: int) -> bool:
+        """Insert the clipboard after line ``after`` (NOP = 1 puts it first): one batch of 0x3121
+        words, one undo. Motion lines keep their point names (see the module docstring)."""
+        clip = list(self.state.ed_clip)
+        if not clip:
+            self._status("ed.st.clip_empty", error=True)
+            self.flush()
+            return False
+        n = len(self.state.ed_lines)
+        if not 1 <= after <= n + 1:
+            self._status("ed.st.paste_where", error=True, line=after + 1)
+            self.flush()
+            return False
+        first = after + 1
+        ok = await self.apply([Edit("insert", first + k, ins) for k, ins in enumerate(clip)])
+        if ok:
+            names, missing = self.clip_points()
+            key = "ed.st.pasted_missing" if missing else ("ed.st.pasted_points" if names else "ed.st.pasted")
+            self._status(key, error=bool(missing), n=len(clip), lo=first, hi=first + len(clip) - 1,
+                         points=", ".join(names), missing=", ".join(missing))
+            self.flush()
+        return ok
 
     def next_point(self) -> str:
         """The next free P name (after every P point and every P the listing names)."""
