@@ -93,7 +93,7 @@ async def test_cut_a_range_asks_then_pastes_before_end_and_undoes(tmp_path):
         await pilot.press("y")
         await settled(pilot, app)
         assert listing(app) == ["DOUT OT#(1) ON"]
-        assert "Cut 2 line(s) (2..3), verified" in screen_text(app)
+        assert "Cut 2 line(s) (2..3), verified" in await text_with(pilot, app, "Cut 2 line(s)")
         # on END: p (after END) is refused, P (before END) pastes
         await _at(pilot, page, 3)
         since = time.time()
@@ -185,7 +185,7 @@ async def test_paste_into_another_job_keeps_the_point_names_and_the_check_report
 
 
 async def test_cut_and_paste_are_refused_while_the_job_runs(tmp_path):
-    app = editor_app(tmp_path, {"R1.JBR": job_file("R1", ["TIMER T=3", "TIMER T=3"])})
+    app = editor_app(tmp_path, {"R1.JBR": job_file("R1", ["TIMER T=0.05", "TIMER T=3"])})
     async with app.run_test(size=(80, 24)) as pilot:
         await _live(pilot, app)
         page = await open_editor(pilot, app, "R1")
@@ -196,17 +196,19 @@ async def test_cut_and_paste_are_refused_while_the_job_runs(tmp_path):
             await wait_for(pilot, lambda: app.store.state.servo in (1, 3), what="servo ready")
         await _at(pilot, page, 2)
         await pilot.press("o")
-        await wait_for(pilot, lambda: app.store.editor.running(), what="running")
+        await wait_for(pilot, lambda: app.store.editor.running(), what="running")  # the first line done names the job
         since = time.time()
         await pilot.press("Y")  # copying changes nothing: allowed
         await pilot.pause(0.1)
-        assert [i.to_listing() for i in app.store.editor.state.ed_clip] == ["TIMER T=3.0"]
+        assert [i.to_listing() for i in app.store.editor.state.ed_clip] == ["TIMER T=0.05"]
         await pilot.press("x")
         assert "The job is running" in await text_with(pilot, app, "The job is running")
-        await pilot.pause(1.1)  # a fresh message each time
+        page._flash_until = 0.0  # the message gone: the next one is p's own
+        page._paint_msg()
+        assert "The job is running" not in screen_text(app)
         await pilot.press("p")
         assert "The job is running" in await text_with(pilot, app, "The job is running")
-        assert _edits(app, since) == 0 and listing(app) == ["TIMER T=3.0", "TIMER T=3.0"]
+        assert _edits(app, since) == 0 and listing(app) == ["TIMER T=0.05", "TIMER T=3.0"]
         await pilot.press("space")  # STOP
         await wait_for(pilot, lambda: app.store.state.run_status == 0, what="stopped")
 
@@ -233,13 +235,13 @@ async def test_a_change_made_elsewhere_is_offered_for_reload_when_the_page_is_sh
         await app.switch_mode("jog")
         await app.switch_mode("editor")  # shown: the job list is asked at once
         await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="the reload offer")
-        assert "Q1.JBR was changed on the controller by someone else" in screen_text(app)
+        assert "Q1.JBR was changed on the controller by someone else" in await text_with(pilot, app, "someone else")
         assert app.store.editor.state.ed_elsewhere not in ("", opened_md5)
         await pilot.press("y")
         await wait_for(pilot, lambda: listing(app)[1] == "TIMER T=7.0", what="the new content")
         await settled(pilot, app)
         assert app.store.editor.state.ed_elsewhere == "" and app.screen is page
-        assert "CHANGED ON CONTROLLER" not in screen_text(app)
+        assert "CHANGED ON CONTROLLER" not in await text_with(pilot, app, "Q1.JBR (robot 1")
         assert "TIMER T=7" in await text_with(pilot, app, "TIMER T=7")
 
 
@@ -257,7 +259,7 @@ async def test_keep_editing_then_an_edit_is_warned_not_sent_and_the_form_keeps_i
         await pilot.press("enter")  # send: the job list is asked first, the MD5 differs
         await wait_for(pilot, lambda: isinstance(app.screen, Confirm), what="the reload offer")
         assert _edits(app, since) == 0
-        assert "changed on the controller" in screen_text(app)
+        assert "changed on the controller" in await text_with(pilot, app, "someone else")
         await pilot.press("n")  # keep editing
         await wait_for(pilot, lambda: not isinstance(app.screen, Confirm), what="offer closed")
         await pilot.pause(0.1)
@@ -297,9 +299,9 @@ async def test_an_edit_right_after_a_change_elsewhere_is_not_sent(tmp_path):
         assert _edits(app, since) == 0
         await pilot.press("n")
         await pilot.pause(0.2)
-        assert "CHANGED ON CONTROLLER" in screen_text(app)
+        assert "CHANGED ON CONTROLLER" in await text_with(pilot, app, "CHANGED ON")
         assert listing(app)[0] == MOVJ  # still the old listing, marked old
         await pilot.press("ctrl+t")  # reload by hand
         await wait_for(pilot, lambda: listing(app)[0] == "TIMER T=9.0", what="reloaded")
         await settled(pilot, app)
-        assert "CHANGED ON CONTROLLER" not in screen_text(app)
+        assert "CHANGED ON CONTROLLER" not in await text_with(pilot, app, "Q1.JBR (robot 1")

@@ -72,6 +72,8 @@ def test_edits_turn_old_into_new_and_the_inverse_restores_old(old, new):
     edits = diff_listing(old, new)
     assert same_listing(apply_edits(old, edits), new)
     assert same_listing(apply_edits(apply_edits(old, edits), invert(edits)), old)
+    # every edit's ``previous`` is what its line holds when it applies (the editor applies strictly)
+    assert same_listing(apply_edits(apply_edits(old, edits, strict=True), invert(edits), strict=True), old)
     # the payloads, applied line by line as the controller counts them, give the same listing
     assert controller_apply(old, edits) == ["NOP", *(i.to_listing(lossless=True) for i in new), "END"]
     assert controller_apply(new, invert(edits)) == ["NOP", *(i.to_listing(lossless=True) for i in old), "END"]
@@ -134,6 +136,17 @@ def test_edits_on_lines_that_do_not_exist_are_refused():
         Edit("delete", 1)
     with pytest.raises(ValueError, match="cannot be inverted"):
         Edit("delete", 2).inverse()
+
+
+def test_strict_edits_refuse_a_line_that_is_no_longer_what_they_took_away():
+    # the job changed since the edit was made (an undo after a reload, a form opened before it)
+    edit = Edit("modify", 2, POOL[3], previous=POOL[0])
+    assert same_listing(apply_edits(POOL[1:3], [edit]), [POOL[3], POOL[2]])  # not strict: as before
+    with pytest.raises(EditError, match=r"modify of line 2: the line is now .*MOVJ P0001 VJ=20%.*the job changed"):
+        apply_edits(POOL[1:3], [edit], strict=True)
+    with pytest.raises(EditError, match="delete of line 3"):
+        apply_edits(POOL[:3], [Edit("delete", 3, previous=POOL[0])], strict=True)
+    assert same_listing(apply_edits(POOL[:3], [edit], strict=True), [POOL[3], *POOL[1:3]])
 
 
 @pytest.mark.parametrize(
