@@ -681,9 +681,18 @@ class EditorPage(PendantPage):
         job = s.ed_job
         question = t("ed.confirm.elsewhere_gone" if s.ed_elsewhere == "gone" else "ed.confirm.elsewhere", job=job)
 
+        async def reread() -> None:
+            await self.ed.reload(forget_undo=True)
+            self.store_changed({"*"})  # the listing under a form that stays open shows the new job too
+            top = self.app.screen
+            if isinstance(top, AskText):  # its "not sent" is old news: say what it now edits
+                top.show_error(self._status_text())
+            elif isinstance(top, MotionForm):
+                top.failed(self._status_text())
+
         def reload() -> None:
             if self.ed.state.ed_job == job:
-                self.run_worker(self.ed.reload(forget_undo=True), group="editor")
+                self.run_worker(reread(), group="editor")
 
         self.app.confirm(question, reload, log=t("ed.log.elsewhere", job=job))
 
@@ -1071,8 +1080,8 @@ def _v(ins: Instruction) -> str:
 
 
 STRINGS: dict[str, tuple[str, str]] = {
-    "ed.keys": ("l teach  enter edit  i insert  del delete  c comment  x Y p cut copy paste  ^z undo  k check  o run  / search  ^g line  ^e text  jog keys move",
-                "l 示教  回车 编辑  i 插入  del 删除  c 注释  x Y p 剪切 复制 粘贴  ^z 撤销  k 检测  o 运行  / 搜索  ^g 转行  ^e 文本  点动键移动"),
+    "ed.keys": ("l teach  enter edit  i insert  del delete  c comment  ^z undo  k check  o run  x Y p cut copy paste  / search  ^g line  ^e text  jog keys move",
+                "l 示教  回车 编辑  i 插入  del 删除  c 注释  ^z 撤销  k 检测  o 运行  x Y p 剪切 复制 粘贴  / 搜索  ^g 转行  ^e 文本  点动键移动"),
     "ed.empty": ("No job open (ctrl+n opens one).", "未打开作业（ctrl+n 打开）。"),
     "ed.head.none": ("No job open: ctrl+n opens one, or Enter on a job in Programs (f4).", "未打开作业：ctrl+n 打开，或在程序页面（f4）按回车。"),
     "ed.head.job": ("{job} (robot {robot}, {n} lines)", "{job}（机器人 {robot}，{n} 行）"),
@@ -1122,6 +1131,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "ed.st.pasted_missing": ("Pasted {n} line(s) as {lo}..{hi}, verified; this job has no {missing} (k checks: teach them or copy the points).", "已粘贴 {n} 行为第{lo}..{hi}行，已校验；此作业没有 {missing}（k 检测：请示教或复制这些点）。"),
     "ed.st.no_list": ("Not sent: the controller did not answer the job list, so a change made elsewhere cannot be ruled out.", "未发送：控制器未应答作业列表，无法排除他处的修改。"),
     "ed.st.elsewhere_refused": ("Not sent: {job} was changed on the controller since it was read here. Reload it (ctrl+t) first.", "未发送：{job} 读取后已在控制器上被修改。请先重新读取（ctrl+t）。"),
+    "ed.st.reloaded_elsewhere": ("Read {job} again: {n} lines as the controller holds them now (the undo history is cleared).", "已重新读取 {job}：{n} 行，即控制器上现在的内容（撤销记录已清除）。"),
     "ed.head.elsewhere": ("CHANGED ON CONTROLLER", "控制器上已修改"),
     "ed.msg.elsewhere": ("{job} was changed on the controller by someone else: what is shown is old; ctrl+t reloads.", "{job} 已在控制器上被他人修改：显示的是旧内容；ctrl+t 重新读取。"),
     "ed.confirm.elsewhere": ("{job} was changed on the controller by someone else since it was read here. Reload it? (the undo history is cleared; n keeps editing, but no edit is sent until it is reloaded)", "{job} 读取后已在控制器上被他人修改。重新读取？（撤销记录将清除；n 继续编辑，但重新读取前不会发送任何编辑）"),

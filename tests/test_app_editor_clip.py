@@ -273,6 +273,7 @@ async def test_keep_editing_then_an_edit_is_warned_not_sent_and_the_form_keeps_i
         await wait_for(pilot, lambda: listing(app)[1] == "TIMER T=7.0", what="reloaded")
         await settled(pilot, app)
         assert app.screen.query_one("#ask-input").value == "TIMER T=2"
+        assert "Read Q1.JBR again" in app.screen.query_one(".ask-error").render().plain
         await pilot.press("enter")  # the line is no longer what the form was opened on: refused
         await settled(pilot, app)
         assert "the line is now 'TIMER T=7.0'" in app.screen.query_one(".ask-error").render().plain

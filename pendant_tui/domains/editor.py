@@ -206,6 +206,8 @@ class EditorDomain(Domain):
             return False
         self._take(data)
         self.set("ed_loading", False)
+        if forget_undo:
+            self._status("ed.st.reloaded_elsewhere", job=s.ed_job, n=len(s.ed_lines) + 2)
         self.flush()
         return True
 
