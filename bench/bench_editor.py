@@ -7,6 +7,8 @@ in the same run:
 * cursor key to repaint, p99 <= 30 ms, on that job; baseline: the same key on a 10-line job;
 * edit to verified <= 300 ms on a 1,000-line job (comment a line: words, barrier, re-read,
   compare); baseline: the barrier (job list) and the re-read alone;
+* (figures, no target) the changed-elsewhere check each edit makes first (one job list), and a
+  paste of PASTE_N lines (env, default 10) -> verified, and its undo, on the 1,000-line job;
 * terminal output while a job runs, 80x24 <= 30 KiB/s (the pendant as a real process in a pty);
   baseline: the Jog page while the same job runs.
 
@@ -33,6 +35,7 @@ sys.path.insert(0, HERE)
 from editor_helpers import editor_app, job_file  # noqa: E402
 from pendant_helpers import until_live, wait_for  # noqa: E402
 
+PASTE_N = int(os.environ.get("PASTE_N", "10"))
 P1 = '{"ctype":0,"data":[0,0,0,0,-90,0]}'
 
 
@@ -127,6 +130,23 @@ async def in_process() -> None:
         v, bb = statistics.median(verify), statistics.median(barrier)
         print(f"edit -> verified (1,000):    {v * 1000:7.0f} ms   (max {max(verify) * 1000:.0f}; barrier+re-read baseline "
               f"{bb * 1000:.0f} ms, x{v / bb:.2f}; target <= 300 ms)")
+        # the changed-elsewhere check every edit makes first: one job list (what the editor polls)
+        lists = []
+        for _ in range(20):
+            t0 = time.perf_counter()
+            assert await ed.check_elsewhere() is False
+            lists.append(time.perf_counter() - t0)
+        print(f"changed-elsewhere check:     {statistics.median(lists) * 1000:7.1f} ms   (max {max(lists) * 1000:.1f}; "
+              f"part of every edit above)")
+        # paste 100 lines: one batch of 100 inserts, verified, and its one undo
+        ed.copy(list(range(2, 2 + PASTE_N)))
+        t0 = time.perf_counter()
+        assert await ed.paste(500), ed.state.ed_status
+        pv = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        assert await ed.undo(), ed.state.ed_status
+        pu = time.perf_counter() - t0
+        print(f"paste {PASTE_N} lines -> verified:  {pv * 1000:7.0f} ms   (its undo {pu * 1000:.0f} ms; 1,000-line job)")
 
 
 def terminal_output(seconds: float) -> None:

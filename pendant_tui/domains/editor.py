@@ -340,7 +340,9 @@ class EditorDomain(Domain):
             self._status("ed.st.offline", error=True)
             return False
         await self._drained()
-        listed = await self.ask("JOBFILE_LIST_INQUIRE", None, timeout=self.timeout)  # barrier
+        # barrier: answered once every word before it is handled (a long paste takes the
+        # controller a while: the simulator rewrites the file per word, ~60 ms on 1,000 lines)
+        listed = await self.ask("JOBFILE_LIST_INQUIRE", None, timeout=self.timeout + 0.1 * len(words))
         if listed is None:
             self._status("ed.st.no_answer", error=True)
             await self.reload()
