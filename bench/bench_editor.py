@@ -8,7 +8,7 @@ in the same run:
 * edit to verified <= 300 ms on a 1,000-line job (comment a line: words, barrier, re-read,
   compare); baseline: the barrier (job list) and the re-read alone;
 * (figures, no target) the changed-elsewhere check each edit makes first (one job list), and a
-  paste of PASTE_N lines (env, default 10) -> verified, and its undo, on the 1,000-line job;
+  paste of PASTE_N lines (env, default 100) -> verified, and its undo, on the 1,000-line job;
 * terminal output while a job runs, 80x24 <= 30 KiB/s (the pendant as a real process in a pty);
   baseline: the Jog page while the same job runs.
 
@@ -35,7 +35,7 @@ sys.path.insert(0, HERE)
 from editor_helpers import editor_app, job_file  # noqa: E402
 from pendant_helpers import until_live, wait_for  # noqa: E402
 
-PASTE_N = int(os.environ.get("PASTE_N", "10"))
+PASTE_N = int(os.environ.get("PASTE_N", "100"))
 P1 = '{"ctype":0,"data":[0,0,0,0,-90,0]}'
 
 

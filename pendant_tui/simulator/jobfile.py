@@ -109,8 +109,29 @@ def _flatten_breaks(v: Any) -> Any:
     return v
 
 
+#: instruction JSON -> its listing line. Every edit word rewrites the whole file, and building a
+#: line validates the instruction again (~60 us); a 1,000-line job took ~60 ms per word (a
+#: 100-line paste held the simulator's loop for 6 s: no heartbeat answered, the link dropped).
+_LISTINGS: dict[str, str] = {}
+_LISTINGS_MAX = 100_000
+
+
 def to_listing(instr: dict) -> str:
     """One listing line for an instruction (either schema); lossless (see the module doc)."""
+    try:
+        key = json.dumps(instr, sort_keys=True, separators=(",", ":"), ensure_ascii=False)
+    except (TypeError, ValueError):
+        return _to_listing(instr)
+    line = _LISTINGS.get(key)
+    if line is None:
+        line = _to_listing(instr)
+        if len(_LISTINGS) >= _LISTINGS_MAX:
+            _LISTINGS.clear()
+        _LISTINGS[key] = line
+    return line
+
+
+def _to_listing(instr: dict) -> str:
     m = _model(instr)
     line = m.to_listing(lossless=True)
     if "\n" not in line and "\r" not in line:
