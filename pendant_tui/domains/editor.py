@@ -181,6 +181,8 @@ class EditorDomain(Domain):
         self.set("ed_diff", [])
         self.set("ed_problems", [])
         self.set("ed_runtime_error", None)
+        self.set("ed_md5", "")  # until it is read: no MD5 to compare (never the last job's)
+        self.set("ed_elsewhere", "")
         self.queue("JOBFILE_OPEN", {"robot": self.state.ed_robot, "jobName": self.word_name()})
         ok = await self.reload()
         if ok:
@@ -341,7 +343,7 @@ class EditorDomain(Domain):
             return False
         await self._drained()
         # barrier: answered once every word before it is handled (a long paste takes the
-        # controller a while: the simulator rewrites the file per word, ~60 ms on 1,000 lines)
+        # controller a while: the simulator rewrites the file per word, ~6 ms on 1,000 lines)
         listed = await self.ask("JOBFILE_LIST_INQUIRE", None, timeout=self.timeout + 0.1 * len(words))
         if listed is None:
             self._status("ed.st.no_answer", error=True)
