@@ -68,11 +68,11 @@ async def test_copy_paste_after_and_before_each_one_undo(tmp_path):
         assert listing(app) == original
         assert ed.state.ed_undo == [] and (app.sim_state / "job" / "R1" / "Q1.JBR").read_text().count("TIMER") == 1
         # the editor's own edits are not someone else's: shown again (a job list at once), no offer
-        since = time.time()
+        t0 = time.monotonic()
         await app.switch_mode("jog")
         await app.switch_mode("editor")
-        await wait_for(pilot, lambda: received(app.trace_path, "JOBFILE_LIST_INQUIRE", since), what="the job list asked")
-        await settled(pilot, app)
+        await wait_for(pilot, lambda: ed.checked_at > t0, what="the job list compared")
+        await pilot.pause(0.1)
         assert ed.state.ed_elsewhere == "" and app.screen is page
 
 

@@ -272,7 +272,10 @@ class EditorDomain(Domain):
             listed = row.md5.lower()
         changed = listed != s.ed_md5
         self.set("ed_elsewhere", listed if changed else "")
+        self.checked_at = time.monotonic()
         return changed
+
+    checked_at = 0.0  # monotonic time of the last job list compared (tests and benches wait on it)
 
     # ---------------------------------------------------------------- editing
     async def apply(
