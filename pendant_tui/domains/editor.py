@@ -485,7 +485,7 @@ class EditorDomain(Domain):
         if got:
             self.set("ed_clip", got)
             self.set("ed_clip_from", self.state.ed_job)
-            self._status("ed.st.copied", n=len(got), lo=min(lines), hi=max(lines))
+            self._status("ed.st.copied", n=len(got), lines=_span(min(lines), max(lines)))
         else:
             self._status("ed.st.no_line", error=True, line=min(lines) if lines else 0)
         self.flush()
@@ -497,7 +497,7 @@ class EditorDomain(Domain):
             return False
         ok = await self.delete(lines)
         if ok:
-            self._status("ed.st.cut", n=len(self.state.ed_clip), lo=min(lines), hi=max(lines))
+            self._status("ed.st.cut", n=len(self.state.ed_clip), lines=_span(min(lines), max(lines)))
             self.flush()
         return ok
 
@@ -528,7 +528,7 @@ class EditorDomain(Domain):
         if ok:
             names, missing = self.clip_points()
             key = "ed.st.pasted_missing" if missing else ("ed.st.pasted_points" if names else "ed.st.pasted")
-            self._status(key, error=bool(missing), n=len(clip), lo=first, hi=first + len(clip) - 1,
+            self._status(key, error=bool(missing), n=len(clip), lines=_span(first, first + len(clip) - 1),
                          points=", ".join(names), missing=", ".join(missing))
             self.flush()
         return ok
@@ -643,6 +643,11 @@ class EditorDomain(Domain):
 
     def stop(self) -> list[tuple[str, Any]]:
         return []  # a job run is stopped by the core's STOP (0x2503 while the run status is on)
+
+
+def _span(lo: int, hi: int) -> str:
+    """Line numbers as the status says them: ``3`` or ``3..5``."""
+    return str(lo) if lo == hi else f"{lo}..{hi}"
 
 
 def _error_code() -> int:
