@@ -248,7 +248,8 @@ class EditorPage(PendantPage):
         Binding("delete", "delete", "ed.act.delete.short", id="editor.delete"),
         Binding("c", "comment", "ed.act.comment.short", show=False, id="editor.comment"),
         # vi's cut / yank / put: y is a jog key (J6+), so copy is Y; p/P paste after/before the cursor
-        Binding("x", "cut", "ed.act.cut.short", show=False, id="editor.cut"),
+        # not x: that is fault reset on the Jog and Status pages, and here it would change the job
+        Binding("ctrl+x", "cut", "ed.act.cut.short", show=False, id="editor.cut"),
         Binding("Y", "copy", "ed.act.copy.short", show=False, id="editor.copy"),
         Binding("p", "paste(1)", "ed.act.paste.short", show=False, id="editor.paste"),
         Binding("P", "paste(0)", "ed.act.paste_before", show=False, id="editor.paste_before"),
@@ -1080,8 +1081,8 @@ def _v(ins: Instruction) -> str:
 
 
 STRINGS: dict[str, tuple[str, str]] = {
-    "ed.keys": ("l teach  enter edit  i insert  del delete  c comment  ^z undo  k check  o run  x Y p cut copy paste  / search  ^g line  ^e text  jog keys move",
-                "l 示教  回车 编辑  i 插入  del 删除  c 注释  ^z 撤销  k 检测  o 运行  x Y p 剪切 复制 粘贴  / 搜索  ^g 转行  ^e 文本  点动键移动"),
+    "ed.keys": ("l teach  enter edit  i insert  del delete  c comment  ^z undo  k check  o run  ^x Y p cut copy paste  / search  ^g line  ^e text  jog keys move",
+                "l 示教  回车 编辑  i 插入  del 删除  c 注释  ^z 撤销  k 检测  o 运行  ^x Y p 剪切 复制 粘贴  / 搜索  ^g 转行  ^e 文本  点动键移动"),
     "ed.empty": ("No job open (ctrl+n opens one).", "未打开作业（ctrl+n 打开）。"),
     "ed.head.none": ("No job open: ctrl+n opens one, or Enter on a job in Programs (f4).", "未打开作业：ctrl+n 打开，或在程序页面（f4）按回车。"),
     "ed.head.job": ("{job} (robot {robot}, {n} lines)", "{job}（机器人 {robot}，{n} 行）"),
@@ -1124,7 +1125,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "ed.st.unchanged": ("No change.", "没有变化。"),
     "ed.st.copied": ("Copied {n} line(s) ({lines}): p pastes after the cursor, P before.", "已复制 {n} 行（{lines}）：p 粘贴到光标后，P 粘贴到光标前。"),
     "ed.st.cut": ("Cut {n} line(s) ({lines}), verified: p pastes them.", "已剪切 {n} 行（{lines}），已校验：p 粘贴。"),
-    "ed.st.clip_empty": ("Nothing to paste: Y copies, x cuts.", "没有可粘贴的内容：Y 复制，x 剪切。"),
+    "ed.st.clip_empty": ("Nothing to paste: Y copies, ctrl+x cuts.", "没有可粘贴的内容：Y 复制，ctrl+x 剪切。"),
     "ed.st.paste_where": ("Nothing goes before NOP or after END: paste on another line.", "NOP 之前和 END 之后不能放指令：请在其他行粘贴。"),
     "ed.st.pasted": ("Pasted {n} line(s) as {lines}, verified.", "已粘贴 {n} 行为第{lines}行，已校验。"),
     "ed.st.pasted_points": ("Pasted {n} line(s) as {lines}, verified; they move to the same points: {points}.", "已粘贴 {n} 行为第{lines}行，已校验；运动到相同的点：{points}。"),

@@ -1,4 +1,4 @@
-"""The program editor's clipboard (x cut, Y copy, p / P paste, one undo per paste) and a job
+"""The program editor's clipboard (ctrl+x cut, Y copy, p / P paste, one undo per paste) and a job
 changed on the controller by someone else (a second protocol client), against the real simulator."""
 
 from __future__ import annotations
@@ -83,12 +83,12 @@ async def test_cut_a_range_asks_then_pastes_before_end_and_undoes(tmp_path):
         page = await open_editor(pilot, app, "Q1")
         original = listing(app)
         await _at(pilot, page, 2)
-        await pilot.press("shift+down", "x")
+        await pilot.press("shift+down", "ctrl+x")
         assert "Cut 2 lines (2..3)?" in await text_with(pilot, app, "Cut 2 lines")
         await pilot.press("n")  # cancelled: nothing cut, nothing on the clipboard
         await pilot.pause(0.1)
         assert listing(app) == original and app.store.editor.state.ed_clip == []
-        await pilot.press("x")
+        await pilot.press("ctrl+x")
         await pilot.pause(0.2)
         await pilot.press("y")
         await settled(pilot, app)
@@ -111,7 +111,7 @@ async def test_cut_a_range_asks_then_pastes_before_end_and_undoes(tmp_path):
         assert listing(app) == original
         # one line cuts without a question
         await _at(pilot, page, 3)
-        await pilot.press("x")
+        await pilot.press("ctrl+x")
         await settled(pilot, app)
         assert listing(app) == [MOVJ, "DOUT OT#(1) ON"]
         assert [i.to_listing() for i in app.store.editor.state.ed_clip] == ["TIMER T=0.1"]
@@ -125,7 +125,7 @@ async def test_nop_and_end_are_not_cut_copied_or_pasted_over(tmp_path):
         original = listing(app)
         since = time.time()
         await _at(pilot, page, 1)  # NOP
-        await pilot.press("x")
+        await pilot.press("ctrl+x")
         assert "Line 1 is not an instruction line" in await text_with(pilot, app, "not an instruction")
         await pilot.press("Y")
         await pilot.pause(0.1)
@@ -133,7 +133,7 @@ async def test_nop_and_end_are_not_cut_copied_or_pasted_over(tmp_path):
         await pilot.press("p")  # nothing on the clipboard yet
         assert "Nothing to paste" in await text_with(pilot, app, "Nothing to paste")
         await _at(pilot, page, 5)  # END
-        await pilot.press("x")
+        await pilot.press("ctrl+x")
         assert "Line 5 is not an instruction line" in await text_with(pilot, app, "Line 5 is not")
         # a range over NOP..2 copies the instruction only
         await _at(pilot, page, 2)
@@ -201,7 +201,7 @@ async def test_cut_and_paste_are_refused_while_the_job_runs(tmp_path):
         await pilot.press("Y")  # copying changes nothing: allowed
         await pilot.pause(0.1)
         assert [i.to_listing() for i in app.store.editor.state.ed_clip] == ["TIMER T=0.05"]
-        await pilot.press("x")
+        await pilot.press("ctrl+x")
         assert "The job is running" in await text_with(pilot, app, "The job is running")
         page._flash_until = 0.0  # the message gone: the next one is p's own
         page._paint_msg()
