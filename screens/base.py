@@ -206,6 +206,30 @@ class PendantPage(Screen):
     # (pendant_tui/jog.py): the app asks it for every key before any binding and feeds what it
     # returns to the one hold-to-run engine; None means the key is no hold key here.
 
+    def jog_motion(self, row, direction: int):
+        """The held motion of a jog key on any page that jogs (Jog, Positions, Program editor):
+        ``row`` is the axis table row of the key's pair (``pendant_tui.axes``), None when the robot
+        has no such axis (then nothing moves, and another jog still stops)."""
+        from pendant_tui.jog import HoldMotion, JogKey
+
+        app, store = self.app, self.store
+        reason = store.jog_block_reason() if store is not None else "why.disconnected"
+        if row is None:
+            reason = reason or "why.no_axis"
+        wire = row.wire if row else 0
+
+        def send() -> None:
+            if app.store is not None:
+                app.store.jog(wire, direction)
+
+        def stop() -> None:
+            if app.store is not None:
+                app.store.jog_stop(wire)
+
+        return HoldMotion(f"{row.name if row else '?'} {'+' if direction > 0 else '-'}", send, stop,
+                          key=JogKey(wire, direction), blocked=reason, inching=bool(store and store.state.inching),
+                          check=lambda: app.store.jog_block_reason() if app.store is not None else "why.disconnected")
+
     def hold_fed(self, motion) -> None:
         """After the engine took a hold key: a refused hold says why (a page may show it in place)."""
         from pendant_tui.jog import JogState

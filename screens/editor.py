@@ -374,24 +374,7 @@ class EditorPage(PendantPage):
         jk = self._keys.get(event.key)
         if jk is None:
             return None
-        reason = store.jog_block_reason() if store is not None else "why.disconnected"
-        row = key_rows(state_layout(store.state), "robot").get(jk.axis) if store else None
-        if row is None:
-            reason = reason or "why.no_axis"
-        wire, direction = (row.wire if row else 0), jk.direction
-
-        def send() -> None:
-            if app.store is not None:
-                app.store.jog(wire, direction)
-
-        def stop() -> None:
-            if app.store is not None:
-                app.store.jog_stop(wire)
-
-        name = f"{row.name if row else '?'} {'+' if direction > 0 else '-'}"
-        return HoldMotion(name, send, stop, key=JogKey(wire, direction), blocked=reason,
-                          inching=bool(store and store.state.inching),
-                          check=lambda: app.store.jog_block_reason() if app.store is not None else "why.disconnected")
+        return self.jog_motion(key_rows(state_layout(store.state), "robot").get(jk.axis) if store else None, jk.direction)
 
     def _trial_run(self) -> HoldMotion:
         store, ed = self.store, self.ed

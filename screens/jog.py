@@ -202,28 +202,9 @@ class JogPage(PendantPage):
         jk = self._keys.get(event.key)
         if jk is None or self.app.screen is not self or self.too_small:
             return None  # too small: the key is "another key" (it stops a jog, never starts one)
-        store = self.store
-        reason = store.jog_block_reason() if store is not None else "why.disconnected"
         # A key pair moves the axis of its row; a pair with no row sends nothing (axis 0 is
         # never permitted, and still stops a jog of another key).
-        row = self._key_rows().get(jk.axis)
-        if row is None:
-            reason = reason or "why.no_axis"
-        wire, direction = (row.wire if row else 0), jk.direction
-        app = self.app
-
-        def send() -> None:
-            if app.store is not None:
-                app.store.jog(wire, direction)
-
-        def stop() -> None:
-            if app.store is not None:
-                app.store.jog_stop(wire)
-
-        name = f"{row.name if row else '?'} {'+' if direction > 0 else '-'}"
-        return HoldMotion(name, send, stop, key=JogKey(wire, direction), blocked=reason,
-                          inching=bool(store and store.state.inching),
-                          check=lambda: app.store.jog_block_reason() if app.store is not None else "why.disconnected")
+        return self.jog_motion(self._key_rows().get(jk.axis), jk.direction)
 
     def hold_fed(self, motion: HoldMotion) -> None:
         """After the engine took the key: say why it cannot move (unless the latch says more)."""

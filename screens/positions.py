@@ -515,19 +515,7 @@ class PositionsPage(PendantPage):
         app = self.app
         jk = self._keys.get(event.key)
         if jk is not None:
-            store = self.store
-            reason = store.jog_block_reason() if store is not None else "why.disconnected"
-            row = key_rows(state_layout(store.state), "robot").get(jk.axis)
-            if row is None:
-                reason = reason or "why.no_axis"
-            wire, direction = (row.wire if row else 0), jk.direction
-            return HoldMotion(
-                f"{row.name if row else '?'} {'+' if direction > 0 else '-'}",
-                lambda: app.store.jog(wire, direction) if app.store is not None else None,
-                lambda: app.store.jog_stop(wire) if app.store is not None else None,
-                key=JogKey(wire, direction), blocked=reason, inching=bool(store and store.state.inching),
-                check=lambda: app.store.jog_block_reason() if app.store is not None else "why.disconnected",
-            )
+            return self.jog_motion(key_rows(state_layout(self.store.state), "robot").get(jk.axis), jk.direction)
         if event.key != "G" or self.view != "points" or self._cal is not None:
             return None
         name = self.selected()
