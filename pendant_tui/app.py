@@ -101,10 +101,26 @@ def _page_factory(page_id: str):
         if cls is None:
             from screens.base import PlaceholderPage
 
-            return PlaceholderPage(page_id, PAGES[page_id][2], error=PAGE_ERRORS.get(page_id))
-        return cls()
+            screen = PlaceholderPage(page_id, PAGES[page_id][2], error=PAGE_ERRORS.get(page_id))
+        else:
+            screen = cls()
+        _styles_current(screen)
+        return screen
 
     return make
+
+
+def _styles_current(screen: Screen) -> None:
+    """A page made now has missed no style change: say so to Textual, which otherwise restyles
+    every page already made (twice) when it first shows a new one, for a theme change it takes
+    the new page to have missed (about 170 ms of the Positions page's first open). The page's
+    own widgets are styled when they mount, with the stylesheet as it is."""
+    try:
+        from textual._context import active_app
+
+        screen._css_update_count = active_app.get()._css_update_count
+    except (LookupError, AttributeError):  # no app running, or another Textual: the slow way
+        pass
 
 
 @dataclasses.dataclass
