@@ -40,6 +40,7 @@ from pendant_tui.i18n import t, value_name
 from pendant_tui.jog import HoldMotion, JogKey, jog_keymap
 from pendant_tui.widgets.confirm import Confirm
 from pendant_tui.widgets.form import ParamForm
+from pendant_tui.widgets.status_bar import speed_text
 from pendant_tui.widgets.table import BigTable, Column, Row
 from protocol.instructions import Instruction, ListingError
 from protocol.jobedit import format_listing, listing_lines
@@ -232,6 +233,7 @@ class EditorPage(PendantPage):
 
     DEFAULT_CSS = """
     EditorPage #ed-head { height: 1; padding: 0 1; text-style: bold; }
+    EditorPage #ed-run { height: 1; padding: 0 1; }
     EditorPage #ed-keys { height: 1; padding: 0 1; color: $text-muted; }
     EditorPage #ed-body { height: 1fr; }
     EditorPage #ed-listing { width: 1fr; }
@@ -258,6 +260,9 @@ class EditorPage(PendantPage):
         Binding("o", "run", "ed.act.run.short", id="editor.run"),
         Binding("O", "step", "ed.act.step", show=False, id="editor.step"),
         Binding("number_sign", "cycles", "ed.act.cycles", key_display="#", show=False, id="editor.cycles"),
+        Binding("R", "reverse", "ed.act.reverse", show=False, id="editor.reverse"),
+        Binding("plus,equals_sign", "speed(1)", "ed.act.speed_up", key_display="+", show=False, id="editor.speed_up"),
+        Binding("minus", "speed(-1)", "ed.act.speed_down", key_display="-", show=False, id="editor.speed_down"),
         Binding("ctrl+f", "follow", "ed.act.follow", show=False, id="editor.follow"),
         Binding("ctrl+e", "text_mode", "ed.act.text", show=False, id="editor.text"),
         Binding("ctrl+n", "open_job", "ed.act.open", show=False, id="editor.open"),
@@ -273,6 +278,7 @@ class EditorPage(PendantPage):
         self._follow = True
         self._anchor: int | None = None  # range selection: the other end (a line number)
         self._last_detail = self._last_head = self._last_msg = None
+        self._last_run: str | None = None
         self._asked_name = False
         self._job_given = False  # a job was handed over by another page
         self._pending_edit_text: str | None = None  # an instruction line whose send failed
@@ -280,6 +286,7 @@ class EditorPage(PendantPage):
     # ------------------------------------------------------------------ layout
     def compose_page(self) -> ComposeResult:
         yield Static("", id="ed-head")
+        yield Static("", id="ed-run")
         yield Static("", id="ed-keys")
         with Horizontal(id="ed-body"):
             yield BigTable(COLUMNS, empty=t("ed.empty"), id="ed-listing")
@@ -305,7 +312,7 @@ class EditorPage(PendantPage):
 
     def relabel(self) -> None:
         self.query_one("#ed-keys", Static).update(Text(t("ed.keys"), no_wrap=True, overflow="ellipsis"))
-        self._last_detail = self._last_head = self._last_msg = None
+        self._last_detail = self._last_head = self._last_msg = self._last_run = None
         self.query_one(BigTable).relabel()
         self.store_changed({"*"})
 
@@ -363,6 +370,9 @@ class EditorPage(PendantPage):
         store = self.store
         app = self.app
         if event.key == "o" and store is not None and store.state.mode == 0 and self.ed.state.ed_job:
+            engine = app.jog
+            if engine.moving and engine.key == ("trial", self.ed.state.ed_job) and engine.motion is not None:
+                return engine.motion  # an auto-repeat of the trial run: the same hold (no new check)
             return self._trial_run()
         jk = self._keys.get(event.key)
         if jk is None:
@@ -389,7 +399,9 @@ class EditorPage(PendantPage):
     def _trial_run(self) -> HoldMotion:
         store, ed = self.store, self.ed
         start = self.cursor_line()
-        state = {"line": start, "started": False}
+        # ``asked``: the line the last 0x2501 asked for; ``ran``: the controller was seen running it
+        # (0x3D03 2, or its 0x3501), ``done``: the last line it reported completed.
+        state = {"line": start, "asked": 0.0, "ran": False, "done": None}
         why = None
         if ed.state.ed_readonly:
             why = "ed.why.readonly"
@@ -397,23 +409,42 @@ class EditorPage(PendantPage):
             why = t("ed.st.run_refused", n=len(check_problems))
         elif store.state.deadman != 1 or store.state.servo != 3:
             why = "why.deadman_off" if store.state.deadman != 1 else "why.servo_not_running"
+        line_before = store.state.line
 
         def send() -> None:
-            # One line per 0x2501 in teach mode: start the next when the last has finished.
+            # One line per 0x2501 in teach mode: the next only once the controller has run the
+            # last (a start sent before it is seen would skip a line or be refused as busy).
             s = store.state
             if s.run_status == 2:
                 return
-            if state["started"]:
-                done = s.line if s.line else state["line"]
-                state["line"] = done + 1 if done + 1 <= len(ed.state.ed_lines) + 2 else 2
-            state["started"] = True
+            now = time.monotonic()
+            if state["asked"]:
+                if not state["ran"]:
+                    if now - state["asked"] < 1.0:
+                        return
+                    # not seen running within a second (refused, or lost): ask for the same line again
+                else:
+                    done = state["done"] or state["line"]
+                    if ed.state.ed_reverse:
+                        state["line"] = done  # reverse: the controller runs the motion line before it
+                    else:
+                        state["line"] = done + 1 if done + 1 <= len(ed.state.ed_lines) + 2 else 2
+            state["asked"], state["ran"], state["done"] = now, False, None
             ed.queue("START_JOB_RUN", {"robot": ed.state.ed_robot, "jobname": ed.word_name(), "line": state["line"], "continueRun": 0})
 
         def stop() -> None:
             ed.stop_run()
 
+        seen = {"line": line_before}
+
         def check() -> str | None:
+            # asked on every store change while held: it also watches the run of the asked line
             s = store.state
+            if state["asked"] and (s.run_status == 2 or s.line != seen["line"]):
+                state["ran"] = True
+            if s.line != seen["line"]:
+                seen["line"] = s.line
+                state["done"] = s.line
             return None if s.connected and s.deadman == 1 and s.servo == 3 and s.mode == 0 else "why.deadman_off"
 
         return HoldMotion(t("ed.trial", job=ed.state.ed_job, line=start), send, stop, key=("trial", ed.state.ed_job),
@@ -450,6 +481,7 @@ class EditorPage(PendantPage):
             self._follow = False  # the cursor stays on the line that failed
             self._move_cursor(err[0])
         self._paint_head()
+        self._paint_run()
         self._paint_detail()
         self._paint_msg()
 
@@ -893,6 +925,29 @@ class EditorPage(PendantPage):
 
         self.app.push_screen(AskText(t("ed.ask.cycles"), "1", check), done)
 
+    def action_reverse(self) -> None:
+        """Forward / reverse run order (0x2403); the line shows what the controller answers (0x2406)."""
+        if not self.ed.set_reverse(not self.ed.state.ed_reverse):
+            self._flash(self._status_text())
+
+    def action_speed(self, delta: int) -> None:
+        # The one speed: the jog speed in teach mode, the run speed (override) of a job
+        self.store.speed_step(delta)
+
+    def _paint_run(self) -> None:
+        """The run status line: order, speed, cycles (done / set, 0 = endless)."""
+        s, rev = self.store.state, self.ed.state.ed_reverse
+        order = t("ed.run.unknown") if rev is None else (t("ed.run.reverse") if rev else t("ed.run.forward"))
+        total = s.cycle_total
+        cycles = t("ed.run.cycles", count=s.cycle_count if s.cycle_count is not None else "-",
+                   total=t("ed.run.endless") if total == 0 else (total if total is not None else "-"))
+        text = t("ed.run.line", order=order, speed=speed_text(s.speed), cycles=cycles)
+        if text != self._last_run:
+            self._last_run = text
+            line = Text(no_wrap=True, overflow="ellipsis")
+            line.append(text, "bold yellow" if rev else "")
+            self.query_one("#ed-run", Static).update(line)
+
     # ------------------------------------------------------------------ text mode
     def action_text_mode(self) -> None:
         if self._blocked():
@@ -1041,6 +1096,13 @@ STRINGS: dict[str, tuple[str, str]] = {
     "ed.ask.cycles": ("Cycles (0 = endless):", "循环次数（0 = 无限）："),
     "ed.ask.cycles_bad": ("A whole number, 0 or more.", "0 或更大的整数。"),
     "ed.cycles.set": ("Cycles set to {n}.", "循环次数设为 {n}。"),
+    "ed.run.line": ("order {order} (R)  speed {speed} (+/-)  {cycles} (#)", "顺序 {order}（R）  速度 {speed}（+/-）  {cycles}（#）"),
+    "ed.run.forward": ("forward", "正序"),
+    "ed.run.reverse": ("REVERSE", "倒序"),
+    "ed.run.unknown": ("?", "?"),
+    "ed.run.cycles": ("cycle {count}/{total}", "循环 {count}/{total}"),
+    "ed.run.endless": ("endless", "无限"),
+    "ed.why.order_running": ("The job is running: stop it to change the run order.", "作业运行中：停止后才能更改运行顺序。"),
     "ed.insert.title": ("Insert an instruction (type to search, enter picks)", "插入指令（输入搜索，回车选择）"),
     "ed.insert.filter": ("search", "搜索"),
     "ed.form.teach": ("Teach {point} as line {line}", "示教 {point} 为第{line}行"),
@@ -1073,6 +1135,9 @@ STRINGS: dict[str, tuple[str, str]] = {
     "ed.act.run": ("Run from the cursor line", "从光标行运行"),
     "ed.act.step": ("Step: one line per start", "单步：每次运行一行"),
     "ed.act.cycles": ("Set the cycle count", "设置循环次数"),
+    "ed.act.reverse": ("Run order: forward / reverse", "运行顺序：正序 / 倒序"),
+    "ed.act.speed_up": ("Speed up (run and jog)", "速度加（运行与点动）"),
+    "ed.act.speed_down": ("Speed down (run and jog)", "速度减（运行与点动）"),
     "ed.act.follow": ("Follow the running line", "跟随运行行"),
     "ed.act.text": ("Edit as text in $EDITOR", "在 $EDITOR 中以文本编辑"),
     "ed.act.open": ("Open a job", "打开作业"),

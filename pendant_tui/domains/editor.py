@@ -69,6 +69,7 @@ class EditorState:
     ed_redo: list[list[Edit]] = field(default_factory=list)
     ed_runtime_error: tuple[int, str] | None = None  # (line, message) the controller pushed
     ed_kind: str = "MOVJ"  # the motion type the last teach used
+    ed_reverse: bool | None = None  # run order (0x2406 ``switch``): True reverse, False forward, None unknown
 
 
 class EditorDomain(Domain):
@@ -91,7 +92,20 @@ class EditorDomain(Domain):
             code = CATALOG.find(name)
             if code is not None:
                 out[code.code] = self._refusal
+        out[CATALOG.code("REVERSEORDER_RUN_RESPOND")] = self._reverse_reply
         return out
+
+    async def sync(self) -> None:
+        await self.ask("REVERSEORDER_RUN_INQUIRE", {"robot": self.run_robot}, timeout=1.0)
+
+    def _reverse_reply(self, p: dict, _code: int, _raw: Any) -> None:
+        if not isinstance(p, dict):
+            return
+        rb = num(p.get("robot"))
+        if rb is not None and rb not in (0, self.run_robot):
+            return
+        v = p.get("switch")
+        self.set("ed_reverse", v if isinstance(v, bool) else str(v).strip().lower() in ("1", "true"))
 
     def _refusal(self, p: dict, code: int, raw: Any) -> None:
         if self.for_other_robot(p):
@@ -156,7 +170,10 @@ class EditorDomain(Domain):
             return False
         fname = stem + suffix
         self.set("ed_job", fname)
+        if int(robot or self.robot) != self.state.ed_robot:
+            self.set("ed_reverse", None)  # another robot's order: ask it
         self.set("ed_robot", int(robot or self.robot))
+        self.queue("REVERSEORDER_RUN_INQUIRE", {"robot": self.state.ed_robot})
         self.set("ed_undo", [])
         self.set("ed_redo", [])
         self.set("ed_diff", [])
@@ -478,6 +495,25 @@ class EditorDomain(Domain):
         return problems
 
     # ---------------------------------------------------------------- running
+    @property
+    def run_robot(self) -> int:
+        """The robot the run words go to: the open job's, else the current one."""
+        return self.state.ed_robot if self.state.ed_job else self.robot
+
+    def set_reverse(self, on: bool) -> bool:
+        """0x2403: run order reverse (True) or forward; the controller answers 0x2406.
+        Refused (False, the reason in ``ed_status``) while the open job runs: the order of a
+        moving program changes only from a stopped one."""
+        if self.running():
+            self._status("ed.st.refused", error=True, why="ed.why.order_running")
+            self.flush()
+            return False
+        ok = self.queue("REVERSEORDER_RUN", {"robot": self.run_robot, "switch": bool(on)})
+        if not ok:
+            self._status("ed.st.offline", error=True)
+            self.flush()
+        return ok
+
     def run_from(self, line: int) -> bool:
         """0x2501 from ``line``; refused (with the problem list) when the check finds problems."""
         s = self.state
