@@ -237,7 +237,7 @@ class EditorPage(PendantPage):
     EditorPage #ed-keys { height: 1; padding: 0 1; color: $text-muted; }
     EditorPage #ed-body { height: 1fr; }
     EditorPage #ed-listing { width: 1fr; }
-    EditorPage #ed-detail { height: auto; max-height: 4; padding: 0 1; color: $text-muted; }
+    EditorPage #ed-detail { height: 3; padding: 0 1; color: $text-muted; }
     EditorPage.-wide #ed-detail { width: 44; height: 1fr; max-height: 100%; border-left: solid $accent; }
     EditorPage #ed-msg { height: auto; max-height: 7; padding: 0 1; }
     EditorPage #ed-msg.-error { color: $error; }
@@ -429,8 +429,12 @@ class EditorPage(PendantPage):
                         state["line"] = done  # reverse: the controller runs the motion line before it
                     else:
                         state["line"] = done + 1 if done + 1 <= len(ed.state.ed_lines) + 2 else 2
+            # After the first line, continueRun 1: the controller goes on from its own cursor (the
+            # line after the one it ran, a loop's head after ENDWHILE, the motion line before in
+            # reverse); ``line`` is the pendant's guess for a controller that does not keep one.
+            cont = 1 if state["asked"] and state["ran"] else 0
             state["asked"], state["ran"], state["done"] = now, False, None
-            ed.queue("START_JOB_RUN", {"robot": ed.state.ed_robot, "jobname": ed.word_name(), "line": state["line"], "continueRun": 0})
+            ed.queue("START_JOB_RUN", {"robot": ed.state.ed_robot, "jobname": ed.word_name(), "line": state["line"], "continueRun": cont})
 
         def stop() -> None:
             ed.stop_run()
@@ -577,7 +581,8 @@ class EditorPage(PendantPage):
         if key == self._last_detail:
             return
         self._last_detail = key
-        out = Text(no_wrap=False)
+        wide = self.has_class("-wide")
+        out = Text(no_wrap=not wide, overflow="ellipsis")  # narrow: three lines, never a fourth
         if ins is not None and ins.is_motion:
             name = ins.positionId or t("ed.detail.inline")
             p = s.ed_points.get(ins.positionId or "") if ins.positionId else (ins.RobotPos.wire_dict() if ins.RobotPos else None)
@@ -600,7 +605,8 @@ class EditorPage(PendantPage):
             out.append(ins.name, "bold")
             if ins.logout:
                 out.append("  " + t("ed.detail.commented"), "yellow")
-        self.query_one("#ed-detail", Static).update(out)
+        # Its size is fixed (3 lines, or the side panel): no layout pass at every cursor key
+        self.query_one("#ed-detail", Static).update(out, layout=False)
 
     def _paint_msg(self) -> None:
         s = self.ed.state
@@ -927,8 +933,7 @@ class EditorPage(PendantPage):
 
     def action_reverse(self) -> None:
         """Forward / reverse run order (0x2403); the line shows what the controller answers (0x2406)."""
-        if not self.ed.set_reverse(not self.ed.state.ed_reverse):
-            self._flash(self._status_text())
+        self.ed.set_reverse(not self.ed.state.ed_reverse)  # a refusal is in the status line
 
     def action_speed(self, delta: int) -> None:
         # The one speed: the jog speed in teach mode, the run speed (override) of a job

@@ -196,6 +196,28 @@ async def test_held_o_trial_runs_and_release_stops_it(tmp_path):
         assert j1(app) == b
 
 
+async def test_held_o_runs_line_after_line_as_the_controller_goes(tmp_path):
+    jobs = {"WL.JBR": job_file("WL", ["WHILE 1==1", "TIMER T=0.15", "ENDWHILE", "DOUT OT#(5) ON"])}
+    app = editor_app(tmp_path, jobs, **LOADED_JOG)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await bring_up(pilot, app)
+        page = await open_editor(pilot, app, "WL")
+        page._move_cursor(3)
+        await wait_for(pilot, lambda: app.jog.state is JogState.IDLE, 3.0, what="page-change latch cleared")
+        t0 = time.time()
+        await hold(pilot, "o", 45)
+        await wait_for(pilot, lambda: app.jog.state is JogState.IDLE, 3.0, what="released")
+        await wait_for(pilot, lambda: not sim_running(app), 2.0, what="stopped")
+        done = completions(app, t0)
+        # one line per start, each after the last: the TIMER, ENDWHILE back to its WHILE, and round
+        assert done[:4] == [3, 4, 2, 3], done
+        assert 5 not in done, "the loop never falls through to the DOUT"
+        sim = app.simulator
+        assert sim.call(lambda: sim.sim.io.dout[4]) == 0
+        texts = sim.call(lambda: [m["data"] for m in sim.sim.messages])
+        assert not [m for m in texts if "already running" in m], texts
+
+
 @pytest.mark.parametrize("trigger", ["key", "blur", "page", "deadman"])
 async def test_a_stop_trigger_stops_the_trial_run(tmp_path, trigger):
     app = editor_app(tmp_path, SLOW, **LOADED_JOG)

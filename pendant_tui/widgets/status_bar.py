@@ -10,6 +10,8 @@ from __future__ import annotations
 import time
 
 from rich.text import Text
+from textual.app import ComposeResult
+from textual.widget import Widget
 from textual.widgets import Static
 
 from ..glyphs import g
@@ -65,22 +67,33 @@ def conn_text(s: StoreState) -> str:
     return t(key)
 
 
-class StatusBar(Static):
-    """Two lines: link, robot, mode, servo, deadman, alarms / program, speed, frame, tool, user."""
+class StatusBar(Widget):
+    """Two lines: link, robot, mode, servo, deadman, alarms / program, speed, frame, tool, user.
+
+    Each line is its own Static, updated only when its text changes: while a job runs the
+    program line changes at every line of the job and the first line not at all (repainting
+    both cost ~1.4 KiB a frame, half of the terminal output of a page showing a running job)."""
 
     DEFAULT_CSS = """
     StatusBar { height: 2; width: 1fr; background: $panel; color: $text; padding: 0 1; }
+    StatusBar > .sb-line { height: 1; width: 1fr; background: transparent; }
     """
 
     def __init__(self, **kw) -> None:
-        super().__init__("", **kw)
-        self._last: Text | None = None
+        super().__init__(**kw)
+        self._last: list[tuple[str, list] | None] = [None, None]
+
+    def compose(self) -> ComposeResult:
+        yield Static("", classes="sb-line")
+        yield Static("", classes="sb-line")
 
     def show_state(self, s: StoreState) -> None:
-        text = self.render_state(s, self.size.width or 80)
-        if self._last is None or text.plain != self._last.plain or text.spans != self._last.spans:
-            self._last = text
-            self.update(text, layout=False)  # always two lines: no layout pass for a new value
+        lines = self.fit_lines(s, self.size.width or 80)
+        for i, (w, text) in enumerate(zip(self.query(".sb-line").results(Static), lines)):
+            key = (text.plain, list(text.spans))
+            if key != self._last[i]:
+                self._last[i] = key
+                w.update(text, layout=False)  # one line each, always: no layout pass for a new value
 
     def on_resize(self) -> None:
         app = self.app
@@ -89,13 +102,21 @@ class StatusBar(Static):
             self.show_state(store.state)
 
     @staticmethod
-    def render_state(s: StoreState, width: int = 80) -> Text:
-        # Fit the width: full labels first, then shorter ones, then a shortened target.
+    def fit_lines(s: StoreState, width: int = 80) -> tuple[Text, Text]:
+        """The two lines, fitted to the width: full labels first, then shorter ones."""
         room = max(20, width - 2)
         for level in range(4):
             l1, l2 = StatusBar._lines(s, level, width)
             if max(l1.cell_len, l2.cell_len) <= room:
                 break
+        for line in (l1, l2):
+            line.no_wrap, line.overflow = True, "ellipsis"
+        return l1, l2
+
+    @staticmethod
+    def render_state(s: StoreState, width: int = 80) -> Text:
+        """Both lines as one text (what the bar shows)."""
+        l1, l2 = StatusBar.fit_lines(s, width)
         out = Text(no_wrap=True, overflow="ellipsis")
         out.append_text(l1)
         out.append("\n")

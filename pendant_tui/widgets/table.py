@@ -303,11 +303,15 @@ class BigTable(Vertical):
             body.scroll_to(y=index, animate=False)
         elif index >= top + height:
             body.scroll_to(y=index - height + 1, animate=False)
-        for i in (old, index):
-            y = i - body.scroll_offset.y
-            if 0 <= y < height:
-                body.refresh(Region(0, y, body.size.width, 1))
-        body.refresh()  # scrolled: the compositor repaints only what moved
+        if body.scroll_offset.y != top:
+            body.refresh()  # scrolled: every line moved
+        else:
+            # not scrolled: only the two rows whose selection changed (a whole-body refresh
+            # re-rendered and re-sent every visible row at every cursor key)
+            for i in (old, index):
+                y = i - top
+                if 0 <= y < height:
+                    body.refresh(Region(0, y, body.size.width, 1))
         self.post_message(self.Selected(self, self.selected_key))
 
     def on_key(self, event: events.Key) -> None:
