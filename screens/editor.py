@@ -1155,7 +1155,7 @@ for _k, _v2 in STRINGS.items():
 def _register_palette() -> None:
     for bid, long_id in (("editor.teach", "ed.act.teach"), ("editor.insert", "ed.act.insert"), ("editor.delete", "ed.act.delete"),
                          ("editor.comment", "ed.act.comment"), ("editor.undo", "ed.act.undo"), ("editor.check", "ed.act.check"),
-                         ("editor.run", "ed.act.run")):
+                         ("editor.run", "ed.act.run"), ("editor.reverse", "ed.act.reverse")):
         i18n.ACTION_DESCRIPTIONS.setdefault(bid, long_id)
 
 

@@ -218,6 +218,25 @@ async def test_held_o_runs_line_after_line_as_the_controller_goes(tmp_path):
         assert not [m for m in texts if "already running" in m], texts
 
 
+async def test_held_o_in_reverse_trial_runs_the_motion_lines_backwards(tmp_path):
+    app = editor_app(tmp_path, THREE, **LOADED_JOG)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await bring_up(pilot, app)
+        app.store.set_speed(100)
+        await wait_for(pilot, lambda: app.store.state.speed == 100, what="speed 100 %")
+        page = await open_editor(pilot, app, "RV")
+        await wait_for(pilot, lambda: app.store.editor.state.ed_reverse is False, what="the order asked")
+        await pilot.press("R")
+        await wait_for(pilot, lambda: app.store.editor.state.ed_reverse is True, what="reverse order")
+        page._move_cursor(5)
+        await wait_for(pilot, lambda: app.jog.state is JogState.IDLE, 3.0, what="latch cleared")
+        t0 = time.time()
+        await hold(pilot, "o", 45)
+        await wait_for(pilot, lambda: app.jog.state is JogState.IDLE and not sim_running(app), 3.0, what="released, stopped")
+        assert completions(app, t0)[:3] == [4, 3, 2]
+        assert round(j1(app), 3) == 5.0
+
+
 @pytest.mark.parametrize("trigger", ["key", "blur", "page", "deadman"])
 async def test_a_stop_trigger_stops_the_trial_run(tmp_path, trigger):
     app = editor_app(tmp_path, SLOW, **LOADED_JOG)
