@@ -951,7 +951,7 @@ class EditorPage(PendantPage):
             self._last_run = text
             line = Text(no_wrap=True, overflow="ellipsis")
             line.append(text, "bold yellow" if rev else "")
-            self.query_one("#ed-run", Static).update(line)
+            self.query_one("#ed-run", Static).update(line, layout=False)  # always one line
 
     # ------------------------------------------------------------------ text mode
     def action_text_mode(self) -> None:
