@@ -4,7 +4,8 @@ in the same run:
 
 * open a 10,000-line job (0x3114, download, parse, rows painted) <= 1 s;
   baseline: the download and parse alone (what any open costs before the page does anything);
-* cursor key to repaint, p99 <= 30 ms, on that job; baseline: the same key on a 10-line job;
+* cursor key to repaint, p99 <= 30 ms, on that job (to the first write, and to the write with the new
+  line's detail panel); baseline: the same key on a 10-line job;
 * edit to verified <= 300 ms on a 1,000-line job (comment a line: words, barrier, re-read,
   compare); baseline: the barrier (job list) and the re-read alone;
 * terminal output while a job runs, 80x24 <= 30 KiB/s (the pendant as a real process in a pty);
@@ -94,23 +95,43 @@ async def in_process() -> None:
 
         app._display = display
 
-        async def keys(n: int) -> list[float]:
-            out = []
+        detail_at: list[float] = []
+        real_paint_detail = page._paint_detail
+
+        def paint_detail() -> None:
+            before = page._last_detail
+            real_paint_detail()
+            if page._last_detail != before:
+                detail_at.append(time.perf_counter())
+
+        page._paint_detail = paint_detail
+
+        async def keys(n: int) -> tuple[list[float], list[float]]:
+            """Per key: to the first terminal write (the cursor row), and to the write that
+            carries the detail panel of the new line (the whole answer to the key)."""
+            first, whole = [], []
             for i in range(n):
                 await asyncio.sleep(0.01)
-                before = len(writes)
+                before, d_before = len(writes), len(detail_at)
                 t0 = time.perf_counter()
                 driver.send_message(events.Key("down" if (i // 4) % 2 == 0 else "up", None))
-                while len(writes) == before and time.perf_counter() - t0 < 1.0:
+                while time.perf_counter() - t0 < 1.0:
+                    if len(writes) > before and len(detail_at) > d_before and writes[-1] >= detail_at[-1]:
+                        break
                     await asyncio.sleep(0.0005)
-                out.append((writes[before] if len(writes) > before else time.perf_counter()) - t0)
-            return out
+                end = time.perf_counter()
+                first.append((writes[before] if len(writes) > before else end) - t0)
+                done = [w for w in writes[before:] if len(detail_at) > d_before and w >= detail_at[d_before]]
+                whole.append((done[0] if done else end) - t0)
+            return first, whole
 
-        big_keys = await keys(200)
+        big_keys, big_whole = await keys(200)
         await page.open("S1")
-        small_keys = await keys(200)
+        small_keys, small_whole = await keys(200)
         print(f"cursor key -> repaint p99:   {pct(big_keys, 99) * 1000:7.1f} ms   (p50 {statistics.median(big_keys) * 1000:.1f}; "
               f"10-line job baseline p99 {pct(small_keys, 99) * 1000:.1f} ms; target <= 30 ms)")
+        print(f"  ... with the detail panel: {pct(big_whole, 99) * 1000:5.1f} ms   (p50 {statistics.median(big_whole) * 1000:.1f}; "
+              f"10-line job baseline p99 {pct(small_whole, 99) * 1000:.1f} ms)")
 
         await page.open("K1")
         verify, barrier = [], []
