@@ -1107,7 +1107,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "ed.run.unknown": ("?", "?"),
     "ed.run.cycles": ("cycle {count}/{total}", "循环 {count}/{total}"),
     "ed.run.endless": ("endless", "无限"),
-    "ed.why.order_running": ("The job is running: stop it to change the run order.", "作业运行中：停止后才能更改运行顺序。"),
+    "ed.why.order_running": ("A job is running: stop it to change the run order.", "作业运行中：停止后才能更改运行顺序。"),
     "ed.insert.title": ("Insert an instruction (type to search, enter picks)", "插入指令（输入搜索，回车选择）"),
     "ed.insert.filter": ("search", "搜索"),
     "ed.form.teach": ("Teach {point} as line {line}", "示教 {point} 为第{line}行"),

@@ -502,9 +502,9 @@ class EditorDomain(Domain):
 
     def set_reverse(self, on: bool) -> bool:
         """0x2403: run order reverse (True) or forward; the controller answers 0x2406.
-        Refused (False, the reason in ``ed_status``) while the open job runs: the order of a
-        moving program changes only from a stopped one."""
-        if self.running():
+        Refused (False, the reason in ``ed_status``) while a job runs (any job: the order is the
+        controller's): a moving program never turns round; stopped or paused it may."""
+        if self.core.state.run_status == 2 and not self.core.state.direct_move:
             self._status("ed.st.refused", error=True, why="ed.why.order_running")
             self.flush()
             return False
