@@ -285,3 +285,31 @@ async def test_a_lost_link_stops_the_trial_run(tmp_path):
         assert not old.sim.motion.is_moving(1)
         assert not [r for r in received(app.trace_path, "START_JOB_RUN", since=t) if r["t"] > t + 0.3]
         assert "trial run SL" in " ".join(e.text for e in app.message_log.entries)
+
+
+# ------------------------------------------------------------------------ painting while a job runs
+
+
+def test_the_status_bar_repaints_only_the_cells_that_changed():
+    from rich.console import Console
+    from rich.text import Text
+
+    from pendant_tui.widgets.status_bar import _cells, changed_span
+
+    console = Console(width=80)
+
+    def cells(s: str, style: str = "") -> list:
+        return _cells(Text(s, style=style), console)
+
+    same = cells("Program Running RUN1:6  Speed 10%")
+    assert changed_span(same, cells("Program Running RUN1:6  Speed 10%"), 40) is None
+    # one digit: one cell
+    assert changed_span(same, cells("Program Running RUN1:7  Speed 10%"), 40) == (21, 22)
+    # a wider number shifts what follows: from the change to the end of the longer text
+    assert changed_span(same, cells("Program Running RUN1:10  Speed 10%"), 40) == (21, 34)
+    # a style change is a change
+    assert changed_span(same, cells("Program Running RUN1:6  Speed 10%", "bold"), 40) == (0, 33)
+    # a wide character is never cut in half
+    zh = cells("程序 运行 RUN1:6")
+    assert changed_span(zh, cells("程序 停止 RUN1:6"), 40) == (5, 9)
+    assert changed_span(cells("速度 5%"), cells("速度 50%"), 20) == (6, 8)

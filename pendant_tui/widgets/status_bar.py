@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import time
 
+from rich.cells import cell_len
 from rich.text import Text
 from textual.app import ComposeResult
+from textual.geometry import Region
 from textual.widget import Widget
 from textual.widgets import Static
 
@@ -67,12 +69,83 @@ def conn_text(s: StoreState) -> str:
     return t(key)
 
 
+def _cells(text: Text, console) -> list[tuple[str, object]]:
+    """(character, style) per terminal cell; the second cell of a wide character is ("", style)."""
+    out: list[tuple[str, object]] = []
+    base = console.get_style(text.style) if text.style else None  # Text.render leaves it out
+    for seg in text.render(console):
+        style = base + seg.style if base is not None and seg.style is not None else (seg.style or base)
+        for ch in seg.text:
+            if ch == "\n":
+                continue
+            out.append((ch, style))
+            if cell_len(ch) == 2:
+                out.append(("", style))
+    return out
+
+
+def changed_span(old: list, new: list, width: int) -> tuple[int, int] | None:
+    """The cells [x0, x1) that differ between two lines of ``width`` cells (None: none differ).
+
+    Never splits a wide character (its two cells go together)."""
+    blank = (" ", None)
+    a = old[:width] + [blank] * (width - len(old))
+    b = new[:width] + [blank] * (width - len(new))
+    x0 = 0
+    while x0 < width and a[x0] == b[x0]:
+        x0 += 1
+    if x0 == width:
+        return None
+    x1 = width
+    while x1 > x0 and a[x1 - 1] == b[x1 - 1]:
+        x1 -= 1
+    while x0 > 0 and (a[x0][0] == "" or b[x0][0] == ""):
+        x0 -= 1  # the second half of a wide character: take its first half too
+    while x1 < width and (a[x1][0] == "" or b[x1][0] == ""):
+        x1 += 1
+    return x0, x1
+
+
+class _BarLine(Static):
+    """One line of the bar. ``show`` repaints only the cells that changed: while a job runs the
+    program item changes at every job line, and a whole line is ~700 bytes of escape codes."""
+
+    _only: Region | None = None
+
+    def __init__(self, **kw) -> None:
+        super().__init__("", **kw)
+        self._cells: list | None = None
+
+    def show(self, text: Text) -> None:
+        width = self.size.width
+        cells = _cells(text, self.app.console)
+        span = None
+        if self._cells is not None and width and len(cells) <= width and len(self._cells) <= width:
+            span = changed_span(self._cells, cells, width)
+            if span is None:
+                return
+        self._cells = cells
+        self._only = Region(span[0], 0, span[1] - span[0], 1) if span else None
+        try:
+            self.update(text, layout=False)  # one line, always: no layout pass for a new value
+        finally:
+            self._only = None
+
+    def refresh(self, *regions: Region, repaint: bool = True, layout: bool = False, recompose: bool = False):
+        if self._only is not None and not regions and not layout and not recompose:
+            regions = (self._only,)  # what update() repaints: only the changed cells
+        return super().refresh(*regions, repaint=repaint, layout=layout, recompose=recompose)
+
+    def on_resize(self) -> None:
+        self._cells = None  # the next show repaints the whole line
+
+
 class StatusBar(Widget):
     """Two lines: link, robot, mode, servo, deadman, alarms / program, speed, frame, tool, user.
 
-    Each line is its own Static, updated only when its text changes: while a job runs the
-    program line changes at every line of the job and the first line not at all (repainting
-    both cost ~1.4 KiB a frame, half of the terminal output of a page showing a running job)."""
+    Each line is its own widget, repainted only where its cells changed: while a job runs the
+    program item changes at every line of the job and nothing else does (repainting both lines
+    cost ~1.4 KiB a frame, most of the terminal output of a page showing a running job)."""
 
     DEFAULT_CSS = """
     StatusBar { height: 2; width: 1fr; background: $panel; color: $text; padding: 0 1; }
@@ -84,16 +157,16 @@ class StatusBar(Widget):
         self._last: list[tuple[str, list] | None] = [None, None]
 
     def compose(self) -> ComposeResult:
-        yield Static("", classes="sb-line")
-        yield Static("", classes="sb-line")
+        yield _BarLine(classes="sb-line")
+        yield _BarLine(classes="sb-line")
 
     def show_state(self, s: StoreState) -> None:
         lines = self.fit_lines(s, self.size.width or 80)
-        for i, (w, text) in enumerate(zip(self.query(".sb-line").results(Static), lines)):
+        for i, (w, text) in enumerate(zip(self.query(".sb-line").results(_BarLine), lines)):
             key = (text.plain, list(text.spans))
             if key != self._last[i]:
                 self._last[i] = key
-                w.update(text, layout=False)  # one line each, always: no layout pass for a new value
+                w.show(text)
 
     def on_resize(self) -> None:
         app = self.app
