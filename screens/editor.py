@@ -13,6 +13,10 @@ frame, values, parameters) sits beside the listing from 120 columns, under it be
 
 Jog keys work here as on the Jog page (the app asks ``hold_motion`` first), so the
 page's own keys stay off q/a w/s e/d r/f t/g y/h u/j and z: ``l`` teaches (learns) a point.
+
+Running: the run line under the head shows the controller's run order (``R`` toggles it,
+0x2403/0x2406), the speed (``+``/``-``, the one speed 0x2601) and the cycles (``#``). In run mode
+``o`` runs and ``O`` steps from the cursor; in teach mode a held ``o`` is the trial run.
 """
 
 from __future__ import annotations
