@@ -72,6 +72,15 @@ class Watcher(Terminal):
                 self.cond.wait(left)
 
 
+def next_speed(prev: int) -> int:
+    """A speed 11..89 whose tens and units digits both differ from ``prev``'s."""
+    s = prev
+    while True:
+        s = 11 + (s - 11 + 23) % 79
+        if s // 10 != prev // 10 and s % 10 != prev % 10 and s % 10 not in (0, 5):
+            return s
+
+
 def pct(values: list[float], p: float) -> float:
     s = sorted(values)
     return s[min(len(s) - 1, max(0, round(p / 100 * (len(s) - 1))))]
@@ -103,6 +112,7 @@ def main() -> None:
         sent["t"] = time.monotonic()
         sim.set_speed(sim.current_robot, speed)
 
+    prev_speed = 10  # the simulator's
     alarm_ms: list[float] = []
     first: set[int] = {0}  # pushes that find no current alarm (the alarm line appears)
     first_ms: list[float] = []
@@ -115,11 +125,13 @@ def main() -> None:
         term.send(PAGE_KEYS[a.page])
         time.sleep(1.0)
         for i in range(a.count):
-            # speeds 11..89 that end in neither 0 nor 5 and differ from the last: "NN%" is new text
-            speed = 11 + (i * 7) % 79
+            # The status bar writes only the cells that changed: a speed whose two digits both
+            # differ from the last one's puts "NN" on the wire (the "%" after it stays)
+            speed = next_speed(prev_speed)
+            prev_speed = speed
             since = len(term.out)
             emb.call(push_speed, speed)
-            got = term.wait_text(f"{speed}%", since)
+            got = term.wait_text(f"{speed}", since)
             if got is None:
                 missed["state"] += 1
             else:

@@ -175,7 +175,7 @@ class PendantPage(Screen):
             # A new alarm goes out in a frame of its own (alarm line, status bar: fixed size, no
             # layout pass); the body (an alarm list that grows, a toast) follows a frame later, so
             # its layout and full-screen repaint (15-25 ms here) do not delay the alarm.
-            for w in (bar, alarm):
+            for w in (alarm, bar, *bar.walk_children()):
                 # What the widget's idle handler does a moment later: the screen hears now that
                 # it repaints, so the callback below waits for that frame (Textual runs "after
                 # refresh" callbacks as soon as the screen is idle with nothing it knows is dirty).
