@@ -782,11 +782,7 @@ class EditorPage(PendantPage):
             self._flash(t("ed.st.not_job_point", line=ln))
             return
 
-        def done(yes: bool | None) -> None:
-            if yes:
-                self._work(self.ed.retouch(ln))
-
-        self.app.push_screen(Confirm(t("ed.confirm.retouch", point=ins.positionId, line=ln)), done)
+        self.app.confirm(t("ed.confirm.retouch", point=ins.positionId, line=ln), lambda: self._work(self.ed.retouch(ln)))
 
     def on_big_table_activated(self, event: BigTable.Activated) -> None:
         event.stop()
@@ -864,6 +860,10 @@ class EditorPage(PendantPage):
         return pts[-1] if pts else "P0001"
 
     def action_delete(self) -> None:
+        self._remove_lines(self.ed.delete, "ed.confirm.delete")
+
+    def _remove_lines(self, remove, question: str) -> None:
+        """Delete or cut the line or the selected range: more than one line asks first."""
         if self._blocked():
             return
         lines = self._edit_lines()
@@ -871,15 +871,14 @@ class EditorPage(PendantPage):
             self._flash(t("ed.st.no_line", line=self.cursor_line()))
             return
         if len(lines) == 1:
-            self._work(self.ed.delete(lines))
+            self._work(remove(lines))
             return
 
-        def done(yes: bool | None) -> None:
-            if yes:
-                self._anchor = None
-                self._work(self.ed.delete(lines))
+        def yes() -> None:
+            self._anchor = None
+            self._work(remove(lines))
 
-        self.app.push_screen(Confirm(t("ed.confirm.delete", n=len(lines), lo=lines[0], hi=lines[-1])), done)
+        self.app.confirm(t(question, n=len(lines), lo=lines[0], hi=lines[-1]), yes)
 
     def action_comment(self) -> None:
         if self._blocked():
@@ -904,22 +903,7 @@ class EditorPage(PendantPage):
 
     def action_cut(self) -> None:
         """Copy, then delete: NOP and END stay; more than one line asks first, like delete."""
-        if self._blocked():
-            return
-        lines = self._edit_lines()
-        if not lines:
-            self._flash(t("ed.st.no_line", line=self.cursor_line()))
-            return
-        if len(lines) == 1:
-            self._work(self.ed.cut(lines))
-            return
-
-        def done(yes: bool | None) -> None:
-            if yes:
-                self._anchor = None
-                self._work(self.ed.cut(lines))
-
-        self.app.push_screen(Confirm(t("ed.confirm.cut", n=len(lines), lo=lines[0], hi=lines[-1])), done)
+        self._remove_lines(self.ed.cut, "ed.confirm.cut")
 
     def action_paste(self, after_cursor: int) -> None:
         """``p`` inserts the clipboard after the cursor line, ``P`` before it (one undo)."""
