@@ -31,6 +31,8 @@ from textual.content import Content
 from textual.notifications import Notification, Notify
 from textual.screen import Screen
 
+from protocol.filetransfer import DEFAULT_FILE_PORT
+
 from . import glyphs, i18n
 from .config import Config, ConfigError, load as load_config
 from .i18n import t
@@ -250,6 +252,7 @@ class PendantApp(App):
         host: str | None = None,
         port: int | None = None,
         *,
+        file_port: int | None = None,
         start_page: str = "status",
         sim_config: Any = None,
         watch_terminal: bool | None = None,
@@ -261,6 +264,7 @@ class PendantApp(App):
         self._use_glyphs()
         self.host = host
         self.port = port or 6000
+        self.file_port = file_port or DEFAULT_FILE_PORT  # the embedded simulator's once it has started
         self.start_page = start_page if start_page in PAGES else "status"
         self.sim_config = sim_config
         self.simulator: Any = None
@@ -338,7 +342,7 @@ class PendantApp(App):
             label = "simulator"  # the widgets show it in the current language
         else:
             label = f"{self.host}:{self.port}"
-        self.store = Store(self.host, self.port, self.config, label=label)
+        self.store = Store(self.host, self.port, self.config, label=label, file_port=self.file_port)
         self._unsubs.append(self.store.subscribe(self._store_changed))
         self._unsubs.append(self.store.on_message(self._controller_message))
         from .messagelog import MessageLog  # the Messages page's persistent log (kept across restarts)
@@ -358,6 +362,7 @@ class PendantApp(App):
         cfg = self.sim_config or embedded_sim_config(self.config)
         self.simulator = EmbeddedSimulator(cfg)
         self.host, self.port = await asyncio.to_thread(self.simulator.start)
+        self.file_port = self.simulator.sim.file_port
 
     @property
     def sim_ports(self) -> dict[str, int | None] | None:
@@ -834,6 +839,15 @@ def resolve_target(args, cfg: Config) -> tuple[str | None, int | None]:
     return host, port
 
 
+def resolve_file_port(args, cfg: Config) -> int | None:
+    """``--file-port``, else the named controller's ``file_port``, else None (the default)."""
+    port = getattr(args, "controller_file_port", None)
+    host = getattr(args, "host", None)
+    if port is None and host and host in cfg.controllers:
+        return cfg.controllers[host].file_port
+    return port
+
+
 def run_app(args) -> int:
     """Entry point for ``pendant`` without a sub-command (args: host, port, config, language)."""
     try:
@@ -847,6 +861,13 @@ def run_app(args) -> int:
     if port is not None and not 0 < port < 65536:
         print(f"pendant: --port {port} is not a port number", file=sys.stderr)
         return 2
+    file_port = resolve_file_port(args, cfg)
+    if file_port is not None and not 0 < file_port < 65536:
+        print(f"pendant: --file-port {file_port} is not a port number", file=sys.stderr)
+        return 2
+    if getattr(args, "controller_file_port", None) is not None and host is None:
+        print("pendant: --file-port is a controller's; the embedded simulator's is --sim-file-port", file=sys.stderr)
+        return 2
     sim_port, sim_file_port = getattr(args, "sim_port", None), getattr(args, "sim_file_port", None)
     sim_config = None
     if sim_port is not None or sim_file_port is not None:
@@ -858,7 +879,7 @@ def run_app(args) -> int:
                 print(f"pendant: {opt} {p} is not a port number (1-{top})", file=sys.stderr)
                 return 2
         sim_config = embedded_sim_config(cfg, port=sim_port or 0, file_port=sim_file_port or 0)
-    app = PendantApp(cfg, host, port, sim_config=sim_config)
+    app = PendantApp(cfg, host, port, file_port=file_port, sim_config=sim_config)
     app.run()
     rc = app.return_code or 0
     if rc == 129 or not _terminal_alive():

@@ -28,6 +28,9 @@ a second shell, put/get reach the file port and sim-io/sim-fault the control por
     )
     parser.add_argument("--host", help="controller address (default: start the embedded simulator)")
     parser.add_argument("--port", type=int, default=None, help="controller command port (default 6000)")
+    # its own dest: the sub-commands' --file-port (default 5000) must not be overwritten by this None
+    parser.add_argument("--file-port", type=int, default=None, metavar="PORT", dest="controller_file_port",
+                        help="controller file port for jobs and logs (default 5000)")
     parser.add_argument("--config", help="config file (TOML)")
     parser.add_argument("--language", choices=["en", "zh"], default=None, help="UI language")
     parser.add_argument("--sim-port", type=int, default=None, metavar="PORT",

@@ -33,11 +33,10 @@ from protocol import (
     RequestTimeout,
     parse_hex,
 )
-from protocol.filetransfer import NoSuchFile, TransferError, TransferRefused, download, upload
+from protocol.filetransfer import DEFAULT_FILE_PORT, NoSuchFile, TransferError, TransferRefused, download, upload
 from protocol.trace import TraceWriter, read_trace, record_data
 
 DEFAULT_PORT = 6000
-DEFAULT_FILE_PORT = 5000
 EXIT_FAIL, EXIT_INPUT, EXIT_CONNECT, EXIT_NOFILE, EXIT_GENERATION = 1, 2, 3, 4, 5
 PROTOCOL_HINT = " (--protocol 22.07 skips this check: only for a controller known to speak RTL-22.07)"
 

@@ -30,6 +30,7 @@ class Controller:
     name: str
     host: str
     port: int = 6000
+    file_port: int = 5000  # jobs and files (protocol/filetransfer.py)
 
 
 @dataclass
@@ -124,10 +125,12 @@ def from_dict(data: dict[str, Any], cfg: Config | None = None) -> Config:
             for name, c in value.items():
                 if not isinstance(c, dict) or not isinstance(c.get("host"), str):
                     raise ConfigError(f"controllers.{name} needs host = \"address\"")
-                port = c.get("port", 6000)
-                if not isinstance(port, int) or not 0 < port < 65536:
-                    raise ConfigError(f"controllers.{name}.port must be a port number")
-                cfg.controllers[name] = Controller(name, c["host"], port)
+                ports = {}
+                for k, default in (("port", 6000), ("file_port", 5000)):
+                    ports[k] = c.get(k, default)
+                    if not isinstance(ports[k], int) or isinstance(ports[k], bool) or not 0 < ports[k] < 65536:
+                        raise ConfigError(f"controllers.{name}.{k} must be a port number")
+                cfg.controllers[name] = Controller(name, c["host"], ports["port"], ports["file_port"])
         elif key == "keys":
             if not isinstance(value, dict) or not all(isinstance(v, str) for v in value.values()):
                 raise ConfigError('[keys] maps binding ids to key names, e.g. stop = "space"')

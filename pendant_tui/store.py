@@ -38,6 +38,7 @@ import asyncio
 import time
 from typing import Any, Callable
 
+from protocol.filetransfer import DEFAULT_FILE_PORT
 from protocol.catalog import CATALOG
 
 from .config import Config
@@ -70,6 +71,7 @@ class Store:
         config: Config | None = None,
         *,
         label: str | None = None,
+        file_port: int = DEFAULT_FILE_PORT,
         client_factory: Callable[..., Any] | None = None,
         domains: tuple[type, ...] | None = None,
     ) -> None:
@@ -78,6 +80,7 @@ class Store:
         self.config = config or Config()
         self.host = host
         self.port = port
+        self.file_port = file_port  # the controller's file port (jobs, logs): the domains' transfers
         self.link = LinkState(target=label or f"{host}:{port}")
         self.state = StoreState()
         self.state._publish(self, "link", state_names(LinkState))

@@ -29,6 +29,7 @@ from .catalog import CATALOG
 from .frames import Frame, FrameDecoder, encode_frame
 from .generation import ERROR_2403, GEN_OTHER, GenerationMismatch, Verdict, rejected_word
 
+DEFAULT_FILE_PORT = 5000  # the controller's file port
 CHUNK = 2048
 C = CATALOG.code
 

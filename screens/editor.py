@@ -337,9 +337,6 @@ class EditorPage(PendantPage):
     # ------------------------------------------------------------------ opening
     async def open(self, job: str, robot: int | None = None) -> bool:
         """Open ``job`` (of ``robot``, the current robot when None) in this page."""
-        ports = getattr(self.app, "sim_ports", None)
-        if ports and ports.get("file_port"):
-            self.ed.file_port = int(ports["file_port"])
         self._follow, self._anchor = True, None
         ok = await self.ed.open(job, robot)
         self.store_changed({"*"})  # the rows first, then the cursor on the first instruction

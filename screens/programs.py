@@ -296,9 +296,6 @@ class ProgramsPage(PendantPage):
 
     def on_mount(self) -> None:
         super().on_mount()
-        ports = getattr(self.app, "sim_ports", None)
-        if ports and ports.get("file_port"):
-            self.store.jobs.file_port = ports["file_port"]  # the embedded simulator's ephemeral file port
         self.query_one(BigTable).focus()
 
     def relabel(self) -> None:

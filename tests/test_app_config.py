@@ -7,7 +7,7 @@ import time
 import pytest
 
 from pendant_helpers import LOADED_JOG, hold, hold_until_moving, make_app, received, until_live, wait_for
-from pendant_tui.app import resolve_target, run_app
+from pendant_tui.app import resolve_file_port, resolve_target, run_app
 from pendant_tui.config import Config, ConfigError, load, save_values
 from pendant_tui.jog import JogState
 
@@ -37,9 +37,26 @@ def test_full_file(tmp_path):
     assert cfg.warnings == []
 
     class A:
-        host, port = "cell1", None
+        host, port, controller_file_port = "cell1", None, None
 
     assert resolve_target(A, cfg) == ("10.0.0.5", 6001)
+    assert resolve_file_port(A, cfg) == 5000  # the default when the file does not say
+
+    class B:
+        host, port, controller_file_port = "cell1", None, 5100
+
+    assert resolve_file_port(B, cfg) == 5100  # the command line first
+
+
+def test_a_named_controllers_file_port(tmp_path):
+    p = tmp_path / "config.toml"
+    p.write_text('[controllers.cell2]\nhost = "10.0.0.6"\nfile_port = 5050\n', "utf-8")
+    cfg = load(p)
+
+    class A:
+        host, port, controller_file_port = "cell2", None, None
+
+    assert resolve_file_port(A, cfg) == 5050 and cfg.controllers["cell2"].port == 6000
 
 
 @pytest.mark.parametrize(
@@ -49,6 +66,7 @@ def test_full_file(tmp_path):
         ('language = "fr"', "language must be"),
         ("[jog]\nrepeat_timeout = \"fast\"", "jog.repeat_timeout must be a number"),
         ("[controllers.x]\nport = 1", "needs host"),
+        ('[controllers.x]\nhost = "h"\nfile_port = 70000', "controllers.x.file_port must be a port number"),
     ],
 )
 def test_bad_config_gives_a_clear_error(tmp_path, text, words):

@@ -73,6 +73,8 @@ def test_help_says_where_the_embedded_simulators_ports_are():
         (["--sim-port", "65535"], "--sim-port 65535 is not a port number"),  # its control port would be 65536
         (["--sim-file-port", "0"], "--sim-file-port 0 is not a port number"),
         (["--host", "127.0.0.1", "--sim-port", "6000"], "not with --host"),
+        (["--host", "127.0.0.1", "--file-port", "0"], "--file-port 0 is not a port number"),
+        (["--file-port", "5000"], "the embedded simulator's is --sim-file-port"),
     ],
 )
 def test_bad_sim_ports_are_one_line(argv, error, tmp_path, capsys):
@@ -142,7 +144,7 @@ def test_the_pendant_command_line_passes_the_sim_ports_to_the_app(tmp_path, monk
 
     class Recorder:
         def __init__(self, cfg, host, port, sim_config=None, **kw):
-            seen.update(host=host, sim=sim_config)
+            seen.update(host=host, sim=sim_config, file_port=kw.get("file_port"))
             self.return_code = 0
 
         def run(self):
@@ -153,3 +155,7 @@ def test_the_pendant_command_line_passes_the_sim_ports_to_the_app(tmp_path, monk
     args = build_parser().parse_args(["--sim-port", "6100", "--sim-file-port", "5100", "--config", str(tmp_path / "c.toml")])
     assert app_module.run_app(args) == 0
     assert seen["host"] is None and (seen["sim"].port, seen["sim"].file_port, seen["sim"].control_port) == (6100, 5100, 6101)
+    # a real controller's file port goes to the app (the Programs and editor pages' transfers)
+    args = build_parser().parse_args(["--host", "10.0.0.7", "--file-port", "5123", "--config", str(tmp_path / "c.toml")])
+    assert app_module.run_app(args) == 0
+    assert seen["host"] == "10.0.0.7" and seen["file_port"] == 5123

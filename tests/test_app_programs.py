@@ -460,7 +460,7 @@ async def test_a_closed_file_port_is_said_and_the_list_and_actions_still_work(tm
         with socket.socket() as s:  # a port nobody listens on
             s.bind(("127.0.0.1", 0))
             closed = s.getsockname()[1]
-        app.store.jobs.file_port = closed
+        app.store.file_port = closed
         d = job_dir(app)
         d.mkdir(parents=True, exist_ok=True)
         (d / "Q1.JBR").write_text("NOP\nEND\n")

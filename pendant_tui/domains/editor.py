@@ -58,7 +58,6 @@ from protocol.models.jobs import split_job_name
 from .base import Domain, Poll, num
 
 #: The file port of a real controller (the embedded simulator's is set by the page).
-DEFAULT_FILE_PORT = 5000
 _LINE_RE = re.compile(r"(?:line\s+(\d+)|第\s*(\d+)\s*行)", re.I)
 _POINT_NAME = re.compile(r"^P(\d{1,5})$", re.I)
 
@@ -97,7 +96,6 @@ class EditorDomain(Domain):
 
     def __init__(self, core) -> None:
         super().__init__(core)
-        self.file_port = DEFAULT_FILE_PORT
         self.timeout = 5.0
         self._heard: list[str] = []  # refusals (error/warning messages) of the current robot
         self._lock = asyncio.Lock()
@@ -177,7 +175,7 @@ class EditorDomain(Domain):
         self.set("ed_error", error)
 
     async def _download(self, name: str) -> bytes:
-        return await download(self.core.host, self.file_port, f"job/R{self.state.ed_robot}/{name}", timeout=self.timeout)
+        return await download(self.core.host, self.core.file_port, f"job/R{self.state.ed_robot}/{name}", timeout=self.timeout)
 
     async def open(self, job: str, robot: int | None = None) -> bool:
         """0x3114 and the job's text through the file port. A file that does not parse opens

@@ -37,7 +37,6 @@ from .base import Domain, Poll, num
 
 #: Transfers larger than this show a progress figure (bytes, rate, time left).
 PROGRESS_ABOVE = 64 * 1024
-DEFAULT_FILE_PORT = 5000
 REFUSAL_WORDS = ("ERROR_CODE", "WARING_CODE")
 
 
@@ -94,7 +93,6 @@ class JobsDomain(Domain):
 
     def __init__(self, core) -> None:
         super().__init__(core)
-        self.file_port: int = DEFAULT_FILE_PORT
         self._heard: list[str] | None = None  # refusals collected while an action is confirmed
         self._lock = asyncio.Lock()
         self._list_lock = asyncio.Lock()  # one 0x5532 in flight: its frames carry no request id
@@ -418,7 +416,7 @@ class JobsDomain(Domain):
     async def _download(self, path: str, what: str):
         host = self.core.host
         return await self._run_transfer(
-            lambda progress: download(host, self.file_port, path, timeout=5.0, progress=progress), "download", what)
+            lambda progress: download(host, self.core.file_port, path, timeout=5.0, progress=progress), "download", what)
 
     async def export_job(self, name: str, target: Path, robot: int | None = None) -> Outcome:
         """Download job ``name`` to ``target`` (the page asked before overwriting); MD5 verified
@@ -499,7 +497,7 @@ class JobsDomain(Domain):
         async with self._lock:
             self.set("jobs_busy", t("jobs.do.import", name=name))
             try:
-                await self._run_transfer(lambda progress: upload(host, self.file_port, jobfiles.job_path(robot, name), data,
+                await self._run_transfer(lambda progress: upload(host, self.core.file_port, jobfiles.job_path(robot, name), data,
                                                                  timeout=5.0, progress=progress), "upload", name)
             except asyncio.CancelledError:
                 self.set("jobs_busy", "")
