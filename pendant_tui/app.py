@@ -323,6 +323,9 @@ class PendantApp(App):
         else:
             label = f"{self.host}:{self.port}"
         self.store = Store(self.host, self.port, self.config, label=label)
+        ports = self.sim_ports
+        if ports and ports.get("file_port") and hasattr(self.store, "io"):
+            self.store.io.file_port = ports["file_port"]  # the IO waits read the running job's listing
         self._unsubs.append(self.store.subscribe(self._store_changed))
         self._unsubs.append(self.store.on_message(self._controller_message))
         from .messagelog import MessageLog  # the Messages page's persistent log (kept across restarts)

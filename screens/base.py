@@ -23,6 +23,9 @@ from pendant_tui.i18n import language, t
 from pendant_tui.widgets import AlarmLine, ConnectionBanner, StatusBar
 
 ALL: frozenset[str] = frozenset({"*"})
+#: The key of the IO link (binding ids "<page>.io"): free on the Status, Programs and Program
+#: editor pages and outside the jog key map (i is insert / import there, I is free everywhere).
+IO_LINK_KEY = "I"
 
 #: The smallest terminal a page is laid out for; below it the page body is replaced by a notice.
 MIN_COLS, MIN_ROWS = 80, 24
@@ -179,6 +182,33 @@ class PendantPage(Screen):
     #     def hold_motion(self, event) -> HoldMotion | None
     # (pendant_tui/jog.py): the app asks it for every key before any binding and feeds what it
     # returns to the one hold-to-run engine; None means the key is no hold key here.
+
+    # ------------------------------------------------------------------ the IO link
+    # A page that shows what the running job waits for, or alarms naming a port (Status, Programs,
+    # Program editor), binds IO_LINK_KEY to "show_io": the IO page opens on that port.
+
+    def io_link(self):
+        """The port this page's IO link opens (``pendant_tui.domains.io.PortRef``), or None."""
+        store = getattr(self.app, "store", None)
+        return store.io.linked_port() if store is not None and hasattr(store, "io") else None
+
+    def io_link_hint(self) -> str:
+        """``I: IO page`` (the key as configured), for a line that names a port."""
+        from pendant_tui.i18n import STRINGS
+
+        cfg = getattr(self.app, "config", None)
+        key = (getattr(cfg, "keys", {}) or {}).get(f"{self.PAGE_ID}.io", IO_LINK_KEY)
+        return t("io.link", key=key) if "io.link" in STRINGS else ""
+
+    async def action_show_io(self) -> None:
+        ref = self.io_link()
+        if ref is None:
+            self.app.notify(t("io.link.none"), timeout=4)
+            return
+        await self.app.action_page("io")
+        show = getattr(self.app.screen, "show_port", None)
+        if show is not None:
+            show(ref.kind, ref.port)
 
     def hold_fed(self, motion) -> None:
         """After the engine took a hold key: a refused hold says why (a page may show it in place)."""

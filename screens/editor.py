@@ -228,7 +228,7 @@ class MotionForm(ModalScreen[dict | None]):
 class EditorPage(PendantPage):
     PAGE_ID = "editor"
     TITLE_KEY = "page.editor"
-    WANTS = ("positions",)
+    WANTS = ("positions", "io_wait")
 
     DEFAULT_CSS = """
     EditorPage #ed-head { height: 1; padding: 0 1; text-style: bold; }
@@ -262,6 +262,7 @@ class EditorPage(PendantPage):
         Binding("ctrl+e", "text_mode", "ed.act.text", show=False, id="editor.text"),
         Binding("ctrl+n", "open_job", "ed.act.open", show=False, id="editor.open"),
         Binding("ctrl+t", "reload", "ed.act.reload", show=False, id="editor.reload"),
+        Binding("I", "show_io", "io.act.show", show=False, id="editor.io"),  # screens.base.IO_LINK_KEY
     ]
 
     def __init__(self) -> None:
@@ -541,7 +542,8 @@ class EditorPage(PendantPage):
         s = self.ed.state
         ln = self.cursor_line()
         ins = self.ed.instruction_at(ln) if s.ed_job and not s.ed_readonly else None
-        key = (s.ed_version, ln, i18n.language(), self.has_class("-wide"))
+        io_note = self.store.io.line_note(s.ed_job, s.ed_robot, ln, ins, self.io_link_hint()) if hasattr(self.store, "io") else ""
+        key = (s.ed_version, ln, i18n.language(), self.has_class("-wide"), io_note)
         if key == self._last_detail:
             return
         self._last_detail = key
@@ -568,6 +570,8 @@ class EditorPage(PendantPage):
             out.append(ins.name, "bold")
             if ins.logout:
                 out.append("  " + t("ed.detail.commented"), "yellow")
+            if io_note:  # the port it uses, named; live while the job waits on this line
+                out.append("\n" + io_note, "bold yellow")
         self.query_one("#ed-detail", Static).update(out)
 
     def _paint_msg(self) -> None:

@@ -470,6 +470,13 @@ class IoPage(PendantPage):
         self.select(kind, port)
         return None
 
+    def show_port(self, kind: str, port: int) -> None:
+        """Another page hands over a port to show (its IO link key), as Programs hands a job to the
+        editor: selected, the filters cleared if they hid it; the reason when there is no such port."""
+        why = self.goto(f"{kind} {port}")
+        self.say(why or "")
+        self.paint()
+
     def action_only_on(self) -> None:
         self.only_on = not self.only_on
         self.paint()

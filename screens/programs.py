@@ -29,7 +29,7 @@ from pendant_tui.widgets.confirm import Confirm
 from pendant_tui.widgets.table import BigTable, Column, Row
 from protocol import jobfiles
 from protocol.jobfiles import JobFileProblem, JobRow
-from screens.base import ALL, PendantPage
+from screens.base import ALL, IO_LINK_KEY, PendantPage
 
 TYPE_KEYS = {".JBR": "pg.type.program", ".JBP": "pg.type.local", ".JBPG": "pg.type.global"}
 
@@ -256,7 +256,7 @@ class FilePicker(ModalScreen):
 class ProgramsPage(PendantPage):
     PAGE_ID = "programs"
     TITLE_KEY = "page.programs"
-    WANTS = ("joblist",)
+    WANTS = ("joblist", "io_wait")
 
     BINDINGS = [
         Binding("n", "new", "pg.act.new.short", id="programs.new"),
@@ -272,11 +272,15 @@ class ProgramsPage(PendantPage):
         Binding("x", "clear_all", "pg.act.clear.short", show=False, id="programs.clear"),
         Binding("ctrl+r", "refresh", "pg.act.refresh.short", show=False, id="programs.refresh"),
         Binding("escape", "cancel", "pg.act.cancel.short", show=False, id="programs.cancel"),
+        # the IO page on the port the running job waits for
+        Binding(IO_LINK_KEY, "show_io", "io.act.show.short", show=False, id="programs.io"),
     ]
 
     DEFAULT_CSS = """
     ProgramsPage #pg-head { height: 1; padding: 0 1; background: $boost; }
     ProgramsPage #pg-list { height: 1fr; }
+    ProgramsPage #pg-wait { height: 1; padding: 0 1; display: none; color: $warning; text-style: bold; }
+    ProgramsPage #pg-wait.-shown { display: block; }
     ProgramsPage #pg-line { height: 1; padding: 0 1; }
     ProgramsPage #pg-line.-bad { color: $error; }
     ProgramsPage #pg-line.-ok { color: $success; }
@@ -291,6 +295,7 @@ class ProgramsPage(PendantPage):
 
     def compose_page(self) -> ComposeResult:
         yield Static("", id="pg-head")
+        yield Static("", id="pg-wait")  # the running job's wait on an input, while it waits
         yield BigTable(COLUMNS, id="pg-list", empty=t("pg.empty"))
         yield Static("", id="pg-line")
 
@@ -342,6 +347,21 @@ class ProgramsPage(PendantPage):
             self._paint_head(robot, main, running)
         if every or changed & {"jobs_busy", "jobs_outcome", "jobs_transfer"}:
             self._paint_line()
+        if every or changed & {"io_wait", "io_values", "io_names", "io_read_at", "run_status", "job", "stale"}:
+            self._paint_wait(robot)
+
+    def _paint_wait(self, robot: int) -> None:
+        io = getattr(self.store, "io", None)
+        w = io.job_wait() if io is not None else None
+        text = ""
+        if w is not None and w.robot == robot:
+            text = f"{g('job.running')} {t('pg.wait', job=w.job, line=w.line)} {io.wait_text(w)}  {self.io_link_hint()}"
+        if text == getattr(self, "_wait_text", None):
+            return
+        self._wait_text = text
+        box = self.query_one("#pg-wait", Static)
+        box.set_class(bool(text), "-shown")
+        box.update(Text(text, no_wrap=True, overflow="ellipsis"))
 
     def _paint_head(self, robot: int, main: str, running: str | None) -> None:
         st = self.dom.state
@@ -599,6 +619,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "pg.head.main": ("main {name}", "主程序 {name}"),
     "pg.head.running": ("running {name}", "运行中 {name}"),
     "pg.head.idle": ("nothing running", "无运行作业"),
+    "pg.wait": ("{job} line {line}:", "{job} 第 {line} 行："),
     "pg.head.problems": ("{n} list problem(s)", "{n} 个列表问题"),
     "pg.head.loading": ("reading the list...", "正在读取列表..."),
     "pg.hint": ("enter open  n new  c copy  r rename  Del delete  * main  e/i export/import  l logs",

@@ -31,7 +31,7 @@ from pendant_tui.store import INCH_STEP_TEXT, Conn, StoreState
 from pendant_tui.widgets.axis_table import AxisTable
 from pendant_tui.widgets.bars import History, frac, hbar, spark
 from pendant_tui.widgets.status_bar import target_text
-from screens.base import PendantPage
+from screens.base import IO_LINK_KEY, PendantPage
 
 WIDE = 120  # columns from which the page uses two columns
 SAMPLE_S = 0.25  # load history sample period (the telemetry poll rate)
@@ -235,11 +235,13 @@ class Section(Static):
 class StatusPage(PendantPage):
     PAGE_ID = "status"
     TITLE_KEY = "page.status"
-    WANTS = ("positions", "motor", "counters")
+    WANTS = ("positions", "motor", "counters", "io_wait")
 
     BINDINGS = [
         # not motion: clears the controller's fault state (servo error -> stop), as on the Jog page
         Binding("x", "reset", "act.reset.short", id="status.reset"),
+        # the IO page on the port the job waits for / the alarm names
+        Binding(IO_LINK_KEY, "show_io", "io.act.show.short", id="status.io"),
     ]
 
     DEFAULT_CSS = """
@@ -253,6 +255,8 @@ class StatusPage(PendantPage):
     StatusPage .title { color: $accent; text-style: bold; padding: 0 1; height: 1; }
     StatusPage .-stale-title { color: $error; }
     StatusPage #st-alarms { margin-top: 1; }
+    StatusPage #st-wait { display: none; }
+    StatusPage #st-wait.-shown { display: block; }
     StatusPage #st-axes-title { margin-top: 1; }
     StatusPage.-wide #st-axes-title { margin-top: 0; }
     StatusPage #st-axes { height: auto; width: 1fr; padding: 0 1; }
@@ -274,6 +278,7 @@ class StatusPage(PendantPage):
                 with Vertical(id="status-left"):
                     yield Section(id="st-controller")
                     yield Section(id="st-state")
+                    yield Section(id="st-wait")  # what the running job waits for (shown only then)
                     yield Section(id="st-alarms")  # narrow layout
                 with Vertical(id="status-right"):
                     yield Section(id="st-axes-title")
@@ -331,6 +336,7 @@ class StatusPage(PendantPage):
         s = self.store.state
         self._show_controller(s)
         self._show_state(s)
+        self._show_wait()
         self._show_axes(s)
         self._show_alarms(s)
         if self.wide:
@@ -364,6 +370,24 @@ class StatusPage(PendantPage):
         pairs = 2 if self.wide else 3
         sig = (tuple(items), pairs, s.stale)
         sec.show(sig, lambda: _grid(items, pairs, s.stale))
+
+    def _show_wait(self) -> None:
+        """One line under the job's state while the running job waits on an input (io domain)."""
+        sec = self.query_one("#st-wait", Section)
+        io = getattr(self.store, "io", None)
+        w = io.job_wait() if io is not None else None
+        text = f"{t('st.wait', line=w.line)} {io.wait_text(w)}" if w is not None else ""
+        hint = self.io_link_hint() if w is not None else ""
+        sec.set_class(bool(text), "-shown")
+
+        def build():
+            out = Text(no_wrap=True, overflow="ellipsis")
+            if text:
+                out.append(text, style="bold yellow")
+                out.append(f"  {hint}", style="dim")
+            return out
+
+        sec.show((text, hint), build)
 
     def _show_axes(self, s: StoreState) -> None:
         """The axis table (one widget per cell: a moving robot repaints only the changed cells):
@@ -441,7 +465,10 @@ class StatusPage(PendantPage):
         servo_error = s.servo == 2 and not s.alarms
         key = self._reset_key()
         known = s.synced_at is not None
-        sig = (tuple((a.time, a.code, a.text) for a in alarms), more, servo_error, s.stale, known, key, i18n.language())
+        io = getattr(self.store, "io", None)
+        notes = [io.alarm_note(a.text) if io is not None else "" for a in alarms]  # the ports an alarm names, live
+        link = self.io_link_hint() if any(notes) else ""
+        sig = (tuple((a.time, a.code, a.text) for a in alarms), tuple(notes), more, servo_error, s.stale, known, key, i18n.language())
 
         def build():
             out = Text(no_wrap=False, overflow="fold")
@@ -453,15 +480,17 @@ class StatusPage(PendantPage):
                 out.append("\n" + none, style="dim" if s.stale else "green")
             if servo_error:
                 out.append(f"\n{g('alarm')} " + t("st.alarms.servo_error"), style="bold red")
-            for a in alarms:
+            for a, note in zip(alarms, notes):
                 code = f" {a.code}" if a.code is not None else ""
                 out.append(f"\n{clock_text(a.time)} ", style="dim")
                 out.append(f"{t('sev.' + a.severity)}{code}", style="bold red" if a.severity == "error" else "bold yellow")
                 out.append(f"  {a.text}")
+                if note:
+                    out.append(f"  [{note}]", style="bold")
             if more:
                 out.append("\n" + t("st.alarms.more", n=more), style="dim")
             if alarms or servo_error:
-                out.append("\n" + t("st.alarms.hint", key=key), style="dim")
+                out.append("\n" + t("st.alarms.hint", key=key) + (f"  {link}" if link else ""), style="dim")
             return out
 
         sec.show(sig, build)
@@ -582,6 +611,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "msgs.kind.info": ("Info", "信息"),
     "msgs.kind.link": ("Link", "连接"),
     "st.alarms.title": ("Current alarms", "当前报警"),
+    "st.wait": ("Line {line}:", "第 {line} 行："),
     "st.alarms.none": ("No alarms.", "无报警。"),
     "st.alarms.unknown": ("Not known: the controller has not been read yet.", "未知：尚未读取控制器。"),
     "st.alarms.servo_error": ("Servo error (no message from the controller)", "伺服错误（控制器未给出消息）"),
@@ -596,6 +626,7 @@ for _k, _v in STRINGS.items():
 
 def _register_palette() -> None:
     i18n.ACTION_DESCRIPTIONS.setdefault("status.reset", "act.reset")
+    i18n.ACTION_DESCRIPTIONS.setdefault("status.io", "io.act.show")
 
 
 _register_palette()

@@ -10,18 +10,32 @@ Writes: ``set_dout`` / ``set_aout`` send the SET and record what was asked for
 a read that started after the write still showing something else -> ``not taken`` (kept, with
 what the controller holds, until the next write of that port). ``-1`` from the controller means
 "no such port": ``None`` in :meth:`IoDomain.value`, never "off".
+
+Which IO a job line or an alarm refers to (one place for the Status, Programs and Program editor
+pages): :func:`instruction_port` (the port of an IO instruction; a WAIT is the one instruction the
+runner blocks on), :func:`alarm_ports` (ports an alarm text names), :meth:`IoDomain.job_wait` (the
+running job's WAIT that is not satisfied yet) and the texts :meth:`IoDomain.wait_text`,
+:meth:`IoDomain.port_note`, :meth:`IoDomain.line_note`. The "io_wait" poll (wanted by those pages)
+costs nothing on the wire unless a job runs or an alarm names a port: then 0x3503 (the line
+running now) and, only while that line is a WAIT or an alarm names a port, that kind's array.
+The job's listing comes from the Program editor when it has the job open, else it is read once
+per run over the file port.
 """
 
 from __future__ import annotations
 
 import asyncio
+import re
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Annotated, Any
 
 from pydantic import ValidationError
 
-from typing import Annotated
+from protocol.filetransfer import download
+from protocol.jobedit import job_instructions
+from protocol.jobfiles import job_path
+from protocol.models.jobs import split_job_name
 
 from protocol.models.base import Check, Flag01, Int, OneOf, Payload, PayloadError, Str
 from protocol.models.io import (
@@ -41,7 +55,8 @@ from protocol.models.io import (
     Port,
 )
 
-from .base import C, Domain, Poll, num
+from ..i18n import STRINGS as _I18N, stale_mark, t
+from .base import C, Domain, Poll, first, num
 
 #: kind -> (INQUIRE, RESPOND, payload key)
 VALUE_WORDS = {
@@ -56,6 +71,13 @@ DIGITAL = ("din", "dout")
 OUTPUTS = ("dout", "aout")
 #: A read must start this long after a write to judge it (the SET is sent by the core's sender task).
 JUDGE_AFTER = 0.05
+#: The "io_wait" poll's period while a page showing job waits is shown (s): a wait is shown, and
+#: gone once its input came, within this plus one answer.
+WAIT_PERIOD = 0.25
+#: After a failed read of the running job's listing, try again only this much later (s).
+LISTING_RETRY = 5.0
+DEFAULT_FILE_PORT = 5000
+KIND_LABEL = {"din": "DIN", "dout": "DOUT", "ain": "AIN", "aout": "AOUT"}
 
 #: IO function settings: id -> (SET, INQUIRE, RESPOND, model, inquire payload needs robot/type)
 SETTINGS = {
@@ -98,6 +120,70 @@ class IoWrite:
     got: float | None = None
 
 
+@dataclass(frozen=True)
+class PortRef:
+    """One port a job line or an alarm refers to."""
+
+    kind: str  # "din" "dout" "ain" "aout"
+    port: int
+    wait: bool = False  # a WAIT: the job stops on this line until the input is ``want``
+    want: float | None = None  # the level a WAIT waits for (None: given by a variable)
+    timeout: float = 0.0  # a WAIT's T= in seconds (0: waits for ever)
+
+
+#: instruction name -> the kind of port it uses
+_INSTRUCTION_KIND = {"WAIT": "din", "DIN": "din", "DOUT": "dout", "PULSEOUT": "dout", "AIN": "ain", "AOUT": "aout"}
+
+
+def instruction_port(ins: Any) -> PortRef | None:
+    """The port an IO instruction uses (None: not an IO line, commented out, or the port is a
+    variable). A WAIT is the one instruction the runner blocks on (simulator/runner.py)."""
+    name = getattr(ins, "name", "")
+    kind = _INSTRUCTION_KIND.get(name)
+    port = getattr(ins, "port", None)
+    if kind is None or getattr(ins, "logout", False) or not isinstance(port, int) or isinstance(port, bool) or port < 1:
+        return None
+    if name != "WAIT":
+        return PortRef(kind, port)
+    v = ins.value
+    want = 1.0 if v is None else (float(v >= 0.5) if isinstance(v, (int, float)) and not isinstance(v, bool) else None)
+    timeout = ins.time if isinstance(ins.time, (int, float)) and ins.time > 0 else 0.0
+    return PortRef("din", port, wait=True, want=want, timeout=float(timeout))
+
+
+#: "DIN 5", "DOUT port 17", "IN#(5)", "数字输入5": the ways controller texts name a port
+_PORT_WORDS = (
+    (re.compile(r"\b(DIN|DOUT|AIN|AOUT)\s*(?:port\s*)?(\d+)", re.I), {"din": "din", "dout": "dout", "ain": "ain", "aout": "aout"}),
+    (re.compile(r"\b(IN|OT|AI|AO)#\((\d+)\)", re.I), {"in": "din", "ot": "dout", "ai": "ain", "ao": "aout"}),
+    (re.compile(r"(数字输入|数字输出|模拟输入|模拟输出)\s*(?:端口)?\s*(\d+)"), {"数字输入": "din", "数字输出": "dout", "模拟输入": "ain", "模拟输出": "aout"}),
+)
+
+
+def alarm_ports(text: str) -> list[PortRef]:
+    """The ports a controller message names, in order, each once ("IO quick stop: DIN 3 = 1...")."""
+    found: list[tuple[int, PortRef]] = []
+    for pattern, kinds in _PORT_WORDS:
+        for m in pattern.finditer(text or ""):
+            found.append((m.start(), PortRef(kinds[m.group(1).lower()], int(m.group(2)))))
+    out: list[PortRef] = []
+    for _at, ref in sorted(found, key=lambda x: x[0]):
+        if ref not in out:
+            out.append(ref)
+    return out
+
+
+@dataclass(frozen=True)
+class JobWait:
+    """The running job stands on a WAIT whose input is not at its level yet (as last read)."""
+
+    job: str
+    robot: int
+    line: int
+    ref: PortRef
+    since: float  # time.monotonic() when the pendant first saw it waiting there
+    checked: float  # time.monotonic() of the read that found it still waiting
+
+
 @dataclass
 class IoState:
     io_boards: IoType | None = None  # 0x2F23; None until read
@@ -107,6 +193,7 @@ class IoState:
     io_writes: dict[tuple[str, int], IoWrite] = field(default_factory=dict)
     io_settings: dict[str, dict] = field(default_factory=dict)  # settings key -> the controller's payload
     io_error: str = ""  # the last refused write or failed read, in words
+    io_wait: JobWait | None = None  # the running job's unsatisfied WAIT ("io_wait" poll)
 
 
 class IoDomain(Domain):
@@ -114,7 +201,14 @@ class IoDomain(Domain):
     STATE = IoState
     # 0.15 s, not 0.2: a change the controller does not push is painted within 200 ms (period +
     # answer + the app's <= 50 ms paint coalescing; bench/bench_io.py). Hidden: not polled at all.
-    POLLS = {"io": Poll(fast=0.15, background=None)}
+    POLLS = {"io": Poll(fast=0.15, background=None), "io_wait": Poll(fast=WAIT_PERIOD, background=None)}
+
+    def __init__(self, core) -> None:
+        super().__init__(core)
+        self.file_port = DEFAULT_FILE_PORT  # the app sets the embedded simulator's
+        # the running job's instructions: ((robot, STEM), [Instruction] | None, read at)
+        self._listing: tuple[tuple[int, str], list | None, float] | None = None
+        self._unsub = core.subscribe(self._core_changed)
 
     def handlers(self):
         out = {C("IO_TYPE_RESPOND"): self._on_boards}
@@ -122,7 +216,22 @@ class IoDomain(Domain):
             out[C(resp)] = lambda p, code, raw, kind=kind, key=key: self._on_values(kind, key, p)
         for kind, (_s, _q, resp) in NAME_WORDS.items():
             out[C(resp)] = lambda p, code, raw, kind=kind: self._on_names(kind, p)
+        out[C("INSTRUCTION_COMPLETION")] = self._on_line_done
         return out
+
+    def _on_line_done(self, p: Any, code: int, raw: Any) -> None:
+        # The WAIT's line finished (the input came, or its T= ran out): not waiting any more.
+        w = self.state.io_wait
+        if w is not None and isinstance(p, dict) and num(first(p, "num", "line")) == w.line:
+            self.set("io_wait", None)
+
+    def _core_changed(self, changed: set[str]) -> None:
+        if changed & {"run_status", "job", "conn"} and not self._job_runs():
+            self._listing = None  # the next run is read afresh (the job may be edited meanwhile)
+
+    def _job_runs(self) -> bool:
+        s = self.core.state
+        return s.run_status == 2 and bool(s.job) and s.connected
 
     # ---------------------------------------------------------------- inbound
     def _on_boards(self, p: Any, code: int, raw: Any) -> None:
@@ -171,6 +280,9 @@ class IoDomain(Domain):
         await asyncio.gather(self.ask("IO_TYPE_INQUIRE"), *(self.ask(w[1]) for w in NAME_WORDS.values()))
 
     async def poll(self, kind: str) -> None:
+        if kind == "io_wait":
+            await self._poll_wait()
+            return
         started = time.monotonic()
         await asyncio.gather(*(self.ask(q) for q, _r, _k in VALUE_WORDS.values()))
         self._judge(started)
@@ -185,7 +297,58 @@ class IoDomain(Domain):
                     self.touch("io_writes")
         self.flush()
 
+    async def _poll_wait(self) -> None:
+        """Which line runs now and, while it is a WAIT or an alarm names a port, that kind's values."""
+        kinds = {r.kind for a in self.core.state.alarms for r in alarm_ports(a.text)}
+        wait: JobWait | None = None
+        if self._job_runs():
+            reply = await self.ask("INSTRUCTION_SHOW_INQUIRE", {}, timeout=1.0)
+            line = num(first(reply, "num", "line")) if isinstance(reply, dict) else None
+            job = str(first(reply, "jobname", "jobName", default="") or self.core.state.job) if isinstance(reply, dict) else ""
+            robot = num(reply.get("robot"), default=self.robot) if isinstance(reply, dict) else self.robot
+            ref = instruction_port(await self._instruction(robot, job, line)) if line else None
+            if ref is not None and ref.wait:
+                kinds.add(ref.kind)
+                old = self.state.io_wait
+                same = old is not None and (old.job, old.robot, old.line, old.ref) == (job, robot, line, ref)
+                now = time.monotonic()
+                wait = JobWait(job, robot, line, ref, old.since if same else now, now)
+        for kind in sorted(kinds):
+            await self.ask(VALUE_WORDS[kind][0], timeout=1.0)
+        if wait is not None and not self._still_waiting(wait):
+            wait = None
+        self.set("io_wait", wait)
+        self.flush()
+
+    async def _instruction(self, robot: int, job: str, line: int) -> Any:
+        """Line ``line`` of ``job``: from the Program editor when it has the job open, else from the
+        job file (read once per run over the file port)."""
+        stem = split_job_name(job)[0]
+        if not stem:
+            return None
+        ed = getattr(self.core, "editor", None)
+        if ed is not None and ed.state.ed_lines and ed.state.ed_robot == robot and ed.stem.upper() == stem.upper():
+            return ed.instruction_at(line)
+        key = (robot, stem.upper())
+        cached = self._listing
+        if cached is None or cached[0] != key or (cached[1] is None and time.monotonic() - cached[2] > LISTING_RETRY):
+            try:
+                data = await download(self.core.host, self.file_port, job_path(robot, stem + ".JBR"), timeout=3.0)
+                lines = job_instructions(data)
+            except Exception:  # a TransferError, a listing that does not parse: no wait shown, retried later
+                lines = None
+            self._listing = cached = (key, lines, time.monotonic())
+        lines = cached[1] or []
+        return lines[line - 2] if 2 <= line <= len(lines) + 1 else None
+
+    def _still_waiting(self, w: JobWait) -> bool:
+        v = self.value(w.ref.kind, w.ref.port)
+        if v is not None and w.ref.want is not None and (v >= 0.5) == (w.ref.want >= 0.5):
+            return False  # the input is there: the runner goes on (its 0x3501 follows)
+        return not (w.ref.timeout and time.monotonic() - w.since > w.ref.timeout)
+
     def link_lost(self) -> None:
+        self.set("io_wait", None)
         # Nothing read on the old link counts as current: every value shows stale until re-read.
         self.state.io_read_at.clear()
         self.touch("io_read_at")
@@ -225,6 +388,73 @@ class IoDomain(Domain):
             return f"{kind.upper()} {port} does not exist (this controller has {kind.upper()} 1..{n})" if n else (
                 f"this controller reports no {kind.upper()}")
         return None
+
+    # ---------------------------------------------------------------- what IO a job line or an alarm refers to
+    def job_wait(self) -> JobWait | None:
+        """The running job's WAIT whose input is not at its level yet, or None."""
+        w = self.state.io_wait
+        s = self.core.state
+        if w is None or not self._job_runs() or split_job_name(str(s.job))[0].upper() != split_job_name(w.job)[0].upper():
+            return None
+        return w if self._still_waiting(w) else None
+
+    def linked_port(self) -> PortRef | None:
+        """The port a page's IO link key opens: the one the job waits on, else the newest alarm's."""
+        w = self.job_wait()
+        if w is not None:
+            return w.ref
+        for a in reversed(self.core.state.alarms):
+            for ref in alarm_ports(a.text):
+                if self.port_problem(ref.kind, ref.port) is None:
+                    return ref
+        return None
+
+    def port_label(self, kind: str, port: int) -> str:
+        """``DIN 5 «gripper closed»`` (``DIN 5`` when unnamed)."""
+        name = self.name(kind, port)
+        return t("io.ref.named", kind=KIND_LABEL[kind], port=port, name=name) if name else f"{KIND_LABEL[kind]} {port}"
+
+    def level_text(self, kind: str, v: float | None) -> str:
+        if v is None:
+            return t("io.ref.unknown")
+        if kind in DIGITAL:
+            return t("io.on") if v >= 0.5 else t("io.off")
+        return f"{v:.2f} V"
+
+    def wait_text(self, w: JobWait | None = None) -> str:
+        """``waiting for DIN 5 «gripper closed» = ON (now OFF, 3.2 s)`` for the running job's wait."""
+        w = w or self.job_wait()
+        if w is None:
+            return ""
+        ref = w.ref
+        now = stale_mark(self.level_text(ref.kind, self.value(ref.kind, ref.port)), self.stale(ref.kind))
+        secs = f"{max(0.0, w.checked - w.since):.1f}"
+        args = dict(port=self.port_label(ref.kind, ref.port), now=now, secs=secs, limit=f"{ref.timeout:g}")
+        if ref.want is None:
+            return t("io.wait.any.limit" if ref.timeout else "io.wait.any", **args)
+        return t("io.wait.limit" if ref.timeout else "io.wait", want=self.level_text(ref.kind, ref.want), **args)
+
+    def port_note(self, ref: PortRef) -> str:
+        """``DIN 3 «light curtain» now ON`` for a port an alarm names (empty: no such port here)."""
+        if self.port_problem(ref.kind, ref.port) is not None:
+            return ""
+        v = self.value(ref.kind, ref.port)
+        now = stale_mark(self.level_text(ref.kind, v), self.stale(ref.kind)) if v is not None else ""
+        return t("io.ref.now", port=self.port_label(ref.kind, ref.port), now=now) if now else self.port_label(ref.kind, ref.port)
+
+    def alarm_note(self, text: str) -> str:
+        """The notes of every port an alarm names, joined (empty: it names none)."""
+        return "; ".join(n for n in (self.port_note(r) for r in alarm_ports(text)) if n)
+
+    def line_note(self, job: str, robot: int, line: int, ins: Any, link: str = "") -> str:
+        """What a job line's detail says about its IO: the live wait (and ``link``, the page's IO
+        link hint) when the job waits on this line, else the port it uses with its name (empty:
+        not an IO line)."""
+        w = self.job_wait()
+        if w is not None and w.line == line and w.robot == robot and split_job_name(w.job)[0].upper() == split_job_name(job or "")[0].upper():
+            return f"{self.wait_text(w)}  {link}".rstrip()
+        ref = instruction_port(ins)
+        return self.port_label(ref.kind, ref.port) if ref is not None else ""
 
     # ---------------------------------------------------------------- intents
     def set_dout(self, port: int, on: bool) -> str | None:
@@ -297,3 +527,23 @@ class IoDomain(Domain):
             return None
         await asyncio.sleep(JUDGE_AFTER)
         return await self.read_setting(key, query)
+
+
+STRINGS: dict[str, tuple[str, str]] = {
+    "io.on": ("ON", "开"),
+    "io.off": ("OFF", "关"),
+    "io.ref.named": ("{kind} {port} «{name}»", "{kind} {port}「{name}」"),
+    "io.ref.unknown": ("not read yet", "未读取"),
+    "io.ref.now": ("{port} now {now}", "{port} 当前 {now}"),
+    "io.wait": ("waiting for {port} = {want} (now {now}, {secs} s)", "等待 {port} = {want}（当前 {now}，已等 {secs} 秒）"),
+    "io.wait.limit": ("waiting for {port} = {want} (now {now}, {secs} of {limit} s)", "等待 {port} = {want}（当前 {now}，已等 {secs}/{limit} 秒）"),
+    "io.wait.any": ("waiting for {port} (now {now}, {secs} s)", "等待 {port}（当前 {now}，已等 {secs} 秒）"),
+    "io.wait.any.limit": ("waiting for {port} (now {now}, {secs} of {limit} s)", "等待 {port}（当前 {now}，已等 {secs}/{limit} 秒）"),
+    "io.link": ("{key}: IO page", "{key}：IO 页面"),
+    "io.link.none": ("Nothing here names an IO port (no WAIT running, no alarm naming a port).",
+                     "此处没有涉及 IO 端口的内容（无正在等待的 WAIT，无涉及端口的报警）。"),
+    "io.act.show": ("Show the IO port (IO page)", "显示 IO 端口（IO 页面）"),
+    "io.act.show.short": ("IO", "IO"),
+}
+for _k, _v in STRINGS.items():
+    _I18N.setdefault(_k, _v)
