@@ -570,8 +570,8 @@ class EditorPage(PendantPage):
             out.append(ins.name, "bold")
             if ins.logout:
                 out.append("  " + t("ed.detail.commented"), "yellow")
-            if io_note:  # the port it uses, named; live while the job waits on this line
-                out.append("\n" + io_note, "bold yellow")
+        if io_note:  # the port the line uses, named; the job's wait on an input, live
+            out.append(("\n" if out.plain else "") + io_note, "bold yellow")
         self.query_one("#ed-detail", Static).update(out)
 
     def _paint_msg(self) -> None:

@@ -355,7 +355,7 @@ class ProgramsPage(PendantPage):
         w = io.job_wait() if io is not None else None
         text = ""
         if w is not None and w.robot == robot:
-            text = f"{g('job.running')} {t('pg.wait', job=w.job, line=w.line)} {io.wait_text(w)}  {self.io_link_hint()}"
+            text = f"{g('job.running')} {t('io.wait.at', line=w.line)}{io.wait_text(w)}  {self.io_link_hint()}"  # the head names the job
         if text == getattr(self, "_wait_text", None):
             return
         self._wait_text = text
@@ -619,7 +619,6 @@ STRINGS: dict[str, tuple[str, str]] = {
     "pg.head.main": ("main {name}", "主程序 {name}"),
     "pg.head.running": ("running {name}", "运行中 {name}"),
     "pg.head.idle": ("nothing running", "无运行作业"),
-    "pg.wait": ("{job} line {line}:", "{job} 第 {line} 行："),
     "pg.head.problems": ("{n} list problem(s)", "{n} 个列表问题"),
     "pg.head.loading": ("reading the list...", "正在读取列表..."),
     "pg.hint": ("enter open  n new  c copy  r rename  Del delete  * main  e/i export/import  l logs",

@@ -241,7 +241,7 @@ class StatusPage(PendantPage):
         # not motion: clears the controller's fault state (servo error -> stop), as on the Jog page
         Binding("x", "reset", "act.reset.short", id="status.reset"),
         # the IO page on the port the job waits for / the alarm names
-        Binding(IO_LINK_KEY, "show_io", "io.act.show.short", id="status.io"),
+        Binding(IO_LINK_KEY, "show_io", "io.act.show.short", show=False, id="status.io"),
     ]
 
     DEFAULT_CSS = """
@@ -255,7 +255,7 @@ class StatusPage(PendantPage):
     StatusPage .title { color: $accent; text-style: bold; padding: 0 1; height: 1; }
     StatusPage .-stale-title { color: $error; }
     StatusPage #st-alarms { margin-top: 1; }
-    StatusPage #st-wait { display: none; }
+    StatusPage #st-wait { display: none; text-wrap: nowrap; text-overflow: ellipsis; }
     StatusPage #st-wait.-shown { display: block; }
     StatusPage #st-axes-title { margin-top: 1; }
     StatusPage.-wide #st-axes-title { margin-top: 0; }
@@ -376,7 +376,7 @@ class StatusPage(PendantPage):
         sec = self.query_one("#st-wait", Section)
         io = getattr(self.store, "io", None)
         w = io.job_wait() if io is not None else None
-        text = f"{t('st.wait', line=w.line)} {io.wait_text(w)}" if w is not None else ""
+        text = t("io.wait.at", line=w.line).capitalize() + io.wait_text(w) if w is not None else ""
         hint = self.io_link_hint() if w is not None else ""
         sec.set_class(bool(text), "-shown")
 
@@ -611,7 +611,6 @@ STRINGS: dict[str, tuple[str, str]] = {
     "msgs.kind.info": ("Info", "信息"),
     "msgs.kind.link": ("Link", "连接"),
     "st.alarms.title": ("Current alarms", "当前报警"),
-    "st.wait": ("Line {line}:", "第 {line} 行："),
     "st.alarms.none": ("No alarms.", "无报警。"),
     "st.alarms.unknown": ("Not known: the controller has not been read yet.", "未知：尚未读取控制器。"),
     "st.alarms.servo_error": ("Servo error (no message from the controller)", "伺服错误（控制器未给出消息）"),

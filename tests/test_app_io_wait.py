@@ -73,10 +73,10 @@ async def test_a_job_waiting_on_a_named_din_is_shown_linked_and_goes_on_when_it_
 
         await start_job(app)
         await wait_for(pilot, lambda: WAITING in screen_text(app), what="the wait on the Programs page")
-        assert "Q1 line 2:" in screen_text(app)
+        assert "▶ line 2: " + WAITING in screen_text(app)
         await pilot.press("f1")
         await wait_for(pilot, lambda: WAITING in screen_text(app), what="the wait on the Status page")
-        assert "Line 2:" in screen_text(app)
+        assert "Line 2: " + WAITING in screen_text(app)
 
         await pilot.press("I")  # the IO link: the IO page on DIN 5
         await wait_for(pilot, lambda: getattr(app.screen, "PAGE_ID", "") == "io", what="IO page")

@@ -208,6 +208,7 @@ class IoDomain(Domain):
         self.file_port = DEFAULT_FILE_PORT  # the app sets the embedded simulator's
         # the running job's instructions: ((robot, STEM), [Instruction] | None, read at)
         self._listing: tuple[tuple[int, str], list | None, float] | None = None
+        self._wait_scan: tuple[Any, bool] = (None, False)  # (listing, has a WAIT line)
         self._unsub = core.subscribe(self._core_changed)
 
     def handlers(self):
@@ -301,12 +302,17 @@ class IoDomain(Domain):
         """Which line runs now and, while it is a WAIT or an alarm names a port, that kind's values."""
         kinds = {r.kind for a in self.core.state.alarms for r in alarm_ports(a.text)}
         wait: JobWait | None = None
-        if self._job_runs():
+        lines = await self._listing_of(self.robot, str(self.core.state.job)) if self._job_runs() else None
+        # a job with no WAIT line never waits: nothing to ask (a listing not read: ask anyway)
+        if self._job_runs() and (lines is None or self._has_wait(lines)):
             reply = await self.ask("INSTRUCTION_SHOW_INQUIRE", {}, timeout=1.0)
             line = num(first(reply, "num", "line")) if isinstance(reply, dict) else None
             job = str(first(reply, "jobname", "jobName", default="") or self.core.state.job) if isinstance(reply, dict) else ""
             robot = num(reply.get("robot"), default=self.robot) if isinstance(reply, dict) else self.robot
-            ref = instruction_port(await self._instruction(robot, job, line)) if line else None
+            if (robot, split_job_name(job)[0].upper()) != (self.robot, split_job_name(str(self.core.state.job))[0].upper()):
+                lines = await self._listing_of(robot, job)
+            ins = lines[line - 2] if lines and line and 2 <= line <= len(lines) + 1 else None
+            ref = instruction_port(ins)
             if ref is not None and ref.wait:
                 kinds.add(ref.kind)
                 old = self.state.io_wait
@@ -320,15 +326,20 @@ class IoDomain(Domain):
         self.set("io_wait", wait)
         self.flush()
 
-    async def _instruction(self, robot: int, job: str, line: int) -> Any:
-        """Line ``line`` of ``job``: from the Program editor when it has the job open, else from the
-        job file (read once per run over the file port)."""
+    def _has_wait(self, lines: list) -> bool:
+        if self._wait_scan[0] is not lines:  # scanned once per listing, not at every poll
+            self._wait_scan = (lines, any((r := instruction_port(i)) is not None and r.wait for i in lines))
+        return self._wait_scan[1]
+
+    async def _listing_of(self, robot: int, job: str) -> list | None:
+        """The instructions of ``job`` (NOP and END left out): the Program editor's when it has the
+        job open, else the job file's, read once per run over the file port; None: not readable."""
         stem = split_job_name(job)[0]
         if not stem:
             return None
         ed = getattr(self.core, "editor", None)
         if ed is not None and ed.state.ed_lines and ed.state.ed_robot == robot and ed.stem.upper() == stem.upper():
-            return ed.instruction_at(line)
+            return ed.state.ed_lines
         key = (robot, stem.upper())
         cached = self._listing
         if cached is None or cached[0] != key or (cached[1] is None and time.monotonic() - cached[2] > LISTING_RETRY):
@@ -338,8 +349,7 @@ class IoDomain(Domain):
             except Exception:  # a TransferError, a listing that does not parse: no wait shown, retried later
                 lines = None
             self._listing = cached = (key, lines, time.monotonic())
-        lines = cached[1] or []
-        return lines[line - 2] if 2 <= line <= len(lines) + 1 else None
+        return cached[1]
 
     def _still_waiting(self, w: JobWait) -> bool:
         v = self.value(w.ref.kind, w.ref.port)
@@ -447,14 +457,16 @@ class IoDomain(Domain):
         return "; ".join(n for n in (self.port_note(r) for r in alarm_ports(text)) if n)
 
     def line_note(self, job: str, robot: int, line: int, ins: Any, link: str = "") -> str:
-        """What a job line's detail says about its IO: the live wait (and ``link``, the page's IO
-        link hint) when the job waits on this line, else the port it uses with its name (empty:
-        not an IO line)."""
+        """What a job line's detail says about its IO: while ``job`` waits on an input, the live
+        wait (on another line than ``line``: which one) and ``link``, the page's IO link hint; else
+        the port the line uses with its name (empty: not an IO line, or its port has no name)."""
         w = self.job_wait()
-        if w is not None and w.line == line and w.robot == robot and split_job_name(w.job)[0].upper() == split_job_name(job or "")[0].upper():
-            return f"{self.wait_text(w)}  {link}".rstrip()
+        if w is not None and w.robot == robot and split_job_name(w.job)[0].upper() == split_job_name(job or "")[0].upper():
+            where = "" if w.line == line else t("io.wait.at", line=w.line)
+            return f"{where}{self.wait_text(w)}  {link}".rstrip()
         ref = instruction_port(ins)
-        return self.port_label(ref.kind, ref.port) if ref is not None else ""
+        # an unnamed port adds nothing to the line ("OT#(5)" says DOUT 5 already)
+        return self.port_label(ref.kind, ref.port) if ref is not None and self.name(ref.kind, ref.port) else ""
 
     # ---------------------------------------------------------------- intents
     def set_dout(self, port: int, on: bool) -> str | None:
@@ -539,6 +551,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "io.wait.limit": ("waiting for {port} = {want} (now {now}, {secs} of {limit} s)", "等待 {port} = {want}（当前 {now}，已等 {secs}/{limit} 秒）"),
     "io.wait.any": ("waiting for {port} (now {now}, {secs} s)", "等待 {port}（当前 {now}，已等 {secs} 秒）"),
     "io.wait.any.limit": ("waiting for {port} (now {now}, {secs} of {limit} s)", "等待 {port}（当前 {now}，已等 {secs}/{limit} 秒）"),
+    "io.wait.at": ("line {line}: ", "第 {line} 行："),  # before a wait text: the space is the language's
     "io.link": ("{key}: IO page", "{key}：IO 页面"),
     "io.link.none": ("Nothing here names an IO port (no WAIT running, no alarm naming a port).",
                      "此处没有涉及 IO 端口的内容（无正在等待的 WAIT，无涉及端口的报警）。"),
