@@ -235,7 +235,7 @@ class Section(Static):
 class StatusPage(PendantPage):
     PAGE_ID = "status"
     TITLE_KEY = "page.status"
-    WANTS = ("positions", "motor", "counters", "io_wait")
+    WANTS = ("positions", "motor", "counters", "io_wait", "io_alarm")
 
     BINDINGS = [
         # not motion: clears the controller's fault state (servo error -> stop), as on the Jog page

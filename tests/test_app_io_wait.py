@@ -66,7 +66,7 @@ async def test_a_job_waiting_on_a_named_din_is_shown_linked_and_goes_on_when_it_
         await name_din(app, 5, "gripper closed")
         await wait_for(pilot, lambda: app.store.io.name("din", 5) == "gripper closed", what="name pushed")
         idle_from = time.time()
-        await pilot.pause(0.6)
+        await pilot.pause(0.4)  # more than one period of the wait watch
         # no job runs: the wait watch sends nothing (the IO page is not shown either)
         assert not received(app.trace_path, "INSTRUCTION_SHOW_INQUIRE", since=idle_from)
         assert not received(app.trace_path, "GPIO_DIN_INQUIRE", since=idle_from)
@@ -125,8 +125,9 @@ async def test_an_io_quick_stop_alarm_names_the_port_and_links_to_it(tmp_path):
         assert app.screen.PAGE_ID == "status"
         await drive(app, "din", 3, 1)
         await wait_for(pilot, lambda: "[DIN 3 «light curtain» now ON]" in screen_text(app), what="the alarm names the port")
-        await drive(app, "din", 3, 0)  # the value shown is live
+        await sim_call(app, sim.io.din.__setitem__, 2, 0)  # changed with no push: only the page's poll sees it
         await wait_for(pilot, lambda: "[DIN 3 «light curtain» now OFF]" in screen_text(app), what="the value follows")
+        assert received(app.trace_path, "GPIO_DIN_INQUIRE")  # the Status page's "io_alarm" poll
         await pilot.press("I")
         await wait_for(pilot, lambda: getattr(app.screen, "PAGE_ID", "") == "io", what="IO page")
         assert (app.screen.kind, app.screen.port["din"]) == ("din", 3)

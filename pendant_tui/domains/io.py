@@ -16,8 +16,9 @@ pages): :func:`instruction_port` (the port of an IO instruction; a WAIT is the o
 runner blocks on), :func:`alarm_ports` (ports an alarm text names), :meth:`IoDomain.job_wait` (the
 running job's WAIT that is not satisfied yet) and the texts :meth:`IoDomain.wait_text`,
 :meth:`IoDomain.port_note`, :meth:`IoDomain.line_note`. The "io_wait" poll (wanted by those pages)
-costs nothing on the wire unless a job runs or an alarm names a port: then 0x3503 (the line
-running now) and, only while that line is a WAIT or an alarm names a port, that kind's array.
+costs nothing on the wire unless a job with a WAIT line runs: then 0x3503 (the line running now)
+and, while that line is a WAIT, the DIN array; the "io_alarm" poll (the Status page) reads a kind
+only while a current alarm names one of its ports.
 The job's listing comes from the Program editor when it has the job open, else it is read once
 per run over the file port.
 """
@@ -201,7 +202,10 @@ class IoDomain(Domain):
     STATE = IoState
     # 0.15 s, not 0.2: a change the controller does not push is painted within 200 ms (period +
     # answer + the app's <= 50 ms paint coalescing; bench/bench_io.py). Hidden: not polled at all.
-    POLLS = {"io": Poll(fast=0.15, background=None), "io_wait": Poll(fast=WAIT_PERIOD, background=None)}
+    # "io_wait": the running job's wait (Status, Programs, Program editor); "io_alarm": the ports the
+    # current alarms name (Status page). Both cost nothing on the wire while there is nothing to show.
+    POLLS = {"io": Poll(fast=0.15, background=None), "io_wait": Poll(fast=WAIT_PERIOD, background=None),
+             "io_alarm": Poll(fast=WAIT_PERIOD, background=None)}
 
     def __init__(self, core) -> None:
         super().__init__(core)
@@ -284,6 +288,9 @@ class IoDomain(Domain):
         if kind == "io_wait":
             await self._poll_wait()
             return
+        if kind == "io_alarm":
+            await self._read_kinds({r.kind for a in self.core.state.alarms for r in alarm_ports(a.text)})
+            return
         started = time.monotonic()
         await asyncio.gather(*(self.ask(q) for q, _r, _k in VALUE_WORDS.values()))
         self._judge(started)
@@ -299,8 +306,8 @@ class IoDomain(Domain):
         self.flush()
 
     async def _poll_wait(self) -> None:
-        """Which line runs now and, while it is a WAIT or an alarm names a port, that kind's values."""
-        kinds = {r.kind for a in self.core.state.alarms for r in alarm_ports(a.text)}
+        """Which line runs now and, while it is a WAIT, its input's values."""
+        kinds: set[str] = set()
         wait: JobWait | None = None
         lines = await self._listing_of(self.robot, str(self.core.state.job)) if self._job_runs() else None
         # a job with no WAIT line never waits: nothing to ask (a listing not read: ask anyway)
@@ -319,11 +326,17 @@ class IoDomain(Domain):
                 same = old is not None and (old.job, old.robot, old.line, old.ref) == (job, robot, line, ref)
                 now = time.monotonic()
                 wait = JobWait(job, robot, line, ref, old.since if same else now, now)
-        for kind in sorted(kinds):
-            await self.ask(VALUE_WORDS[kind][0], timeout=1.0)
+        await self._read_kinds(kinds)
         if wait is not None and not self._still_waiting(wait):
             wait = None
         self.set("io_wait", wait)
+        self.flush()
+
+    async def _read_kinds(self, kinds: set[str]) -> None:
+        """Read these kinds' arrays, unless read within half a period (by the other watch, or the IO page)."""
+        for kind in sorted(kinds):
+            if time.monotonic() - self.state.io_read_at.get(kind, -1e9) > WAIT_PERIOD / 2:
+                await self.ask(VALUE_WORDS[kind][0], timeout=1.0)
         self.flush()
 
     def _has_wait(self, lines: list) -> bool:
