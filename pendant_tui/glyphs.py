@@ -46,6 +46,9 @@ GLYPHS: dict[str, tuple[str, str]] = {
     "kind.warning": ("▲", "!"),
     "kind.info": ("●", "i"),
     "kind.link": ("⇄", "~"),
+    # an IO port's name after its number (English; Chinese text has its own 「」)
+    "quote.open": ("«", '"'),
+    "quote.close": ("»", '"'),
     # the Programs page's job list
     "job.running": ("▶", ">"),
     "job.main": ("★", "*"),

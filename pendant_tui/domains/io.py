@@ -56,6 +56,7 @@ from protocol.models.io import (
     Port,
 )
 
+from ..glyphs import g
 from ..i18n import STRINGS as _I18N, stale_mark, t
 from .base import C, Domain, Poll, first, num
 
@@ -310,8 +311,8 @@ class IoDomain(Domain):
         kinds: set[str] = set()
         wait: JobWait | None = None
         lines = await self._listing_of(self.robot, str(self.core.state.job)) if self._job_runs() else None
-        # a job with no WAIT line never waits: nothing to ask (a listing not read: ask anyway)
-        if self._job_runs() and (lines is None or self._has_wait(lines)):
+        # a job with no WAIT line never waits, and one not read cannot be named: nothing to ask
+        if self._job_runs() and lines is not None and self._has_wait(lines):
             reply = await self.ask("INSTRUCTION_SHOW_INQUIRE", {}, timeout=1.0)
             line = num(first(reply, "num", "line")) if isinstance(reply, dict) else None
             job = str(first(reply, "jobname", "jobName", default="") or self.core.state.job) if isinstance(reply, dict) else ""
@@ -435,7 +436,9 @@ class IoDomain(Domain):
     def port_label(self, kind: str, port: int) -> str:
         """``DIN 5 «gripper closed»`` (``DIN 5`` when unnamed)."""
         name = self.name(kind, port)
-        return t("io.ref.named", kind=KIND_LABEL[kind], port=port, name=name) if name else f"{KIND_LABEL[kind]} {port}"
+        if not name:
+            return f"{KIND_LABEL[kind]} {port}"
+        return t("io.ref.named", kind=KIND_LABEL[kind], port=port, name=name, open=g("quote.open"), close=g("quote.close"))
 
     def level_text(self, kind: str, v: float | None) -> str:
         if v is None:
@@ -557,7 +560,7 @@ class IoDomain(Domain):
 STRINGS: dict[str, tuple[str, str]] = {
     "io.on": ("ON", "开"),
     "io.off": ("OFF", "关"),
-    "io.ref.named": ("{kind} {port} «{name}»", "{kind} {port}「{name}」"),
+    "io.ref.named": ("{kind} {port} {open}{name}{close}", "{kind} {port}「{name}」"),
     "io.ref.unknown": ("not read yet", "未读取"),
     "io.ref.now": ("{port} now {now}", "{port} 当前 {now}"),
     "io.wait": ("waiting for {port} = {want} (now {now}, {secs} s)", "等待 {port} = {want}（当前 {now}，已等 {secs} 秒）"),
