@@ -255,8 +255,9 @@ class StatusPage(PendantPage):
     StatusPage .title { color: $accent; text-style: bold; padding: 0 1; height: 1; }
     StatusPage .-stale-title { color: $error; }
     StatusPage #st-alarms { margin-top: 1; }
-    StatusPage #st-wait { display: none; text-wrap: nowrap; text-overflow: ellipsis; }
-    StatusPage #st-wait.-shown { display: block; }
+    StatusPage .st-wait { display: none; text-wrap: nowrap; text-overflow: ellipsis; }
+    StatusPage .st-wait.-shown { display: block; }
+    StatusPage #st-wait-wide { margin-top: 1; }
     StatusPage #st-axes-title { margin-top: 1; }
     StatusPage.-wide #st-axes-title { margin-top: 0; }
     StatusPage #st-axes { height: auto; width: 1fr; padding: 0 1; }
@@ -278,12 +279,13 @@ class StatusPage(PendantPage):
                 with Vertical(id="status-left"):
                     yield Section(id="st-controller")
                     yield Section(id="st-state")
-                    yield Section(id="st-wait")  # what the running job waits for (shown only then)
+                    yield Section(id="st-wait", classes="st-wait")  # what the running job waits for (only then)
                     yield Section(id="st-alarms")  # narrow layout
                 with Vertical(id="status-right"):
                     yield Section(id="st-axes-title")
                     yield AxisTable(8, MAX_ROWS, id="st-axes")
             with Vertical(id="status-below"):  # wide layout: full width under both columns
+                yield Section(id="st-wait-wide", classes="st-wait")
                 yield Section(id="st-alarms-wide")
                 yield Section(id="st-recent")
 
@@ -373,7 +375,8 @@ class StatusPage(PendantPage):
 
     def _show_wait(self) -> None:
         """One line under the job's state while the running job waits on an input (io domain)."""
-        sec = self.query_one("#st-wait", Section)
+        sec = self.query_one("#st-wait-wide" if self.wide else "#st-wait", Section)
+        self.query_one("#st-wait" if self.wide else "#st-wait-wide", Section).set_class(False, "-shown")
         io = getattr(self.store, "io", None)
         w = io.job_wait() if io is not None else None
         text = t("io.wait.at", line=w.line).capitalize() + io.wait_text(w) if w is not None else ""
