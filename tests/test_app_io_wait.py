@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import asyncio
 import dataclasses
+import re
 import time
 
 from editor_helpers import editor_app, job_file, open_editor
@@ -109,8 +110,12 @@ async def test_the_editor_detail_of_the_waiting_line_names_the_port_in_chinese(t
         await pilot.press("I")
         await wait_for(pilot, lambda: getattr(app.screen, "PAGE_ID", "") == "io", what="IO page")
         assert (app.screen.kind, app.screen.port["din"]) == ("din", 5)
+        await pilot.press("f1")  # wide: the Status page's wait line spans both columns, the link key in full
+        await wait_for(pilot, lambda: re.search(r"第 2 行：等待 DIN 5「夹爪闭合」 = 开（当前 关，已等 [\d.]+ 秒）  I：IO 页面",
+                                                screen_text(app)), what="the whole wait line, wide, in Chinese")
         await drive(app, "din", 5, 1)
         await wait_for(pilot, lambda: app.store.state.run_status == 0, what="the job ended")
+        assert "等待" not in screen_text(app)
 
 
 async def test_an_io_quick_stop_alarm_names_the_port_and_links_to_it(tmp_path):
