@@ -21,7 +21,7 @@ JOB = job_file("Q1", ["WAIT IN#(5)=ON T=0.0", "DOUT OT#(2) ON"])
 
 
 def wait_app(tmp_path, start_page: str):
-    app = editor_app(tmp_path, {"Q1.JBR": JOB}, start_page=start_page)
+    app = editor_app(tmp_path, {"Q1.JBR": JOB, "Q2.JBR": job_file("Q2", ["TIMER T=0.6"])}, start_page=start_page)
     app.sim_config = dataclasses.replace(app.sim_config, control_port=0)  # the input control
     return app
 
@@ -48,14 +48,14 @@ async def name_din(app, port: int, name: str) -> None:
     await sim_call(app, name_it)
 
 
-async def start_job(app) -> None:
+async def start_job(app, name: str = "Q1") -> None:
     from pendant_tui.simulator import runner
 
     def run_it():
         s = app.simulator.sim
         s.mode = 2
         s.robots[1].servo = 1
-        runner.start(s, 1, "Q1")
+        runner.start(s, 1, name)
 
     await sim_call(app, run_it)
 
@@ -67,8 +67,12 @@ async def test_a_job_waiting_on_a_named_din_is_shown_linked_and_goes_on_when_it_
         await name_din(app, 5, "gripper closed")
         await wait_for(pilot, lambda: app.store.io.name("din", 5) == "gripper closed", what="name pushed")
         idle_from = time.time()
-        await pilot.pause(0.4)  # more than one period of the wait watch
-        # no job runs: the wait watch sends nothing (the IO page is not shown either)
+        await pilot.pause(0.3)  # more than one period of the wait watch
+        await start_job(app, "Q2")  # a job with no WAIT line never waits
+        await wait_for(pilot, lambda: app.store.state.run_status == 2, what="Q2 runs")
+        await wait_for(pilot, lambda: app.store.state.run_status == 0, what="Q2 ended")
+        # no job, or one with no WAIT line (its listing read once): the wait watch sends nothing
+        # (and the IO page, not shown, nothing either)
         assert not received(app.trace_path, "INSTRUCTION_SHOW_INQUIRE", since=idle_from)
         assert not received(app.trace_path, "GPIO_DIN_INQUIRE", since=idle_from)
 
