@@ -32,7 +32,7 @@ from textual.widget import Widget
 from textual.widgets import Input, Static
 
 from pendant_tui import i18n
-from pendant_tui.domains.io import DIGITAL, IoNameEdit, IoPortMessage, IoPortReset
+from pendant_tui.domains.io import DIGITAL, KIND_LABEL, IoNameEdit, IoPortMessage, IoPortReset
 from pendant_tui.glyphs import g
 from pendant_tui.i18n import t
 from pendant_tui.widgets.confirm import Confirm
@@ -41,7 +41,6 @@ from protocol.models.io import IO_KINDS, AoutSet, IoSafeCheck, IoStatusOutputs, 
 from screens.base import PendantPage
 
 WIDE = 120  # columns from which each column shows the board and whole names
-KIND_LABEL = {"din": "DIN", "dout": "DOUT", "ain": "AIN", "aout": "AOUT"}
 #: How long a forced output waits for its read-back before the form says so (seconds).
 READBACK_S = 1.5
 
@@ -703,8 +702,7 @@ def _msg_entry(table: dict, port: int) -> dict:
 
 
 STRINGS: dict[str, tuple[str, str]] = {
-    "io.on": ("ON", "开"),
-    "io.off": ("OFF", "关"),
+    # "io.on" / "io.off": pendant_tui/domains/io.py (the job-wait texts use them too)
     "io.absent": ("--", "--"),
     "io.absent.long": ("no such port (the controller reports -1)", "无此端口（控制器返回 -1）"),
     "io.stale": ("STALE", "已过期"),

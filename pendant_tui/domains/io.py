@@ -36,8 +36,6 @@ from pydantic import ValidationError
 from protocol.filetransfer import download
 from protocol.jobedit import job_instructions
 from protocol.jobfiles import job_path
-from protocol.models.jobs import split_job_name
-
 from protocol.models.base import Check, Flag01, Int, OneOf, Payload, PayloadError, Str
 from protocol.models.io import (
     ANALOG_MAX,
@@ -55,6 +53,7 @@ from protocol.models.io import (
     IoType,
     Port,
 )
+from protocol.models.jobs import split_job_name
 
 from ..glyphs import g
 from ..i18n import STRINGS as _I18N, stale_mark, t
