@@ -13,11 +13,16 @@ whole frames: header, JSON, CRC):
 
 Plus the job file read once per run over the file port (the Program editor is not open), and
 from the run start to the wait shown, from the input coming (driven on the simulator) to the wait
-gone, over ``--rounds`` runs.
+gone, over ``--rounds`` runs. The pendant runs headless (Textual's test driver) against a
+simulator in this process.
 
-The pendant runs headless (Textual's test driver) against a simulator in this process.
+Then the terminal: the pendant as a real process in an 80x24 pseudo-terminal on its embedded
+simulator, the job started with the keys an operator types (f2 n y v: run mode, servo; f4 enter o:
+run it from the Program editor), the Status page shown: bytes written to the terminal and the
+pendant's CPU while the job waits, against the same page while a job runs a TIMER line (the run
+time ticks there too) and with nothing running.
 
-    .venv/bin/python bench/bench_io_wait.py [--seconds 4] [--rounds 10]
+    .venv/bin/python bench/bench_io_wait.py [--seconds 4] [--rounds 10] [--no-terminal]
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import os
+import select
 import statistics
 import sys
 import tempfile
@@ -142,9 +148,79 @@ async def main(seconds: float, rounds: int) -> None:
         print(f"input came -> wait gone: median {ms(statistics.median(gone))}, p90 {ms(pct(gone, 90))}, max {ms(max(gone))}")
 
 
+def free_port() -> int:
+    import socket
+
+    with socket.socket() as sk:
+        sk.bind(("127.0.0.1", 0))
+        return sk.getsockname()[1]
+
+
+def terminal(seconds: float) -> None:
+    sys.path.insert(0, os.path.dirname(__file__))
+    from bench_status_page import PENDANT, Terminal, cpu_seconds  # noqa: F401
+    from bench_status_page import measure
+
+    from pendant_tui.simulator import control
+
+    tmp = Path(tempfile.mkdtemp(prefix="bench-io-wait-tty-"))
+    jobs = tmp / "pendant" / "sim" / "job" / "R1"
+    jobs.mkdir(parents=True)
+    (jobs / "W.JBR").write_text("NOP\nWAIT IN#(5)=ON T=0.0\nTIMER T=60.0\nEND\n")
+    port = free_port()
+    while True:  # the control port is port + 1: both free
+        file_port = free_port()
+        if file_port not in (port, port + 1):
+            break
+    env = {**os.environ, "XDG_DATA_HOME": str(tmp), "XDG_CONFIG_HOME": str(tmp), "TERM": "xterm-256color",
+           "COLORTERM": "truecolor"}
+    class Keeping(Terminal):  # also keeps what was written (to say the wait was on the screen)
+        def __init__(self, *a):
+            self.seen = bytearray()
+            super().__init__(*a)
+
+        def _pump(self) -> None:
+            while not self._stop:
+                r, _, _ = select.select([self.fd], [], [], 0.1)
+                if r:
+                    try:
+                        data = os.read(self.fd, 65536)
+                    except OSError:
+                        return
+                    if not data:
+                        return
+                    self.bytes += len(data)
+                    self.seen += data
+                    del self.seen[:-200_000]
+
+    term = Keeping([PENDANT, "--sim-port", str(port), "--sim-file-port", str(file_port)], 80, 24, env)
+    F1, F2, F4 = b"\x1bOP", b"\x1bOQ", b"\x1bOS"
+    try:
+        time.sleep(5.0)  # up and live
+        idle = measure(term, seconds)
+        for keys, pause in ((F2, 1.0), (b"n", 0.7), (b"y", 0.7), (b"v", 1.0), (F4, 1.5), (b"\r", 2.0), (b"o", 1.5), (F1, 1.5)):
+            term.send(keys)
+            time.sleep(pause)
+        term.seen.clear()
+        waiting = measure(term, seconds)
+        shown = "waiting for DIN 5".encode() in term.seen
+        answer = asyncio.run(control.request("127.0.0.1", port + 1, {"op": "din", "port": 5, "value": 1}))
+        time.sleep(1.0)
+        timer = measure(term, seconds)
+    finally:
+        term.close()
+    print(f"terminal, Status page at 80x24 (then {answer.get('result')} ended the wait):")
+    print(f"  nothing running:      {idle[0]:7.0f} B/s  CPU {idle[1]:4.1f} %")
+    print(f"  job waits on DIN 5:   {waiting[0]:7.0f} B/s  CPU {waiting[1]:4.1f} %  (the wait on the screen: {'yes' if shown else 'NO'})")
+    print(f"  job runs a TIMER:     {timer[0]:7.0f} B/s  CPU {timer[1]:4.1f} %")
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seconds", type=float, default=4.0)
     ap.add_argument("--rounds", type=int, default=10)
+    ap.add_argument("--no-terminal", action="store_true")
     a = ap.parse_args()
     asyncio.run(main(a.seconds, a.rounds))
+    if not a.no_terminal:
+        terminal(a.seconds)

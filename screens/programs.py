@@ -360,8 +360,10 @@ class ProgramsPage(PendantPage):
             return
         self._wait_text = text
         box = self.query_one("#pg-wait", Static)
+        shown = box.has_class("-shown")
         box.set_class(bool(text), "-shown")
-        box.update(Text(text, no_wrap=True, overflow="ellipsis"))
+        # one line, fixed height: a layout pass only when it appears or goes (the seconds tick at 4 Hz)
+        box.update(Text(text, no_wrap=True, overflow="ellipsis"), layout=shown != bool(text))
 
     def _paint_head(self, robot: int, main: str, running: str | None) -> None:
         st = self.dom.state
