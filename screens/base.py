@@ -10,6 +10,8 @@ is shown.
 
 from __future__ import annotations
 
+import asyncio
+
 from typing import ClassVar, Iterable
 
 from textual.app import ComposeResult
@@ -20,7 +22,7 @@ from textual.widgets import Footer, Static
 from textual.widgets._footer import FooterKey
 
 from pendant_tui.i18n import language, t
-from pendant_tui.widgets import AlarmLine, ConnectionBanner, StatusBar
+from pendant_tui.widgets import AlarmLine, AlarmRoom, ConnectionBanner, StatusBar
 
 ALL: frozenset[str] = frozenset({"*"})
 #: The key of the IO link (binding ids "<page>.io"): free on the Status, Programs and Program
@@ -30,7 +32,7 @@ IO_LINK_KEY = "I"
 #: The smallest terminal a page is laid out for; below it the page body is replaced by a notice.
 MIN_COLS, MIN_ROWS = 80, 24
 #: The shell's widgets: shown at any size (the status bar and the footer's STOP stay usable).
-_SHELL = ("status-bar", "conn-banner", "alarm-line", "too-small", "textual-toastrack", "textual-tooltip")
+_SHELL = ("status-bar", "alarm-room", "conn-banner", "alarm-line", "too-small", "textual-toastrack", "textual-tooltip")
 
 
 class PendantPage(Screen):
@@ -42,6 +44,7 @@ class PendantPage(Screen):
     WANTS: ClassVar[tuple[str, ...]] = ()
 
     DEFAULT_CSS = """
+    PendantPage { layers: default alarm; }
     PendantPage > #too-small { display: none; height: 1fr; padding: 1 2; color: $warning; text-style: bold; }
     PendantPage.-too-small > #too-small { display: block; }
     PendantPage.-too-small > .-page-body { display: none !important; }
@@ -53,11 +56,13 @@ class PendantPage(Screen):
 
     def compose(self) -> ComposeResult:
         yield StatusBar(id="status-bar")
+        yield AlarmRoom(id="alarm-room")  # in the flow, right under the bar: where the alarm line floats
         yield ConnectionBanner(id="conn-banner")
-        yield AlarmLine(id="alarm-line")
         yield Static("", id="too-small")
         yield from self.compose_page()
         yield PendantFooter()
+        # Last: its showing changes no other widget's paint order, so only its own row repaints.
+        yield AlarmLine(id="alarm-line")
 
     # ------------------------------------------------------------------ terminal too small
     @property
@@ -169,6 +174,27 @@ class PendantPage(Screen):
         bar.show_state(store.state)
         banner.show_state(store.state)
         alarm.show_state(store.state)
+        if "alarms" in changed and "*" not in changed:
+            # A new alarm goes out in a frame of its own (alarm line, status bar: fixed size, no
+            # layout pass); the body (an alarm list that grows, a toast) follows a frame later, so
+            # its layout and full-screen repaint (15-25 ms here) do not delay the alarm.
+            for w in (bar, alarm):
+                # What the widget's idle handler does a moment later: the screen hears now that
+                # it repaints, so the callback below waits for that frame (Textual runs "after
+                # refresh" callbacks as soon as the screen is idle with nothing it knows is dirty).
+                check = getattr(w, "_check_refresh", None)
+                if check is not None:
+                    check()
+            self.call_after_refresh(self._body_changed, changed)
+        else:
+            self._body_changed(changed)
+
+    def after_alarm_frame(self, callback) -> None:
+        """Run ``callback`` after the frame that shows an alarm arriving now (for a page's own
+        listeners, which hear of a message before the app paints the alarm: see store_changed)."""
+        asyncio.get_running_loop().call_soon(self.call_after_refresh, callback)
+
+    def _body_changed(self, changed: frozenset[str] | set[str]) -> None:
         try:
             self.on_store_change(changed)
         except NoMatches:  # the body is still being composed; the next paint catches up
@@ -182,6 +208,30 @@ class PendantPage(Screen):
     #     def hold_motion(self, event) -> HoldMotion | None
     # (pendant_tui/jog.py): the app asks it for every key before any binding and feeds what it
     # returns to the one hold-to-run engine; None means the key is no hold key here.
+
+    def jog_motion(self, row, direction: int):
+        """The held motion of a jog key on any page that jogs (Jog, Positions, Program editor):
+        ``row`` is the axis table row of the key's pair (``pendant_tui.axes``), None when the robot
+        has no such axis (then nothing moves, and another jog still stops)."""
+        from pendant_tui.jog import HoldMotion, JogKey
+
+        app, store = self.app, self.store
+        reason = store.jog_block_reason() if store is not None else "why.disconnected"
+        if row is None:
+            reason = reason or "why.no_axis"
+        wire = row.wire if row else 0
+
+        def send() -> None:
+            if app.store is not None:
+                app.store.jog(wire, direction)
+
+        def stop() -> None:
+            if app.store is not None:
+                app.store.jog_stop(wire)
+
+        return HoldMotion(f"{row.name if row else '?'} {'+' if direction > 0 else '-'}", send, stop,
+                          key=JogKey(wire, direction), blocked=reason, inching=bool(store and store.state.inching),
+                          check=lambda: app.store.jog_block_reason() if app.store is not None else "why.disconnected")
 
     # ------------------------------------------------------------------ the IO link
     # A page that shows what the running job waits for, or alarms naming a port (Status, Programs,
