@@ -48,14 +48,14 @@ async def name_din(app, port: int, name: str) -> None:
     await sim_call(app, name_it)
 
 
-async def start_job(app, name: str = "Q1") -> None:
+async def start_job(app, name: str = "Q1", line: int | None = None) -> None:
     from pendant_tui.simulator import runner
 
     def run_it():
         s = app.simulator.sim
         s.mode = 2
         s.robots[1].servo = 1
-        runner.start(s, 1, name)
+        runner.start(s, 1, name, line)
 
     await sim_call(app, run_it)
 
@@ -107,7 +107,9 @@ async def test_the_editor_detail_of_the_waiting_line_names_the_port_in_chinese(t
         page = await open_editor(pilot, app, "Q1")
         await pilot.press("ctrl+l")  # Chinese
         await wait_for(pilot, lambda: i18n.language() == "zh", what="Chinese")
-        await start_job(app)
+        # from its WAIT line (the editor's o from the cursor): no line has finished, no 0x3501 has
+        # named the job yet; the wait watch asks 0x3503
+        await start_job(app, "Q1", 2)
         detail = lambda: str(page.query_one("#ed-detail").render())  # noqa: E731
         await wait_for(pilot, lambda: "等待 DIN 5「夹爪闭合」 = 开（当前 关" in detail(), what="the wait in the detail")
         assert "I：IO 页面" in detail()

@@ -236,7 +236,7 @@ class IoDomain(Domain):
 
     def _job_runs(self) -> bool:
         s = self.core.state
-        return s.run_status == 2 and bool(s.job) and s.connected
+        return s.run_status == 2 and s.connected
 
     # ---------------------------------------------------------------- inbound
     def _on_boards(self, p: Any, code: int, raw: Any) -> None:
@@ -309,14 +309,15 @@ class IoDomain(Domain):
         """Which line runs now and, while it is a WAIT, its input's values."""
         kinds: set[str] = set()
         wait: JobWait | None = None
-        lines = await self._listing_of(self.robot, str(self.core.state.job)) if self._job_runs() else None
+        known = str(self.core.state.job or "")  # unknown until a line finished (0x3501) or 0x3503 answered
+        lines = await self._listing_of(self.robot, known) if self._job_runs() and known else None
         # a job with no WAIT line never waits, and one not read cannot be named: nothing to ask
-        if self._job_runs() and lines is not None and self._has_wait(lines):
+        if self._job_runs() and (not known or lines is not None and self._has_wait(lines)):
             reply = await self.ask("INSTRUCTION_SHOW_INQUIRE", {}, timeout=1.0)
             line = num(first(reply, "num", "line")) if isinstance(reply, dict) else None
-            job = str(first(reply, "jobname", "jobName", default="") or self.core.state.job) if isinstance(reply, dict) else ""
+            job = str(first(reply, "jobname", "jobName", default="") or known) if isinstance(reply, dict) else ""
             robot = num(reply.get("robot"), default=self.robot) if isinstance(reply, dict) else self.robot
-            if (robot, split_job_name(job)[0].upper()) != (self.robot, split_job_name(str(self.core.state.job))[0].upper()):
+            if (robot, split_job_name(job)[0].upper()) != (self.robot, split_job_name(known)[0].upper()):
                 lines = await self._listing_of(robot, job)
             ins = lines[line - 2] if lines and line and 2 <= line <= len(lines) + 1 else None
             ref = instruction_port(ins)
