@@ -233,7 +233,7 @@ class MotionForm(ModalScreen[dict | None]):
 class EditorPage(PendantPage):
     PAGE_ID = "editor"
     TITLE_KEY = "page.editor"
-    WANTS = ("positions", "edjob")  # edjob: has the job changed on the controller (job list MD5)?
+    WANTS = ("positions", "edjob", "io_wait")  # edjob: has the job changed on the controller (job list MD5)?
 
     DEFAULT_CSS = """
     EditorPage #ed-head { height: 1; padding: 0 1; text-style: bold; }
@@ -277,6 +277,7 @@ class EditorPage(PendantPage):
         Binding("ctrl+e", "text_mode", "ed.act.text", show=False, id="editor.text"),
         Binding("ctrl+n", "open_job", "ed.act.open", show=False, id="editor.open"),
         Binding("ctrl+t", "reload", "ed.act.reload", show=False, id="editor.reload"),
+        Binding("I", "show_io", "io.act.show", show=False, id="editor.io"),  # screens.base.IO_LINK_KEY
     ]
 
     def __init__(self) -> None:
@@ -571,7 +572,8 @@ class EditorPage(PendantPage):
         s = self.ed.state
         ln = self.cursor_line()
         ins = self.ed.instruction_at(ln) if s.ed_job and not s.ed_readonly else None
-        key = (s.ed_version, ln, i18n.language(), self.has_class("-wide"))
+        io_note = self.store.io.line_note(s.ed_job, s.ed_robot, ln, ins, self.io_link_hint()) if hasattr(self.store, "io") else ""
+        key = (s.ed_version, ln, i18n.language(), self.has_class("-wide"), io_note)
         if key == self._last_detail:
             return
         self._last_detail = key
@@ -599,6 +601,9 @@ class EditorPage(PendantPage):
             out.append(ins.name, "bold")
             if ins.logout:
                 out.append("  " + t("ed.detail.commented"), "yellow")
+        if io_note:  # the job's wait on an input (first: the narrow panel has 3 lines), else the line's port named
+            note, sep = Text(io_note, "bold yellow"), Text("\n", no_wrap=out.no_wrap, overflow="ellipsis")
+            out = sep.join([note, out] if self.store.io.job_wait() else [out, note]) if out.plain else note
         # Its size is fixed (3 lines, or the side panel): no layout pass at every cursor key
         self.query_one("#ed-detail", Static).update(out, layout=False)
 
