@@ -192,6 +192,7 @@ STRINGS: dict[str, tuple[str, str]] = {
     "why.not_teach": ("Cannot jog: not in teach mode. Press {key} to switch to teach mode.", "无法点动：不在示教模式。按 {key} 切换到示教模式。"),
     "why.servo_error": ("Cannot jog: servo error. Press {key} to reset faults.", "无法点动：伺服错误。按 {key} 复位故障。"),
     "why.servo_stop": ("Cannot jog: servo is stopped. Press {key} for servo ready.", "无法点动：伺服停止。按 {key} 伺服就绪。"),
+    "key.on_page": ("{key} on the {page} page ({fkey})", "{page}页面（{fkey}）的 {key}"),
     "why.deadman_off": ("Cannot jog: deadman is off. Press {key} to enable the deadman.", "无法点动：使能开关断开。按 {key} 接通使能。"),
     "why.servo_not_running": ("Cannot jog: servo is not running yet (waiting for the controller).", "无法点动：伺服尚未运行（等待控制器）。"),
     "why.program_running": ("Cannot jog: a program is running. Press {key} to stop it.", "无法点动：程序正在运行。按 {key} 停止。"),

@@ -21,6 +21,7 @@ from rich.cells import cell_len
 from textual.widgets import Footer, Static
 from textual.widgets._footer import FooterKey
 
+from pendant_tui import i18n
 from pendant_tui.i18n import language, t
 from pendant_tui.widgets import AlarmLine, AlarmRoom, ConnectionBanner, StatusBar
 
@@ -265,7 +266,50 @@ class PendantPage(Screen):
         from pendant_tui.jog import JogState
 
         if motion.blocked is not None and self.app.jog.state is not JogState.LATCHED:
-            self.app.notify(t(motion.blocked), severity="warning", timeout=3)
+            self.app.notify(self.why_text(motion.blocked), severity="warning", timeout=3)
+
+    # ------------------------------------------------------------------ keys in texts
+    #: the binding whose key clears each refusal: its text says "press {key}"
+    WHY_KEYS: ClassVar[dict[str, str]] = {
+        "why.disconnected": "retry",
+        "why.wrong_generation": "retry",
+        "why.not_teach": "jog.mode",
+        "why.servo_error": "jog.reset",
+        "why.servo_stop": "jog.servo",
+        "why.deadman_off": "jog.deadman",
+        "why.program_running": "stop",
+        "why.moving_home": "stop",
+    }
+
+    def why_text(self, reason: str) -> str:
+        """A refusal (an i18n id such as ``why.deadman_off``, or a text) in words, with the key
+        that clears it as this page's user can press it."""
+        if reason not in i18n.STRINGS:
+            return reason
+        store = self.store if hasattr(self.app, "store") else None
+        secs = store.silent_for() if store is not None else None
+        binding = self.WHY_KEYS.get(reason)
+        return t(reason, key=self.key_for(binding) if binding else "", secs=f"{secs or 0.0:.1f}")
+
+    def key_for(self, binding_id: str) -> str:
+        """The key of a binding, as the footer shows it (remapped in the config or not). A key of
+        another page (the deadman's, on the Jog page) says which page."""
+        cfg = getattr(self.app, "config", None)
+        remapped = cfg.keys.get(binding_id) if cfg else None
+        for node in (self, self.app):
+            for bindings in node._bindings.key_to_bindings.values():
+                for b in bindings:
+                    if b.id == binding_id:
+                        return remapped.split(",")[0].strip() if remapped else (b.key_display or self.app.get_key_display(b))
+        from pendant_tui.app import PAGES, page_class  # the app imports the pages, not the other way
+
+        page_id = binding_id.split(".", 1)[0]
+        owner = page_class(page_id) if page_id in PAGES else None
+        for b in getattr(owner, "BINDINGS", ()):
+            if getattr(b, "id", None) == binding_id:
+                key = remapped.split(",")[0].strip() if remapped else (b.key_display or b.key.split(",")[0])
+                return t("key.on_page", key=key, page=t(PAGES[page_id][2]), fkey=PAGES[page_id][3])
+        return remapped.split(",")[0].strip() if remapped else binding_id
 
 
 class PendantFooter(Footer):

@@ -448,7 +448,7 @@ class EditorPage(PendantPage):
 
     def hold_fed(self, motion: HoldMotion) -> None:
         if motion.blocked is not None:
-            self._flash(t(motion.blocked) if motion.blocked in i18n.STRINGS else motion.blocked)
+            self._flash(self.why_text(motion.blocked))
 
     def open_job(self, job: str, robot: int | None = None) -> None:
         """What the Programs page calls once this page is shown (it has sent 0x3114 itself)."""
@@ -728,7 +728,7 @@ class EditorPage(PendantPage):
     def _blocked(self) -> bool:
         why = self.ed.edit_block()
         if why is not None:
-            self._flash(t(why))
+            self._flash(self.why_text(why))
             return True
         return False
 
@@ -990,7 +990,7 @@ class EditorPage(PendantPage):
     def action_run(self) -> None:
         why = self._run_block()
         if why:
-            self._flash(t(why))
+            self._flash(self.why_text(why))
             return
         self.ed.step_mode(False)
         self.ed.run_from(self.cursor_line())
@@ -998,7 +998,7 @@ class EditorPage(PendantPage):
     def action_step(self) -> None:
         why = self._run_block()
         if why:
-            self._flash(t(why))
+            self._flash(self.why_text(why))
             return
         self.ed.step_mode(True)
         self.ed.run_from(self.cursor_line())

@@ -273,36 +273,13 @@ class JogPage(PendantPage):
         return t("jog.state." + st.value)
 
     def _why_text(self, reason: str) -> str:
-        keys = {
-            "why.disconnected": self._key_for("retry"),
-            "why.wrong_generation": self._key_for("retry"),
-            "why.not_teach": self._key_for("jog.mode"),
-            "why.servo_error": self._key_for("jog.reset"),
-            "why.servo_stop": self._key_for("jog.servo"),
-            "why.deadman_off": self._key_for("jog.deadman"),
-            "why.program_running": self._key_for("stop"),
-            "why.moving_home": self._key_for("stop"),
-        }
         if reason == "why.no_axis":
             rows = self._layout()
             text = t("why.no_axis.which", axes=" ".join(r.name for r in rows))
             if any(r.external for r in rows):
-                text += " " + t("why.no_axis.bank", key=self._key_for("jog.axes_bank"))
+                text += " " + t("why.no_axis.bank", key=self.key_for("jog.axes_bank"))
             return text
-        secs = self.store.silent_for() if self.store is not None else None
-        return t(reason, key=keys.get(reason, ""), secs=f"{secs or 0.0:.1f}")
-
-    def _key_for(self, binding_id: str) -> str:
-        cfg = getattr(self.app, "config", None)
-        remapped = cfg.keys.get(binding_id) if cfg else None
-        if remapped:
-            return remapped.split(",")[0].strip()
-        for node in (self, self.app):
-            for _key, bindings in node._bindings.key_to_bindings.items():
-                for b in bindings:
-                    if b.id == binding_id:
-                        return self.app.get_key_display(b)
-        return binding_id
+        return self.why_text(reason)
 
     def _update_why(self) -> None:
         engine: JogEngine = self.app.jog
@@ -409,7 +386,7 @@ class JogPage(PendantPage):
             row.show([line[:cut1], line[cut1:cut2], line[cut2:]])
 
     def _update_legend(self) -> None:
-        k = self._key_for
+        k = self.key_for
         items = [
             (k("jog.frame"), t("act.frame.short")),
             (f"{k('jog.speed_up')}/{k('jog.speed_down')}", t("sb.speed")),
@@ -503,7 +480,7 @@ class JogPage(PendantPage):
         if servo == 2:
             self._flash(self._why_text("why.servo_error"))
         elif servo == 1:
-            self._flash(t("bring.already_ready", key=self._key_for("jog.deadman")))
+            self._flash(t("bring.already_ready", key=self.key_for("jog.deadman")))
         elif servo == 3:
             self._flash(t("bring.already_running"))
         else:
@@ -522,11 +499,11 @@ class JogPage(PendantPage):
         if store.expected("deadman") == 1:
             self._flash(t("bring.already_deadman"))
         elif store.state.connected and store.expected("mode") not in (0, None):
-            self._flash(t("bring.deadman_needs_teach", key=self._key_for("jog.mode")))
+            self._flash(t("bring.deadman_needs_teach", key=self.key_for("jog.mode")))
         elif servo == 2:
             self._flash(self._why_text("why.servo_error"))
         elif servo == 0:
-            self._flash(t("bring.deadman_needs_servo", key=self._key_for("jog.servo")))
+            self._flash(t("bring.deadman_needs_servo", key=self.key_for("jog.servo")))
         else:
             self._sent(store.set_deadman(True), t("bring.deadman_sent"))
 

@@ -415,7 +415,7 @@ class PositionsPage(PendantPage):
             tbl.rows = rows
 
     def _paint_legend(self) -> None:
-        k = self._key_for
+        k = self.key_for
         items = [("enter", t("pts.edit.short"))]
         if self.view == "points":
             items += [(k("pos.learn"), t("pts.learn.short")), ("G", t("pts.goto.short")), (k("pos.new"), t("pts.new.short")),
@@ -446,13 +446,6 @@ class PositionsPage(PendantPage):
         if text.plain != self._last.get("legend"):
             self._last["legend"] = text.plain
             self.query_one("#pos-legend", Static).update(text)
-
-    def _key_for(self, binding_id: str) -> str:
-        for bindings in self._bindings.key_to_bindings.values():
-            for b in bindings:
-                if b.id == binding_id:
-                    return b.key_display or self.app.get_key_display(b)
-        return "?"
 
     def _say(self, text: str, bad: bool = False, good: bool = False, secs: float = 6.0) -> None:
         w = self.query_one("#pos-msg", Static)
@@ -972,7 +965,7 @@ class PositionsPage(PendantPage):
             else:
                 text.append(t("pts.cal.failed", reason=result.get("reason") or "?"), "bold yellow")
         else:
-            text.append(t("pts.cal.hint", key=self._key_for("pos.learn"), compute=self._key_for("pos.cal_compute")), "dim")
+            text.append(t("pts.cal.hint", key=self.key_for("pos.learn"), compute=self.key_for("pos.cal_compute")), "dim")
         if text.plain != self._last.get("cal"):
             self._last["cal"] = text.plain
             self.query_one("#pos-cal", Static).update(text)
