@@ -570,10 +570,9 @@ class PendantApp(App):
                     # A space typed in a text field while nothing moves is text (STOP would stop
                     # nothing; the always-STOP key in the footer still works here).
                     self.jog.other_key(time.monotonic(), event.time)
-                    if field.selection.is_empty:
-                        field.insert_text_at_cursor(" ")
-                    else:
-                        field.replace(" ", *field.selection)
+                    # In the field's own queue, after the keys typed before it that it has not
+                    # handled yet ("part present" typed fast became " partpresent").
+                    field.call_later(_type_space, field)
                 else:
                     self.action_stop()
                 return
@@ -828,6 +827,13 @@ def embedded_sim_config(cfg: Config, port: int = 0, file_port: int = 0, control_
     # still there next time.
     return SimConfig(port=port, file_port=file_port, control_port=control_port, language=cfg.language,
                      state_dir=str(default_state_dir()))
+
+
+def _type_space(field) -> None:
+    if field.selection.is_empty:
+        field.insert_text_at_cursor(" ")
+    else:
+        field.replace(" ", *field.selection)
 
 
 def resolve_target(args, cfg: Config) -> tuple[str | None, int | None]:

@@ -93,6 +93,23 @@ async def test_a_space_in_a_note_is_text_while_nothing_moves_and_ctrl_c_still_st
         assert editor.value == "a b  c" and app.focused is editor
 
 
+async def test_text_typed_in_one_burst_keeps_its_spaces_in_place(tmp_path):
+    """A terminal delivers a fast typist's (or a paste's) keys in one read: the space, typed by the
+    app while the field still has the letters before it to handle, went to the front."""
+    from textual import events
+
+    app = make_app(tmp_path, **LOADED_JOG)
+    async with app.run_test(size=(120, 50)) as pilot:
+        page = await open_page(pilot, app)
+        editor = await edit_note(pilot, page)
+        for ch in "part present":
+            event = events.Key("space" if ch == " " else ch, ch)
+            event.set_sender(app)
+            app._driver.send_message(event)  # all at once, as one read of the terminal gives them
+        await wait_for(pilot, lambda: len(editor.value) == len("part present"), what="all typed")
+        assert editor.value == "part present"
+
+
 async def test_a_space_in_a_numeric_field_is_stop(tmp_path):
     app = make_app(tmp_path, **LOADED_JOG)
     async with app.run_test(size=(120, 50)) as pilot:
