@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-from pendant_helpers import LOADED_JOG, bring_up, hold, make_app, received, screen_text, text_with, until_live, wait_for
+from pendant_helpers import LOADED_JOG, bring_up, hold, make_app, received, screen_text, text_with, until, until_live, wait_for
 from pendant_tui.jog import JogState
 from pendant_tui.widgets.form import FieldInput, FieldRow, ParamForm
 from pendant_tui.widgets.table import BigTable, Column, Row
@@ -108,6 +108,9 @@ async def test_text_typed_in_one_burst_keeps_its_spaces_in_place(tmp_path):
             app._driver.send_message(event)  # all at once, as one read of the terminal gives them
         await wait_for(pilot, lambda: len(editor.value) == len("part present"), what="all typed")
         assert editor.value == "part present"
+        # and it is on screen while being typed (a focused Input's tall border hid it in one line)
+        assert app.focused is editor
+        assert await until(pilot, lambda: "part present" in screen_text(app), 2.0), screen_text(app)
 
 
 async def test_a_space_in_a_numeric_field_is_stop(tmp_path):

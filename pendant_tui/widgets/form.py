@@ -167,6 +167,8 @@ class FieldRow(Horizontal, can_focus=True):
     FieldRow .fr-current { width: 14; color: $text-muted; }
     FieldRow .fr-msg { width: 1fr; color: $text-muted; }
     FieldRow FieldInput { width: 16; height: 1; border: none; padding: 0; }
+    /* Input:focus gives a tall border, which in one line hides the text being typed */
+    FieldRow FieldInput:focus { border: none; background: $boost; }
     FieldRow.-fixed .fr-value { color: $text-muted; }
     """
 
