@@ -750,6 +750,16 @@ class PendantApp(App):
         self._toasts[key] = (n, count)
         self.post_message(Notify(n))
 
+    def page_binding(self, binding_id: str):
+        """(binding, page title, page key) of a page's binding by its id (``jog.deadman``), for a
+        text on another page that names the key; None when no page has it."""
+        page_id = binding_id.split(".", 1)[0]
+        cls = page_class(page_id) if page_id in PAGES else None
+        for b in getattr(cls, "BINDINGS", ()):
+            if getattr(b, "id", None) == binding_id:
+                return b, t(PAGES[page_id][2]), PAGES[page_id][3]
+        return None
+
     def page_available(self, page_id: str) -> bool:
         """A page that exists (its module is there), for pages that open another one."""
         return page_id in PAGES and page_class(page_id) is not None

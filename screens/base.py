@@ -301,14 +301,11 @@ class PendantPage(Screen):
                 for b in bindings:
                     if b.id == binding_id:
                         return remapped.split(",")[0].strip() if remapped else (b.key_display or self.app.get_key_display(b))
-        from pendant_tui.app import PAGES, page_class  # the app imports the pages, not the other way
-
-        page_id = binding_id.split(".", 1)[0]
-        owner = page_class(page_id) if page_id in PAGES else None
-        for b in getattr(owner, "BINDINGS", ()):
-            if getattr(b, "id", None) == binding_id:
-                key = remapped.split(",")[0].strip() if remapped else (b.key_display or b.key.split(",")[0])
-                return t("key.on_page", key=key, page=t(PAGES[page_id][2]), fkey=PAGES[page_id][3])
+        found = getattr(self.app, "page_binding", lambda _id: None)(binding_id)
+        if found is not None:
+            b, page_title, fkey = found
+            key = remapped.split(",")[0].strip() if remapped else (b.key_display or b.key.split(",")[0])
+            return t("key.on_page", key=key, page=page_title, fkey=fkey)
         return remapped.split(",")[0].strip() if remapped else binding_id
 
 
