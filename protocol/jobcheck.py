@@ -12,13 +12,17 @@ thing, each with its controller line number (NOP = 1):
 
 Commented-out lines (``logout``) do not run, so they are not checked.
 Global points (GP0001) live outside the job: they are not checked here.
+
+Each problem has a stable ``code`` and its ``args`` (``Problem(7, "no_point", {"op": "MOVJ",
+"point": "P0007"})``); ``.text`` is its English text (:data:`PROBLEM_TEXTS`), for the CLI and logs.
+A user interface translates by code: nothing here knows of languages.
 """
 
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
-from typing import Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Mapping, Sequence
 
 from .models.instructions import ARITH, Instruction
 
@@ -29,10 +33,38 @@ CLOSERS = {v: k for k, v in OPENERS.items()}
 _VAR = re.compile(r"^(G?)([BIDS])(\d{1,5})$", re.I)
 
 
+#: problem code -> its English text, ``str.format``-ed with the problem's args. Every code the
+#: checker can produce is here (``Problem.text`` raises KeyError for one that is not).
+PROBLEM_TEXTS: dict[str, str] = {
+    "else_outside": "{op} outside an IF block",
+    "close_without_open": "{op} without its {opener}",
+    "close_mismatch": "{op} closes the {top} of line {at}, which needs {needs}",
+    "open_without_close": "{op} without its {closer}",
+    "label_twice": "LABEL *{label} is also on line {other}",
+    "no_label": "JUMP *{label}: the job has no LABEL *{label}",
+    "no_point": "{op} to {point}: the job has no such point",
+    "din_type": "DIN reads an input (0/1) into {var}: use a bool (B) or int (I) variable",
+    "ain_type": "AIN reads a voltage into {var}: use a double (D) variable",
+    "int_fraction": "{op} {var} {value}: {var} is an int, {value} is not a whole number",
+    "bool_value": "{op} {var} {value}: {var} is a bool (0 or 1)",
+    "string_number": "{op} {var}: {var} is a string, not a number",
+    "string_var": "{op} {var} {value}: {value} is a string variable",
+    "bool_arith": "{op} on {var}: arithmetic on a bool variable",
+    "param_bool": "{op} {param}={var}: a bool variable is not a number",
+    "param_string": "{op} {param}={var}: a string variable is not a number",
+}
+
+
 @dataclass(frozen=True)
 class Problem:
     line: int
-    text: str
+    code: str
+    args: Mapping[str, Any] = field(default_factory=dict, hash=False)
+
+    @property
+    def text(self) -> str:
+        """The English text (the UI shows its own translation of ``code``)."""
+        return PROBLEM_TEXTS[self.code].format(**self.args)
 
     def __str__(self) -> str:
         return f"line {self.line}: {self.text}"
@@ -68,14 +100,14 @@ def check_program(instructions: Sequence[Instruction], points: Iterable[str] = (
             stack.append((name, line))
         elif name in ("ELSE", "ELSEIF"):
             if not stack or stack[-1][0] != "IF":
-                out.append(Problem(line, f"{name} outside an IF block"))
+                out.append(Problem(line, "else_outside", {"op": name}))
         elif name in CLOSERS:
             opener = CLOSERS[name]
             if not stack:
-                out.append(Problem(line, f"{name} without its {opener}"))
+                out.append(Problem(line, "close_without_open", {"op": name, "opener": opener}))
             elif stack[-1][0] != opener:
                 top, at = stack[-1]
-                out.append(Problem(line, f"{name} closes the {top} of line {at}, which needs {OPENERS[top]}"))
+                out.append(Problem(line, "close_mismatch", {"op": name, "top": top, "at": at, "needs": OPENERS[top]}))
                 if any(o == opener for o, _ in stack):
                     while stack and stack[-1][0] != opener:
                         stack.pop()
@@ -84,51 +116,55 @@ def check_program(instructions: Sequence[Instruction], points: Iterable[str] = (
                 stack.pop()
         elif name == "LABEL" and ins.label:
             if ins.label in labels:
-                out.append(Problem(line, f"LABEL *{ins.label} is also on line {labels[ins.label]}"))
+                out.append(Problem(line, "label_twice", {"label": ins.label, "other": labels[ins.label]}))
             else:
                 labels[ins.label] = line
         elif name == "JUMP" and ins.label:
             jumps.append((ins.label, line))
         if ins.is_motion and ins.positionId and not ins.positionId.upper().startswith("G"):
             if not _same_point(ins.positionId, point_names):
-                out.append(Problem(line, f"{name} to {ins.positionId}: the job has no such point"))
-        out.extend(Problem(line, p) for p in _type_problems(ins))
+                out.append(Problem(line, "no_point", {"op": name, "point": ins.positionId}))
+        out.extend(Problem(line, code, args) for code, args in _type_problems(ins))
     for opener, at in stack:
-        out.append(Problem(at, f"{opener} without its {OPENERS[opener]}"))
+        out.append(Problem(at, "open_without_close", {"op": opener, "closer": OPENERS[opener]}))
     for label, at in jumps:
         if label not in labels:
-            out.append(Problem(at, f"JUMP *{label}: the job has no LABEL *{label}"))
+            out.append(Problem(at, "no_label", {"label": label}))
     out.sort(key=lambda p: p.line)
     return out
 
 
-def _type_problems(ins: Instruction) -> list[str]:
+def _type_problems(ins: Instruction) -> list[tuple[str, dict[str, Any]]]:
+    """(code, args) of each type problem of one instruction."""
     name = ins.name
-    out: list[str] = []
-    kind = var_kind(ins.varname)
+    out: list[tuple[str, dict[str, Any]]] = []
+    var = ins.varname
+    kind = var_kind(var)
     if name == "DIN" and kind not in (None, "B", "I"):
-        out.append(f"DIN reads an input (0/1) into {ins.varname}: use a bool (B) or int (I) variable")
+        out.append(("din_type", {"var": var}))
     if name == "AIN" and kind not in (None, "D", "I"):
-        out.append(f"AIN reads a voltage into {ins.varname}: use a double (D) variable")
+        out.append(("ain_type", {"var": var}))
     if name in ARITH and kind is not None:
         v = ins.value
         if isinstance(v, (int, float)) and not isinstance(v, bool):
             if kind == "I" and not float(v).is_integer():
-                out.append(f"{name} {ins.varname} {v}: {ins.varname} is an int, {v} is not a whole number")
+                out.append(("int_fraction", {"op": name, "var": var, "value": v}))
             if kind == "B" and float(v) not in (0.0, 1.0):
-                out.append(f"{name} {ins.varname} {v}: {ins.varname} is a bool (0 or 1)")
+                out.append(("bool_value", {"op": name, "var": var, "value": v}))
             if kind == "S":
-                out.append(f"{name} {ins.varname}: {ins.varname} is a string, not a number")
+                out.append(("string_number", {"op": name, "var": var}))
         elif isinstance(v, str) and var_kind(v) == "S" and kind != "S":
-            out.append(f"{name} {ins.varname} {v}: {v} is a string variable")
+            out.append(("string_var", {"op": name, "var": var, "value": v}))
         if kind == "B" and name in ("MUL", "DIV", "MOD", "ADD", "SUB"):
-            out.append(f"{name} on {ins.varname}: arithmetic on a bool variable")
+            out.append(("bool_arith", {"op": name, "var": var}))
     if ins.is_motion:
-        for key, label in (("ParaV", "speed"), ("ParaPL", "PL"), ("ParaACC", "ACC"), ("ParaDEC", "DEC")):
+        # the parameter as the listing writes it (VJ= for MOVJ, V= for the others)
+        for key, param in (("ParaV", "VJ" if name == "MOVJ" else "V"), ("ParaPL", "PL"), ("ParaACC", "ACC"), ("ParaDEC", "DEC")):
             p = getattr(ins, key)
-            if p is not None and p.varname and var_kind(p.varname) in ("B", "S"):
-                out.append(f"{name} {label}={p.varname}: a {'bool' if var_kind(p.varname) == 'B' else 'string'} variable is not a number")
+            pkind = var_kind(p.varname) if p is not None and p.varname else None
+            if pkind in ("B", "S"):
+                out.append(("param_bool" if pkind == "B" else "param_string", {"op": name, "param": param, "var": p.varname}))
     return out
 
 
-__all__ = ["Problem", "check_program", "var_kind"]
+__all__ = ["PROBLEM_TEXTS", "Problem", "check_program", "var_kind"]

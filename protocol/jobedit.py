@@ -100,8 +100,25 @@ def invert(edits: Sequence[Edit]) -> list[Edit]:
     return [e.inverse() for e in reversed(edits)]
 
 
+#: edit error code -> its English text, ``str.format``-ed with the error's params (a UI
+#: translates by code; the CLI and logs use the English ``str(error)``).
+EDIT_ERROR_TEXTS: dict[str, str] = {
+    "insert_beyond": "insert at line {line}: the job has lines 2..{last} (END)",
+    "modify_no_line": "modify of line {line}: the job has no instruction there",
+    "delete_no_line": "delete of line {line}: the job has no instruction there",
+    "modify_changed": "modify of line {line}: the line is now {now!r}, not {was!r} (the job changed)",
+    "delete_changed": "delete of line {line}: the line is now {now!r}, not {was!r} (the job changed)",
+}
+
+
 class EditError(ValueError):
-    """An edit that does not fit the listing it is applied to (a line that does not exist)."""
+    """An edit that does not fit the listing it is applied to (a line that does not exist).
+    ``code`` (a key of :data:`EDIT_ERROR_TEXTS`) and ``params`` say which, for a translation."""
+
+    def __init__(self, code: str, **params: Any):
+        super().__init__(EDIT_ERROR_TEXTS[code].format(**params))
+        self.code = code
+        self.params = params
 
 
 def apply_edits(instructions: Sequence[Instruction], edits: Iterable[Edit], *, strict: bool = False) -> list[Instruction]:
@@ -114,13 +131,12 @@ def apply_edits(instructions: Sequence[Instruction], edits: Iterable[Edit], *, s
         i = e.line - FIRST_LINE
         if e.op == "insert":
             if not 0 <= i <= len(out):
-                raise EditError(f"insert at line {e.line}: the job has lines 2..{len(out) + FIRST_LINE} (END)")
+                raise EditError("insert_beyond", line=e.line, last=len(out) + FIRST_LINE)
             out.insert(i, e.instruction)
         elif not 0 <= i < len(out):
-            raise EditError(f"{e.op} of line {e.line}: the job has no instruction there")
+            raise EditError(f"{e.op}_no_line", line=e.line)
         elif strict and e.previous is not None and instruction_key(out[i]) != instruction_key(e.previous):
-            raise EditError(f"{e.op} of line {e.line}: the line is now {out[i].to_listing()!r}, "
-                            f"not {e.previous.to_listing()!r} (the job changed)")
+            raise EditError(f"{e.op}_changed", line=e.line, now=out[i].to_listing(), was=e.previous.to_listing())
         elif e.op == "modify":
             out[i] = e.instruction
         else:
@@ -394,6 +410,7 @@ def job_instructions(data: bytes | str) -> list[Instruction]:
 
 __all__ = [
     "BAND_BUDGET",
+    "EDIT_ERROR_TEXTS",
     "Edit",
     "EditError",
     "align",

@@ -47,7 +47,8 @@ from pendant_tui.widgets.form import ParamForm
 from pendant_tui.widgets.status_bar import speed_text
 from pendant_tui.widgets.table import BigTable, Column, Row
 from protocol.instructions import Instruction, ListingError
-from protocol.jobedit import format_listing, listing_lines
+from protocol.jobcheck import PROBLEM_TEXTS, Problem
+from protocol.jobedit import EDIT_ERROR_TEXTS, format_listing, listing_lines
 from protocol.models.base import PayloadError
 from protocol.models.teach import TeachMotion
 from screens.base import PendantPage
@@ -620,13 +621,9 @@ class EditorPage(PendantPage):
         if s.ed_runtime_error:
             lines.append((t("ed.msg.runtime", line=s.ed_runtime_error[0], text=s.ed_runtime_error[1]), "bold red"))
         if s.ed_status:
-            key, args = s.ed_status
-            args = dict(args)
-            if "why" in args and args["why"] in i18n.STRINGS:
-                args["why"] = t(args["why"])
-            lines.append((t(key, **args), "bold red" if s.ed_error else "green"))
+            lines.append((status_text(s.ed_status), "bold red" if s.ed_error else "green"))
         for p in s.ed_problems[:5]:
-            lines.append((t("ed.msg.problem", line=p.line, text=p.text), "red"))
+            lines.append((t("ed.msg.problem", line=p.line, text=problem_text(p)), "red"))
         if len(s.ed_problems) > 5:
             lines.append((t("ed.msg.more", n=len(s.ed_problems) - 5), "red"))
         for d in [d for d in s.ed_diff if not d.startswith(("---", "+++"))][:6]:
@@ -768,12 +765,7 @@ class EditorPage(PendantPage):
 
     def _status_text(self) -> str:
         st = self.ed.state.ed_status
-        if not st:
-            return ""
-        args = dict(st[1])
-        if "why" in args and args["why"] in i18n.STRINGS:
-            args["why"] = t(args["why"])
-        return t(st[0], **args)
+        return status_text(st) if st else ""
 
     def action_retouch(self) -> None:
         if self._blocked():
@@ -1113,6 +1105,26 @@ def _v(ins: Instruction) -> str:
     return next((tok for tok in line if tok.startswith(("VJ=", "V="))), "")
 
 
+def problem_text(p: Problem) -> str:
+    """A syntax-check problem in the UI language (``chk.<code>``); its English text when the
+    code has no string (never the bare id)."""
+    key = f"chk.{p.code}"
+    return t(key, **p.args) if key in i18n.STRINGS else p.text
+
+
+def status_text(status: tuple[str, dict]) -> str:
+    """``ed_status`` in words. Its ``why`` is an i18n id, or English from ``protocol/`` that
+    ``why_id``/``why_args`` translate (see domains/editor.py)."""
+    key, args = status
+    args = dict(args)
+    why_id, why_args = args.pop("why_id", None), args.pop("why_args", None) or {}
+    if why_id in i18n.STRINGS:
+        args["why"] = t(why_id, **why_args)
+    elif "why" in args and args["why"] in i18n.STRINGS:
+        args["why"] = t(args["why"])
+    return t(key, **args)
+
+
 STRINGS: dict[str, tuple[str, str]] = {
     "ed.keys": ("l teach  enter edit  i insert  del delete  c comment  ^z undo  k check  o run  ^x Y p cut copy paste  / search  ^g line  ^e text  jog keys move",
                 "l 示教  回车 编辑  i 插入  del 删除  c 注释  ^z 撤销  k 检测  o 运行  ^x Y p 剪切 复制 粘贴  / 搜索  ^g 转行  ^e 文本  点动键移动"),
@@ -1254,6 +1266,40 @@ STRINGS: dict[str, tuple[str, str]] = {
     "ed.act.open": ("Open a job", "打开作业"),
     "ed.act.reload": ("Reload the job", "重新读取作业"),
 }
+#: The syntax check's problems (protocol/jobcheck.py) in Chinese, by code; the English is the
+#: checker's own text. tests/test_jobcheck.py holds every code to having both.
+CHECK_ZH: dict[str, str] = {
+    "else_outside": "{op} 不在 IF 块内",
+    "close_without_open": "{op} 缺少对应的 {opener}",
+    "close_mismatch": "{op} 结束的是第{at}行的 {top}，它需要 {needs}",
+    "open_without_close": "{op} 缺少对应的 {closer}",
+    "label_twice": "标签 *{label} 在第{other}行已有",
+    "no_label": "跳转 JUMP *{label}：作业中没有标签 LABEL *{label}",
+    "no_point": "{op} 到 {point}：作业中没有该点",
+    "din_type": "DIN 把输入（0/1）读入 {var}：请用布尔型（B）或整型（I）变量",
+    "ain_type": "AIN 把电压读入 {var}：请用实数型（D）变量",
+    "int_fraction": "{op} {var} {value}：{var} 为整型，{value} 不是整数",
+    "bool_value": "{op} {var} {value}：{var} 为布尔型（0 或 1）",
+    "string_number": "{op} {var}：{var} 为字符串，不是数值",
+    "string_var": "{op} {var} {value}：{value} 是字符串变量",
+    "bool_arith": "{op} {var}：不能对布尔型变量做算术运算",
+    "param_bool": "{op} {param}={var}：布尔型变量不是数值",
+    "param_string": "{op} {param}={var}：字符串变量不是数值",
+}
+
+#: An edit that no longer fits the job (protocol/jobedit.py EditError), in Chinese, by code.
+EDIT_ERROR_ZH: dict[str, str] = {
+    "insert_beyond": "在第{line}行插入：作业只有第 2..{last} 行（END）",
+    "modify_no_line": "修改第{line}行：该行没有指令",
+    "delete_no_line": "删除第{line}行：该行没有指令",
+    "modify_changed": "修改第{line}行：该行现在是 {now!r}，不是 {was!r}（作业已改变）",
+    "delete_changed": "删除第{line}行：该行现在是 {now!r}，不是 {was!r}（作业已改变）",
+}
+
+for _code, _en in PROBLEM_TEXTS.items():
+    STRINGS[f"chk.{_code}"] = (_en, CHECK_ZH.get(_code, ""))
+for _code, _en in EDIT_ERROR_TEXTS.items():
+    STRINGS[f"ed.err.{_code}"] = (_en, EDIT_ERROR_ZH.get(_code, ""))
 for _k, _v2 in STRINGS.items():
     i18n.STRINGS.setdefault(_k, _v2)
 

@@ -23,6 +23,8 @@ or, when the job has none, the syntax check reports it undefined.
 Pages read ``store.editor.state`` (fields start with ``ed_``) and call the intents below; every
 intent that talks to the controller is a coroutine (run it in a worker). Status texts are i18n
 ids with their arguments (``ed_status = ("ed.st.verified", {...})``): the page translates them.
+A reason from ``protocol/`` (an :class:`EditError`) is in ``why`` as English, with ``why_id``
+(``ed.err.<code>``) and ``why_args`` for the page's translation.
 """
 
 from __future__ import annotations
@@ -317,7 +319,7 @@ class EditorDomain(Domain):
             check_instructions([e.instruction for e in edits if e.instruction is not None],
                                [e.line for e in edits if e.instruction is not None])
         except (EditError, ListingError, PayloadError) as exc:
-            self._status("ed.st.invalid", error=True, why=str(exc))
+            self._status("ed.st.invalid", error=True, why=str(exc), **_why_of(exc))
             self.flush()
             return False
         async with self._lock:
@@ -677,6 +679,13 @@ class EditorDomain(Domain):
 
     def stop(self) -> list[tuple[str, Any]]:
         return []  # a job run is stopped by the core's STOP (0x2503 while the run status is on)
+
+
+def _why_of(exc: Exception) -> dict[str, Any]:
+    """The translatable form of a refusal from ``protocol/`` (empty when it has no code)."""
+    if isinstance(exc, EditError):
+        return {"why_id": f"ed.err.{exc.code}", "why_args": dict(exc.params)}
+    return {}
 
 
 def _span(lo: int, hi: int) -> str:
