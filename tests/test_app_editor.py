@@ -233,6 +233,38 @@ async def test_syntax_check_lists_problems_and_refuses_the_run(tmp_path):
         assert received(app.trace_path, "START_JOB_RUN", since) == []
 
 
+async def test_syntax_problems_and_a_refused_edit_in_chinese(tmp_path):
+    """The check's problems and an edit refused by protocol/jobedit.py are said in the UI
+    language (by code), not in the English the checker writes for the CLI."""
+    from pendant_tui import i18n
+    from protocol.instructions import Instruction
+
+    bad = {"B1.JBR": job_file("B1", ["WHILE I001<3", "MOVJ P0007 VJ=10% PL=0 ACC=10 DEC=10", "SET I001 1.5"], {"P0001": P1})}
+    app = editor_app(tmp_path, bad)
+    app.config.language = "zh"
+    i18n.set_language("zh")
+    try:
+        async with app.run_test(size=(80, 24)) as pilot:
+            app.localize_bindings(app)
+            await until(pilot, lambda: app.store is not None and app.store.state.live, 8)
+            await open_editor(pilot, app, "B1")
+            await pilot.press("k")
+            text = await text_with(pilot, app, "语法检测：3 个问题")
+            assert "第2行：WHILE 缺少对应的 ENDWHILE" in text
+            assert "第3行：MOVJ 到 P0007：作业中没有该点" in text
+            assert "第4行：SET I001 1.5：I001 为整型，1.5 不是整数" in text
+            assert "without" not in text and "no such point" not in text
+            # a form opened on a line that has changed since: refused before anything is sent
+            ed = app.store.editor
+            was = Instruction.from_listing("TIMER T=2")
+            assert not await ed.modify(4, Instruction.from_listing("TIMER T=3"), previous=was)
+            text = await text_with(pilot, app, "未发送：修改第4行：该行现在是 'SET I001 1.5'")
+            assert "the line is now" not in text
+            assert "the line is now" in ed.state.ed_status[1]["why"]  # the English stays for logs
+    finally:
+        i18n.set_language("en")
+
+
 async def test_verification_catches_the_wrong_edit(tmp_path):
     app = editor_app(tmp_path, BASIC)
     async with app.run_test(size=(80, 24)) as pilot:

@@ -188,3 +188,20 @@ def test_format_and_parse_round_trip_and_job_files():
 def test_variables_are_not_number_typos():
     (ins,) = parse_job_listing("NOP\nMOVL P0002 V=D001mm/s PL=I002 ACC=20 DEC=20\nEND\n")
     assert ins.ParaV.varname == "D001" and ins.ParaPL.varname == "I002"
+
+
+def test_edit_errors_carry_a_code_and_params_and_keep_their_english():
+    from protocol.jobedit import EDIT_ERROR_TEXTS
+
+    old = parse_job_listing("NOP\nTIMER T=1\nEND\n")
+    was = parse_job_listing("NOP\nTIMER T=2\nEND\n")[0]
+    cases = [
+        ([Edit("insert", 9, old[0])], "insert_beyond", {"line": 9, "last": 3}),
+        ([Edit("delete", 5)], "delete_no_line", {"line": 5}),
+        ([Edit("modify", 2, old[0], was)], "modify_changed", {"line": 2, "now": "TIMER T=1.0", "was": "TIMER T=2.0"}),
+    ]
+    for edits, code, params in cases:
+        with pytest.raises(EditError) as info:
+            apply_edits(old, edits, strict=True)
+        assert (info.value.code, info.value.params) == (code, params)
+        assert str(info.value) == EDIT_ERROR_TEXTS[code].format(**params)
