@@ -345,7 +345,7 @@ def _parse_lines(body: Sequence[tuple[int, str]]) -> list[tuple[int, Instruction
             ins = Instruction.from_listing(line)
         except ListingError as exc:
             raise ListingError(f"line {n}: {_reason(exc)}", exc.fields) from None
-        problem = _number_problem(ins)
+        problem = number_problem(ins)
         if problem:
             raise ListingError(f"line {n}: {problem}", ["listing"])
         out.append((n, ins))
@@ -356,9 +356,9 @@ def _reason(exc: Exception) -> str:
     return str(exc)
 
 
-def _number_problem(ins: Instruction) -> str | None:
-    """A parameter that is neither a number nor a variable name (``VJ=1O%``): a typo, not a variable."""
-    for key, label in (("ParaV", "V"), ("ParaPL", "PL"), ("ParaACC", "ACC"), ("ParaDEC", "DEC")):
+def number_problem(ins: Instruction) -> str | None:
+    """What :func:`parse_job_listing` refuses in a line that parses: a parameter that is neither a number nor a variable name (``VJ=1O%``): a typo, not a variable."""
+    for key, label in (("ParaV", "VJ" if ins.name == "MOVJ" else "V"), ("ParaPL", "PL"), ("ParaACC", "ACC"), ("ParaDEC", "DEC")):
         p: Para | None = getattr(ins, key)
         if p is not None and p.varname and not _VAR_RE.match(p.varname):
             return f"{ins.name} {label}={p.varname}: not a number and not a variable name (I001, D001, GI001...)"
@@ -370,13 +370,18 @@ def _number_problem(ins: Instruction) -> str | None:
 
 
 def check_instructions(instructions: Sequence[Instruction], lines: Sequence[int] | None = None) -> None:
-    """Strict (outbound) validation of instructions about to be sent; ListingError names the line."""
+    """Strict (outbound) validation of instructions about to be sent; ListingError names the line.
+    Also the listing's number rule (:func:`number_problem`): a ``VJ=1O%`` the controller would store
+    makes the job unreadable here (read-only) once it is read back."""
     for k, ins in enumerate(instructions):
+        where = lines[k] if lines is not None else k + FIRST_LINE
         try:
             Instruction.strict(ins.wire_dict())
         except PayloadError as exc:
-            where = lines[k] if lines is not None else k + FIRST_LINE
             raise ListingError(f"line {where}: {exc}", exc.fields) from None
+        problem = number_problem(ins)
+        if problem:
+            raise ListingError(f"line {where}: {problem}", ["listing"])
 
 
 def format_listing(instructions: Sequence[Instruction]) -> str:
@@ -423,6 +428,7 @@ __all__ = [
     "job_file_listing",
     "job_instructions",
     "listing_lines",
+    "number_problem",
     "parse_job_listing",
     "same_listing",
 ]

@@ -48,7 +48,7 @@ from pendant_tui.widgets.status_bar import speed_text
 from pendant_tui.widgets.table import BigTable, Column, Row
 from protocol.instructions import Instruction, ListingError
 from protocol.jobcheck import PROBLEM_TEXTS, Problem
-from protocol.jobedit import EDIT_ERROR_TEXTS, format_listing, listing_lines
+from protocol.jobedit import EDIT_ERROR_TEXTS, format_listing, listing_lines, number_problem
 from protocol.models.base import PayloadError
 from protocol.models.teach import TeachMotion
 from screens.base import PendantPage
@@ -814,7 +814,7 @@ class EditorPage(PendantPage):
                 Instruction.strict(ins.wire_dict())
             except (ListingError, PayloadError) as exc:
                 return str(exc)
-            return None
+            return number_problem(ins)  # what the listing would refuse once read back
 
         def done(value: str | None) -> None:
             if value is None:

@@ -265,6 +265,32 @@ async def test_syntax_problems_and_a_refused_edit_in_chinese(tmp_path):
         i18n.set_language("en")
 
 
+async def test_a_speed_typo_is_refused_before_it_is_sent(tmp_path):
+    """``VJ=1O%`` (letter O) parses as a variable named 1O; the controller would store it and the
+    job, read back, would no longer parse (read-only). The line form and the domain refuse it."""
+    import time
+
+    from pendant_helpers import received
+    from protocol.instructions import Instruction
+
+    typo = "MOVJ P0001 VJ=1O% PL=0 ACC=10 DEC=10"
+    app = editor_app(tmp_path, BASIC)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until(pilot, lambda: app.store is not None and app.store.state.live, 8)
+        page = await open_editor(pilot, app, "Q1")
+        since = time.time()
+        page._line_editor("Insert as line 2:", typo, lambda ins: page.ed.insert(1, ins))
+        await wait_for(pilot, lambda: bool(app.screen.query("#ask-input")), what="line form")
+        await pilot.press("enter")
+        await pilot.pause(0.1)
+        assert "VJ=1O: not a number and not a variable name" in app.screen.query_one(".ask-error").render().plain
+        await pilot.press("escape")
+        assert not await app.store.editor.insert(1, Instruction.from_listing(typo))
+        assert app.store.editor.state.ed_status[0] == "ed.st.invalid"
+        sent = sum(len(received(app.trace_path, w, since)) for w in ("JOB_INSERT_INSTR", "JOB_MODIFY_INSTR"))
+        assert sent == 0 and not app.store.editor.state.ed_readonly and len(listing(app)) == 3
+
+
 async def test_verification_catches_the_wrong_edit(tmp_path):
     app = editor_app(tmp_path, BASIC)
     async with app.run_test(size=(80, 24)) as pilot:

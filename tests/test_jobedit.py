@@ -205,3 +205,12 @@ def test_edit_errors_carry_a_code_and_params_and_keep_their_english():
             apply_edits(old, edits, strict=True)
         assert (info.value.code, info.value.params) == (code, params)
         assert str(info.value) == EDIT_ERROR_TEXTS[code].format(**params)
+
+
+def test_check_instructions_refuses_what_the_listing_would_not_read_back():
+    from protocol.jobedit import check_instructions
+
+    typo = Instruction.from_listing("MOVJ P0001 VJ=1O% PL=0 ACC=10 DEC=10")  # letter O: a "variable" 1O
+    with pytest.raises(ListingError, match=r"line 5: MOVJ VJ=1O: not a number"):
+        check_instructions([typo], [5])
+    check_instructions([Instruction.from_listing("MOVJ P0001 VJ=I001 PL=0 ACC=10 DEC=10")])
