@@ -46,3 +46,16 @@ def test_writes_refused_before_sending():
     assert "AOUT 1" in io.set_aout(1, "abc")
     assert io.set_dout(3, True) == "not connected to the controller"  # valid, but no link: nothing queued
     assert io.state.io_writes == {}
+
+
+def test_refusals_are_in_the_ui_language():
+    from pendant_tui import i18n
+
+    s = store()
+    s._handlers[C("IO_TYPE_RESPOND")]({"num": 1, "type": ["IO板R1"], "portNum": [[16, 16, 4, 4]]}, C("IO_TYPE_RESPOND"), None)
+    i18n.set_language("zh")
+    try:
+        assert s.io.set_dout(17, True) == "DOUT 17 不存在（此控制器有 DOUT 1..16）"
+        assert s.io.set_dout(3, True) == "未连接控制器"
+    finally:
+        i18n.set_language("en")

@@ -407,8 +407,7 @@ class IoDomain(Domain):
         """Why ``port`` cannot be used (words), None when it exists."""
         n = self.count(kind)
         if not 1 <= port <= n or self.value(kind, port) is None and kind in self.state.io_values:
-            return f"{kind.upper()} {port} does not exist (this controller has {kind.upper()} 1..{n})" if n else (
-                f"this controller reports no {kind.upper()}")
+            return t("io.why.no_port", kind=kind.upper(), port=port, n=n) if n else t("io.why.no_kind", kind=kind.upper())
         return None
 
     # ---------------------------------------------------------------- what IO a job line or an alarm refers to
@@ -507,7 +506,7 @@ class IoDomain(Domain):
 
     def _write(self, kind: str, port: int, want: float, word: str, payload: dict) -> str | None:
         if not self.queue(word, payload):
-            return "not connected to the controller"
+            return t("io.why.offline")
         self.state.io_writes[(kind, port)] = IoWrite(want, time.monotonic())
         self.touch("io_writes")
         self.flush()
@@ -520,20 +519,20 @@ class IoDomain(Domain):
         except PayloadError as exc:
             return False, str(exc)
         if not 1 <= port <= max(self.count(kind), 1):
-            return False, f"{kind.upper()} {port} does not exist"
+            return False, t("io.why.no_port.short", kind=kind.upper(), port=port)
         set_word, inquire, _resp = NAME_WORDS[kind]
         try:
             payload = IoNames.strict(IoNames.with_name(self.state.io_names.get(kind, []), port, text).wire_dict()).wire_dict()
         except PayloadError as exc:
             return False, str(exc)
         if not self.queue(set_word, payload):
-            return False, "not connected to the controller"
+            return False, t("io.why.offline")
         await asyncio.sleep(JUDGE_AFTER)  # the sender task writes the SET before the INQUIRE goes out
         reply = await self.ask(inquire)
         if reply is None:
-            return False, "the controller did not answer the read-back"
+            return False, t("io.why.no_readback")
         taken = self.name(kind, port) == text
-        return taken, "" if taken else f"the controller kept {self.name(kind, port)!r}"
+        return taken, "" if taken else t("io.why.kept", name=self.name(kind, port))
 
     async def read_setting(self, key: str, query: dict | None = None) -> dict | None:
         """INQUIRE one IO function setting; its payload (also in ``io_settings[key]``) or None."""
@@ -556,6 +555,13 @@ class IoDomain(Domain):
 
 
 STRINGS: dict[str, tuple[str, str]] = {
+    # refusals the page shows as they are (already in the UI language)
+    "io.why.no_port": ("{kind} {port} does not exist (this controller has {kind} 1..{n})", "{kind} {port} 不存在（此控制器有 {kind} 1..{n}）"),
+    "io.why.no_port.short": ("{kind} {port} does not exist", "{kind} {port} 不存在"),
+    "io.why.no_kind": ("this controller reports no {kind}", "此控制器未报告 {kind}"),
+    "io.why.offline": ("not connected to the controller", "未连接控制器"),
+    "io.why.no_readback": ("the controller did not answer the read-back", "控制器未应答回读"),
+    "io.why.kept": ("the controller kept {name!r}", "控制器保持 {name!r}"),
     "io.on": ("ON", "开"),
     "io.off": ("OFF", "关"),
     "io.ref.named": ("{kind} {port} {open}{name}{close}", "{kind} {port}「{name}」"),
