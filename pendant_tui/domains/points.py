@@ -300,7 +300,7 @@ class PointsDomain(Domain):
                 req = {"robot": self.robot} if start is None else {"robot": self.robot, "start": start}
                 page = await self.ask("GLOBAL_ALLPOSITION_INQUIRE", req, timeout=5.0)
                 if not isinstance(page, dict):
-                    return Outcome(False, "no answer to the point list")
+                    return Outcome(False, _t("pts.err.no_list"))
                 points = page.get("globalPosition")
                 if not isinstance(points, dict):
                     self._problem(f"0x5603 globalPosition is {type(points).__name__}, not a table")
@@ -378,11 +378,11 @@ class PointsDomain(Domain):
         back, refusals = await self._set_then_read("GLOBAL_POSITION_SET", wire, "GLOBAL_POSITION_INQUIRE",
                                                    {"robot": self.robot, "posName": name})
         if not isinstance(back, dict):
-            return Outcome(False, "; ".join(refusals) or "no answer")
+            return Outcome(False, "; ".join(refusals) or _t("pts.err.no_answer"))
         key = str(back.get("posName") or name).strip().upper()
         pt = self._point_from(key, back.get("posValue", []), back.get("posNote", ""), back.get("tool"), back.get("user"))
         if pt is None:
-            return Outcome(False, "the controller's answer could not be read", readback=back)
+            return Outcome(False, _t("pts.err.unreadable"), readback=back)
         pts = dict(self.state.gpoints)
         if pt.defined:
             pts[key] = pt
@@ -507,10 +507,10 @@ class PointsDomain(Domain):
         back, refusals = await self._set_then_read("GLOBAL_VARIANT_SET", wire, "GLOBAL_VARIANT_INQUIRE_560B",
                                                    {"varType": wire["varType"], "varName": name})
         if not isinstance(back, dict):
-            return Outcome(False, "; ".join(refusals) or "no answer")
+            return Outcome(False, "; ".join(refusals) or _t("pts.err.no_answer"))
         v = self._var_from({**back, "varName": back.get("varName") or name}, int(wire["varType"]))
         if v is None:
-            return Outcome(False, "the controller's answer could not be read", readback=back)
+            return Outcome(False, _t("pts.err.unreadable"), readback=back)
         self.set("gvars", {**self.state.gvars, v.name: v})
         self.flush()
         if refusals:
@@ -561,7 +561,7 @@ class PointsDomain(Domain):
             return down
         stem = job.split(".")[0].strip()
         if not stem:
-            return Outcome(False, "no job name", "jobName")
+            return Outcome(False, _t("pts.err.no_job_name"), "jobName")
         self.set("pt_busy", "job")
         self.set("job_name", stem)
         self.flush()
@@ -715,7 +715,7 @@ class PointsDomain(Domain):
         refusals = self._errors_since(t0)
         await self.tool_marks(tool)
         if refusals or not isinstance(back, dict):
-            return Outcome(False, "; ".join(refusals) or "no answer")
+            return Outcome(False, "; ".join(refusals) or _t("pts.err.no_answer"))
         return Outcome(True, readback=back)
 
     async def calibrate_tool(self, tool: int) -> Outcome:
@@ -799,7 +799,17 @@ STRINGS: dict[str, tuple[str, str]] = {
     "pts.err.job_running": ("Job {job} is running: its points and variables are read-only.", "作业 {job} 正在运行：其点和变量只读。"),
     "pts.err.tool_undefined": ("tool {n} is not defined: set or calibrate it first", "工具 {n} 未定义：请先设置或标定"),
     "pts.err.user_undefined": ("user frame {n} is not defined: set or calibrate it first", "用户坐标 {n} 未定义：请先设置或标定"),
+    "pts.err.no_list": ("no answer to the point list", "点列表无应答"),
+    "pts.err.no_answer": ("no answer", "无应答"),
+    "pts.err.unreadable": ("the controller's answer could not be read", "无法读取控制器的应答"),
+    "pts.err.no_job_name": ("no job name", "没有作业名"),
 }
+
+
+def _t(key: str, **kw: Any) -> str:
+    from ..i18n import t
+
+    return t(key, **kw)
 
 
 def _register() -> None:
