@@ -135,6 +135,12 @@ class PendantPage(Screen):
         if self._labels_language == language():
             return
         self._labels_language = language()
+        if hasattr(app, "localize_bindings"):
+            # the keys of widgets in the footer (a table's "/ filter"), localized when they mounted
+            for node in self.walk_children():
+                if hasattr(node, "_binding_keys"):
+                    app.localize_bindings(node)
+            self.refresh_bindings()
         self.sub_title = t(self.TITLE_KEY) if self.TITLE_KEY else ""
         relabel = getattr(self, "relabel", None)
         if relabel is not None:

@@ -133,3 +133,20 @@ async def test_the_footer_keeps_stop_quit_and_the_page_keys_that_fit(tmp_path, s
                 assert len(shown) == 9, footer
     finally:
         i18n.set_language("en")
+
+
+async def test_a_tables_own_key_in_the_footer_follows_the_language_switch(tmp_path):
+    """The "/ filter" key is the table's (a widget's binding, localized when it mounted): a language
+    switch relabels it too (it stayed in the language the pendant started in)."""
+    app = make_app(tmp_path, start_page="positions")
+    try:
+        async with app.run_test(size=(160, 48)) as pilot:
+            await until_live(pilot, app)
+            footer = lambda: screen_text(app).splitlines()[-1]  # noqa: E731
+            await wait_for(pilot, lambda: "/ Filter" in footer(), what="English footer")
+            await pilot.press("ctrl+l")
+            await wait_for(pilot, lambda: i18n.language() == "zh" and "/ 筛选" in footer(), what="Chinese footer")
+            await pilot.press("ctrl+l")
+            await wait_for(pilot, lambda: i18n.language() == "en" and "/ Filter" in footer(), what="English again")
+    finally:
+        i18n.set_language("en")
