@@ -100,8 +100,25 @@ def invert(edits: Sequence[Edit]) -> list[Edit]:
     return [e.inverse() for e in reversed(edits)]
 
 
+#: edit error code -> its English text, ``str.format``-ed with the error's params (a UI
+#: translates by code; the CLI and logs use the English ``str(error)``).
+EDIT_ERROR_TEXTS: dict[str, str] = {
+    "insert_beyond": "insert at line {line}: the job has lines 2..{last} (END)",
+    "modify_no_line": "modify of line {line}: the job has no instruction there",
+    "delete_no_line": "delete of line {line}: the job has no instruction there",
+    "modify_changed": "modify of line {line}: the line is now {now!r}, not {was!r} (the job changed)",
+    "delete_changed": "delete of line {line}: the line is now {now!r}, not {was!r} (the job changed)",
+}
+
+
 class EditError(ValueError):
-    """An edit that does not fit the listing it is applied to (a line that does not exist)."""
+    """An edit that does not fit the listing it is applied to (a line that does not exist).
+    ``code`` (a key of :data:`EDIT_ERROR_TEXTS`) and ``params`` say which, for a translation."""
+
+    def __init__(self, code: str, **params: Any):
+        super().__init__(EDIT_ERROR_TEXTS[code].format(**params))
+        self.code = code
+        self.params = params
 
 
 def apply_edits(instructions: Sequence[Instruction], edits: Iterable[Edit], *, strict: bool = False) -> list[Instruction]:
@@ -114,13 +131,12 @@ def apply_edits(instructions: Sequence[Instruction], edits: Iterable[Edit], *, s
         i = e.line - FIRST_LINE
         if e.op == "insert":
             if not 0 <= i <= len(out):
-                raise EditError(f"insert at line {e.line}: the job has lines 2..{len(out) + FIRST_LINE} (END)")
+                raise EditError("insert_beyond", line=e.line, last=len(out) + FIRST_LINE)
             out.insert(i, e.instruction)
         elif not 0 <= i < len(out):
-            raise EditError(f"{e.op} of line {e.line}: the job has no instruction there")
+            raise EditError(f"{e.op}_no_line", line=e.line)
         elif strict and e.previous is not None and instruction_key(out[i]) != instruction_key(e.previous):
-            raise EditError(f"{e.op} of line {e.line}: the line is now {out[i].to_listing()!r}, "
-                            f"not {e.previous.to_listing()!r} (the job changed)")
+            raise EditError(f"{e.op}_changed", line=e.line, now=out[i].to_listing(), was=e.previous.to_listing())
         elif e.op == "modify":
             out[i] = e.instruction
         else:
@@ -329,7 +345,7 @@ def _parse_lines(body: Sequence[tuple[int, str]]) -> list[tuple[int, Instruction
             ins = Instruction.from_listing(line)
         except ListingError as exc:
             raise ListingError(f"line {n}: {_reason(exc)}", exc.fields) from None
-        problem = _number_problem(ins)
+        problem = number_problem(ins)
         if problem:
             raise ListingError(f"line {n}: {problem}", ["listing"])
         out.append((n, ins))
@@ -340,9 +356,9 @@ def _reason(exc: Exception) -> str:
     return str(exc)
 
 
-def _number_problem(ins: Instruction) -> str | None:
-    """A parameter that is neither a number nor a variable name (``VJ=1O%``): a typo, not a variable."""
-    for key, label in (("ParaV", "V"), ("ParaPL", "PL"), ("ParaACC", "ACC"), ("ParaDEC", "DEC")):
+def number_problem(ins: Instruction) -> str | None:
+    """What :func:`parse_job_listing` refuses in a line that parses: a parameter that is neither a number nor a variable name (``VJ=1O%``): a typo, not a variable."""
+    for key, label in (("ParaV", "VJ" if ins.name == "MOVJ" else "V"), ("ParaPL", "PL"), ("ParaACC", "ACC"), ("ParaDEC", "DEC")):
         p: Para | None = getattr(ins, key)
         if p is not None and p.varname and not _VAR_RE.match(p.varname):
             return f"{ins.name} {label}={p.varname}: not a number and not a variable name (I001, D001, GI001...)"
@@ -354,13 +370,18 @@ def _number_problem(ins: Instruction) -> str | None:
 
 
 def check_instructions(instructions: Sequence[Instruction], lines: Sequence[int] | None = None) -> None:
-    """Strict (outbound) validation of instructions about to be sent; ListingError names the line."""
+    """Strict (outbound) validation of instructions about to be sent; ListingError names the line.
+    Also the listing's number rule (:func:`number_problem`): a ``VJ=1O%`` the controller would store
+    makes the job unreadable here (read-only) once it is read back."""
     for k, ins in enumerate(instructions):
+        where = lines[k] if lines is not None else k + FIRST_LINE
         try:
             Instruction.strict(ins.wire_dict())
         except PayloadError as exc:
-            where = lines[k] if lines is not None else k + FIRST_LINE
             raise ListingError(f"line {where}: {exc}", exc.fields) from None
+        problem = number_problem(ins)
+        if problem:
+            raise ListingError(f"line {where}: {problem}", ["listing"])
 
 
 def format_listing(instructions: Sequence[Instruction]) -> str:
@@ -394,6 +415,7 @@ def job_instructions(data: bytes | str) -> list[Instruction]:
 
 __all__ = [
     "BAND_BUDGET",
+    "EDIT_ERROR_TEXTS",
     "Edit",
     "EditError",
     "align",
@@ -406,6 +428,7 @@ __all__ = [
     "job_file_listing",
     "job_instructions",
     "listing_lines",
+    "number_problem",
     "parse_job_listing",
     "same_listing",
 ]
