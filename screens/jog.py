@@ -257,7 +257,7 @@ class JogPage(PendantPage):
         head.append(self._engine_text(engine), "bold reverse" if moving else "bold")
         if head.plain != self._last_head:
             self._last_head = head.plain
-            self.query_one("#jog-head", Static).update(head)
+            self.query_one("#jog-head", Static).update(head, layout=False)  # one line, always
 
     def _engine_text(self, engine: JogEngine) -> str:
         st = engine.state

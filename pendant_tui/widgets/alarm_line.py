@@ -42,6 +42,17 @@ class AlarmLine(Static):
         super().__init__("", **kw)
         self._sig: tuple | None = None
 
+    _room_w: "AlarmRoom | None" = None
+
+    def _room(self) -> "AlarmRoom | None":
+        """The page's room for this line (found once: a DOM query cost 1-3 ms an alarm)."""
+        if self._room_w is None and self.is_attached:
+            try:
+                self._room_w = self.parent.get_child_by_id("alarm-room", AlarmRoom)
+            except Exception:  # not a page with a room (nothing to open)
+                return None
+        return self._room_w
+
     def show_state(self, s: StoreState) -> None:
         newest = s.alarms[-1] if s.alarms else None
         sig = (id(newest), len(s.alarms), s.stale, i18n.language())
@@ -50,7 +61,7 @@ class AlarmLine(Static):
         shown_before = self.has_class("-alarm")
         self._sig = sig
         self.set_class(newest is not None, "-alarm")
-        room = self.screen.query(AlarmRoom).first() if self.is_attached else None
+        room = self._room()
         if newest is None:
             self.update("")
             if room is not None:

@@ -155,6 +155,7 @@ class StatusBar(Widget):
     def __init__(self, **kw) -> None:
         super().__init__(**kw)
         self._last: list[tuple[str, list] | None] = [None, None]
+        self._line_w: list[_BarLine] | None = None
 
     def compose(self) -> ComposeResult:
         yield _BarLine(classes="sb-line")
@@ -162,7 +163,9 @@ class StatusBar(Widget):
 
     def show_state(self, s: StoreState) -> None:
         lines = self.fit_lines(s, self.size.width or 80)
-        for i, (w, text) in enumerate(zip(self.query(".sb-line").results(_BarLine), lines)):
+        if self._line_w is None:
+            self._line_w = list(self.query(".sb-line").results(_BarLine))  # once: a query a paint cost ~1 ms
+        for i, (w, text) in enumerate(zip(self._line_w, lines)):
             key = (text.plain, list(text.spans))
             if key != self._last[i]:
                 self._last[i] = key
