@@ -163,8 +163,8 @@ class StatusBar(Widget):
 
     def show_state(self, s: StoreState) -> None:
         lines = self.fit_lines(s, self.size.width or 80)
-        if self._line_w is None:
-            self._line_w = list(self.query(".sb-line").results(_BarLine))  # once: a query a paint cost ~1 ms
+        if not self._line_w:  # once composed: a query a paint cost ~1 ms
+            self._line_w = list(self.query(".sb-line").results(_BarLine))
         for i, (w, text) in enumerate(zip(self._line_w, lines)):
             key = (text.plain, list(text.spans))
             if key != self._last[i]:
