@@ -377,3 +377,18 @@ async def test_no_false_frozen_on_go_home_start_and_arrival(tmp_path):
         await wait_for(pilot, lambda: app.store.state.run_status == 0, 15.0, what="arrived")
         await pilot.pause(1.0)
         assert seen == [] and app.store.state.live
+
+
+async def test_a_stall_of_the_pendants_own_loop_is_not_a_silent_controller(tmp_path):
+    """A loaded machine can stop the pendant's loop for a moment while the controller answers on
+    time: the answers wait unread in the socket. That is no silence of the controller (it latched
+    jogs as "no answer" in the CI runs)."""
+    app = make_app(tmp_path, **LOADED_JOG)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await bring_up(pilot, app)
+        await hold_until_moving(pilot, "q", 8)
+        asyncio.get_running_loop().call_soon(time.sleep, 0.45)  # the loop blocks; the simulator answers
+        await hold(pilot, "q", 10)
+        assert app.jog.latch_reason != "no answer"
+        assert app.jog.state is JogState.MOVING, (app.jog.state, app.jog.latch_reason)
+        assert app.store.state.silent_since is None

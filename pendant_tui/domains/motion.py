@@ -194,6 +194,7 @@ class MotionDomain(Domain):
         """Position answers overdue for more than 3 poll periods: mark everything stale at once
         (``silent_since``), not only when the heartbeat timeout drops the link. An answer clears it
         (``position`` handler)."""
+        stalls: list[tuple[float, float]] = []  # (from, to): when this loop itself could not run
         while True:
             s = self.state
             period = self.core._period("positions") or 1.0
@@ -202,7 +203,11 @@ class MotionDomain(Domain):
             limit = 3 * max(period, self._pos_period)
             last = s.positions_at
             now = time.monotonic()
-            if last is not None and s.silent_since is None and now - last > limit:
+            # Silence is counted while this pendant could listen: while its own loop stalled (a
+            # loaded machine) it could neither ask nor read, so that time is no silence.
+            stalls = [(a, b) for a, b in stalls if b > now - 4 * limit]
+            stalled = sum(max(0.0, b - max(a, last)) for a, b in stalls) if last is not None else 0.0
+            if last is not None and s.silent_since is None and now - last - stalled > limit:
                 self.set("silent_since", last)
                 self._mark_silenced()
             changed = self._pos_changed_at
@@ -217,7 +222,12 @@ class MotionDomain(Domain):
             ):
                 self.set("frozen_since", changed)
                 self._mark_silenced()
-            await asyncio.sleep(min(period / 4, 0.05))
+            nap = min(period / 4, 0.05)
+            due = time.monotonic() + nap
+            await asyncio.sleep(nap)
+            woke = time.monotonic()
+            if woke - due > 0.02:
+                stalls.append((due, woke))
 
     def _mark_silenced(self) -> None:
         if not self.core.state.stale:
