@@ -40,23 +40,10 @@ class Watcher(Terminal):
         self.cond = threading.Condition()
         super().__init__(*args, **kw)
 
-    def _pump(self) -> None:
-        import select
-
-        while not self._stop:
-            r, _, _ = select.select([self.fd], [], [], 0.1)
-            if not r:
-                continue
-            try:
-                data = os.read(self.fd, 65536)
-            except OSError:
-                return
-            if not data:
-                return
-            with self.cond:
-                self.out += data
-                self.bytes += len(data)
-                self.cond.notify_all()
+    def _received(self, data: bytes) -> None:
+        with self.cond:
+            self.out += data
+            self.cond.notify_all()
 
     def wait_text(self, text: str, since: int, timeout: float = 3.0) -> float | None:
         """monotonic time when ``text`` was first written after byte ``since`` (None: not within timeout)."""

@@ -46,20 +46,8 @@ class TimedTerminal(Terminal):
         self.writes: list[float] = []
         super().__init__(*a, **kw)
 
-    def _pump(self) -> None:
-        import select
-
-        while not self._stop:
-            r, _, _ = select.select([self.fd], [], [], 0.05)
-            if r:
-                try:
-                    data = os.read(self.fd, 65536)
-                except OSError:
-                    return
-                if not data:
-                    return
-                self.writes.append(time.monotonic())
-                self.bytes += len(data)
+    def _received(self, data: bytes) -> None:
+        self.writes.append(time.monotonic())
 
 
 def measure(term: Terminal, seconds: float, during=None) -> tuple[float, float]:

@@ -30,7 +30,6 @@ from __future__ import annotations
 import argparse
 import asyncio
 import os
-import select
 import statistics
 import sys
 import tempfile
@@ -179,19 +178,9 @@ def terminal(seconds: float) -> None:
             self.seen = bytearray()
             super().__init__(*a)
 
-        def _pump(self) -> None:
-            while not self._stop:
-                r, _, _ = select.select([self.fd], [], [], 0.1)
-                if r:
-                    try:
-                        data = os.read(self.fd, 65536)
-                    except OSError:
-                        return
-                    if not data:
-                        return
-                    self.bytes += len(data)
-                    self.seen += data
-                    del self.seen[:-200_000]
+        def _received(self, data: bytes) -> None:
+            self.seen += data
+            del self.seen[:-200_000]
 
     term = Keeping([PENDANT, "--sim-port", str(port), "--sim-file-port", str(file_port)], 80, 24, env)
     F1, F2, F4 = b"\x1bOP", b"\x1bOQ", b"\x1bOS"

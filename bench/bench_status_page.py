@@ -52,7 +52,7 @@ class Terminal:
 
     def _pump(self) -> None:
         while not self._stop:
-            r, _, _ = select.select([self.fd], [], [], 0.1)
+            r, _, _ = select.select([self.fd], [], [], 0.05)
             if r:
                 try:
                     data = os.read(self.fd, 65536)
@@ -61,6 +61,10 @@ class Terminal:
                 if not data:
                     return
                 self.bytes += len(data)
+                self._received(data)
+
+    def _received(self, data: bytes) -> None:
+        """Each chunk the pendant wrote, as it arrives (on the pump thread): for a bench to keep."""
 
     def resize(self, cols: int, rows: int) -> None:
         fcntl.ioctl(self.fd, termios.TIOCSWINSZ, struct.pack("HHHH", rows, cols, 0, 0))  # the kernel sends SIGWINCH
