@@ -516,14 +516,32 @@ class Store:
     def _drain_outq(self) -> None:
         q = self._outq
         while q is not None and not q.empty():
-            q.get_nowait()
+            name, payload = q.get_nowait()
+            if name is None and not payload.done():  # a barrier: what it waited for is dropped
+                payload.set_result(False)
 
     async def _sender(self) -> None:
         # One sender keeps the order of commands (a jog start must never overtake its stop).
         assert self._outq is not None
         while True:
             name, payload = await self._outq.get()
+            if name is None:  # a barrier (sent()): everything queued before it is written
+                if not payload.done():
+                    payload.set_result(True)
+                continue
             await self._send_now(name, payload)
+
+    async def sent(self) -> bool:
+        """Wait until what was queued so far has been written (False: the link went and it was
+        dropped). For a request written directly that must not overtake queued commands."""
+        if self._outq is None or self.client is None or not self.link.connected:
+            return False
+        barrier = asyncio.get_running_loop().create_future()
+        self._outq.put_nowait((None, barrier))
+        try:
+            return await asyncio.wait_for(barrier, self.config.connection.timeout)
+        except asyncio.TimeoutError:  # the sender is stuck or gone (closing): the caller's read tells
+            return False
 
     async def _send_now(self, name: str, payload: Any) -> bool:
         c = self.client

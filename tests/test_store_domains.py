@@ -197,3 +197,34 @@ def test_store_messages_reads_as_the_message_list():
     assert store.messages[0].robot == 1 and store.messages[0].source == "WARING_CODE"
     assert store.state.alarms == [store.messages[-1]], "an error is an alarm, a warning is not"
     assert heard == store.messages.log and {"messages", "alarms"} <= changes[-1]
+
+
+async def test_sent_waits_until_the_queued_commands_are_written(tmp_path):
+    """``store.sent()``: the barrier a request written directly waits on, so it cannot overtake the
+    commands queued before it (the editor's edit words before its read-back)."""
+    trace = tmp_path / "trace.jsonl"
+    sim = EmbeddedSimulator(SimConfig(port=0, file_port=0, control_port=None, trace=str(trace)))
+    host, port = await asyncio.to_thread(sim.start)
+    store = Store(host, port, Config(), label="simulator")
+    try:
+        assert await store.sent() is False  # no link yet: nothing can be written
+        await store.start()
+        await _until(lambda: store.state.live, what="live")
+        written: list[float] = []
+        send_now = store._send_now
+
+        async def recording(name, payload):
+            ok = await send_now(name, payload)
+            written.append(time.monotonic())
+            return ok
+
+        store._send_now = recording
+        for speed in (11, 12, 13, 14, 15):
+            store.set_speed(speed)
+        assert await store.sent() is True
+        done = time.monotonic()
+        assert len(written) == 5 and max(written) <= done, "every queued command written before sent() returned"
+        await _until(lambda: store.state.speed == 15, what="the last one reached the simulator")
+    finally:
+        await store.close()
+        await asyncio.to_thread(sim.stop)

@@ -402,12 +402,7 @@ class EditorDomain(Domain):
     async def _drained(self) -> None:
         # The edit words wait in the core's one ordered sender; the barrier request must not
         # overtake them (it is written directly), so wait until the sender has written them.
-        q = getattr(self.core, "_outq", None)
-        for _ in range(1000):
-            if q is None or q.empty():
-                break
-            await asyncio.sleep(0)
-        await asyncio.sleep(0)
+        await self.core.sent()
 
     async def undo(self) -> bool:
         s = self.state
