@@ -17,6 +17,8 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from protocol.filetransfer import DEFAULT_FILE_PORT
+
 from .jog import JogTiming
 from .messagelog import MessagesConfig, parse_config as _parse_messages
 
@@ -30,7 +32,7 @@ class Controller:
     name: str
     host: str
     port: int = 6000
-    file_port: int = 5000  # jobs and files (protocol/filetransfer.py)
+    file_port: int = DEFAULT_FILE_PORT  # jobs and files
 
 
 @dataclass
@@ -126,7 +128,7 @@ def from_dict(data: dict[str, Any], cfg: Config | None = None) -> Config:
                 if not isinstance(c, dict) or not isinstance(c.get("host"), str):
                     raise ConfigError(f"controllers.{name} needs host = \"address\"")
                 ports = {}
-                for k, default in (("port", 6000), ("file_port", 5000)):
+                for k, default in (("port", 6000), ("file_port", DEFAULT_FILE_PORT)):
                     ports[k] = c.get(k, default)
                     if not isinstance(ports[k], int) or isinstance(ports[k], bool) or not 0 < ports[k] < 65536:
                         raise ConfigError(f"controllers.{name}.{k} must be a port number")

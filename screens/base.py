@@ -251,11 +251,7 @@ class PendantPage(Screen):
 
     def io_link_hint(self) -> str:
         """``I: IO page`` (the key as configured), for a line that names a port."""
-        from pendant_tui.i18n import STRINGS
-
-        cfg = getattr(self.app, "config", None)
-        key = (getattr(cfg, "keys", {}) or {}).get(f"{self.PAGE_ID}.io", IO_LINK_KEY)
-        return t("io.link", key=key) if "io.link" in STRINGS else ""
+        return t("io.link", key=self.key_for(f"{self.PAGE_ID}.io"))
 
     async def action_show_io(self) -> None:
         ref = self.io_link()
@@ -302,17 +298,18 @@ class PendantPage(Screen):
         another page (the deadman's, on the Jog page) says which page."""
         cfg = getattr(self.app, "config", None)
         remapped = cfg.keys.get(binding_id) if cfg else None
+        first_remapped = remapped.split(",")[0].strip() if remapped else None
         for node in (self, self.app):
             for bindings in node._bindings.key_to_bindings.values():
                 for b in bindings:
                     if b.id == binding_id:
-                        return remapped.split(",")[0].strip() if remapped else (b.key_display or self.app.get_key_display(b))
+                        return first_remapped or b.key_display or self.app.get_key_display(b)
         found = getattr(self.app, "page_binding", lambda _id: None)(binding_id)
         if found is not None:
             b, page_title, fkey = found
-            key = remapped.split(",")[0].strip() if remapped else (b.key_display or b.key.split(",")[0])
+            key = first_remapped or b.key_display or b.key.split(",")[0]
             return t("key.on_page", key=key, page=page_title, fkey=fkey)
-        return remapped.split(",")[0].strip() if remapped else binding_id
+        return first_remapped or binding_id
 
 
 class PendantFooter(Footer):
