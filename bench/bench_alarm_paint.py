@@ -33,30 +33,48 @@ PAGE_KEYS = {"status": b"\x1bOP", "jog": b"\x1bOQ", "messages": b"\x1bOR"}
 
 
 class Watcher(Terminal):
-    """The pendant's terminal, with a wait for text to appear after a given output offset."""
+    """The pendant's terminal, with a wait for text to appear after a given output offset.
+
+    The time of a sighting is taken on the pty's read thread as the chunk that completes the text
+    arrives, not when the waiting thread wakes (which waits for the GIL, held by the simulator's
+    thread in this process, and would add its own milliseconds to the pendant's)."""
 
     def __init__(self, *args, **kw):
         self.out = bytearray()
         self.cond = threading.Condition()
+        self._watch: tuple[bytes, int] | None = None
+        self._seen_at: float | None = None
         super().__init__(*args, **kw)
 
     def _received(self, data: bytes) -> None:
+        now = time.monotonic()
         with self.cond:
             self.out += data
+            if self._watch is not None and self._seen_at is None:
+                needle, since = self._watch
+                if needle in ESCAPES.sub(b"", bytes(self.out[since:])):
+                    self._seen_at = now
             self.cond.notify_all()
 
-    def wait_text(self, text: str, since: int, timeout: float = 3.0) -> float | None:
-        """monotonic time when ``text`` was first written after byte ``since`` (None: not within timeout)."""
-        needle = text.encode("utf-8")
+    def expect(self, text: str) -> None:
+        """Watch for ``text`` in what the pendant writes from now on (call before the push)."""
+        with self.cond:
+            self._watch = (text.encode("utf-8"), len(self.out))
+            self._seen_at = None
+
+    def seen(self, timeout: float = 3.0) -> float | None:
+        """monotonic time when the expected text arrived (None: not within ``timeout``)."""
         deadline = time.monotonic() + timeout
         with self.cond:
-            while True:
-                if needle in ESCAPES.sub(b"", bytes(self.out[since:])):
-                    return time.monotonic()
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    return None
-                self.cond.wait(left)
+            try:
+                while self._seen_at is None:
+                    left = deadline - time.monotonic()
+                    if left <= 0:
+                        return None
+                    self.cond.wait(left)
+                return self._seen_at
+            finally:
+                self._watch = None
 
 
 def next_speed(prev: int) -> int:
@@ -106,7 +124,8 @@ def main() -> None:
     state_ms: list[float] = []
     missed = {"alarm": 0, "state": 0}
     try:
-        if term.wait_text("Speed", 0, timeout=15.0) is None:
+        term.expect("Speed")
+        if term.seen(timeout=15.0) is None:
             sys.exit("the pendant did not show its status bar within 15 s")
         time.sleep(2.0)  # start-up queries answered, first complete screen
         term.send(PAGE_KEYS[a.page])
@@ -116,17 +135,17 @@ def main() -> None:
             # differ from the last one's puts "NN" on the wire (the "%" after it stays)
             speed = next_speed(prev_speed)
             prev_speed = speed
-            since = len(term.out)
+            term.expect(f"{speed}")
             emb.call(push_speed, speed)
-            got = term.wait_text(f"{speed}", since)
+            got = term.seen()
             if got is None:
                 missed["state"] += 1
             else:
                 state_ms.append((got - sent["t"]) * 1000)
             time.sleep(a.gap)
-            since = len(term.out)
+            term.expect(f"bench alarm {i:03d}")
             emb.call(push_alarm, i)
-            got = term.wait_text(f"bench alarm {i:03d}", since)
+            got = term.seen()
             if got is None:
                 missed["alarm"] += 1
             else:

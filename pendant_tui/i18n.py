@@ -96,6 +96,8 @@ STRINGS: dict[str, tuple[str, str]] = {
     "sb.user": ("User", "用户"),
     "sb.alarms": ("{n} alarm(s)", "{n} 个报警"),
     "sb.no_alarms": ("No alarms", "无报警"),
+    "alarm.line.title": ("Alarm", "报警"),
+    "alarm.line.more": ("(+{n} more)", "（另有 {n} 条）"),
     "sb.alarms_unknown": ("Alarms ?", "报警 ?"),
     "sb.unknown": ("?", "?"),
     # values

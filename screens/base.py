@@ -23,7 +23,7 @@ from textual.widgets._footer import FooterKey
 
 from pendant_tui import i18n
 from pendant_tui.i18n import language, t
-from pendant_tui.widgets import AlarmLine, AlarmRoom, ConnectionBanner, StatusBar
+from pendant_tui.widgets import ConnectionBanner, StatusBar
 
 ALL: frozenset[str] = frozenset({"*"})
 #: The key of the IO link (binding ids "<page>.io"): free on the Status, Programs and Program
@@ -33,7 +33,7 @@ IO_LINK_KEY = "I"
 #: The smallest terminal a page is laid out for; below it the page body is replaced by a notice.
 MIN_COLS, MIN_ROWS = 80, 24
 #: The shell's widgets: shown at any size (the status bar and the footer's STOP stay usable).
-_SHELL = ("status-bar", "alarm-room", "conn-banner", "alarm-line", "too-small", "textual-toastrack", "textual-tooltip")
+_SHELL = ("status-bar", "conn-banner", "too-small", "textual-toastrack", "textual-tooltip")
 
 
 class PendantPage(Screen):
@@ -45,7 +45,6 @@ class PendantPage(Screen):
     WANTS: ClassVar[tuple[str, ...]] = ()
 
     DEFAULT_CSS = """
-    PendantPage { layers: default alarm; }
     PendantPage > #too-small { display: none; height: 1fr; padding: 1 2; color: $warning; text-style: bold; }
     PendantPage.-too-small > #too-small { display: block; }
     PendantPage.-too-small > .-page-body { display: none !important; }
@@ -57,13 +56,10 @@ class PendantPage(Screen):
 
     def compose(self) -> ComposeResult:
         yield StatusBar(id="status-bar")
-        yield AlarmRoom(id="alarm-room")  # in the flow, right under the bar: where the alarm line floats
         yield ConnectionBanner(id="conn-banner")
         yield Static("", id="too-small")
         yield from self.compose_page()
         yield PendantFooter()
-        # Last: its showing changes no other widget's paint order, so only its own row repaints.
-        yield AlarmLine(id="alarm-line")
 
     # ------------------------------------------------------------------ terminal too small
     @property
@@ -175,17 +171,16 @@ class PendantPage(Screen):
         try:
             bar = self.query_one(StatusBar)
             banner = self.query_one(ConnectionBanner)
-            alarm = self.query_one(AlarmLine)
         except NoMatches:  # not composed yet
             return
-        bar.show_state(store.state)
+        alarm_first = "alarms" in changed and "*" not in changed
+        bar.show_state(store.state, alarm_first=alarm_first)
         banner.show_state(store.state)
-        alarm.show_state(store.state)
-        if "alarms" in changed and "*" not in changed:
-            # A new alarm goes out in a frame of its own (alarm line, status bar: fixed size, no
-            # layout pass); the body (an alarm list that grows, a toast) follows a frame later, so
-            # its layout and full-screen repaint (15-25 ms here) do not delay the alarm.
-            for w in (alarm, bar, *bar.walk_children()):
+        if alarm_first:
+            # A new alarm goes out in a frame of its own (the status bar's line: no layout pass);
+            # the body (an alarm list that grows, a toast) follows a frame later, so its layout
+            # and full-screen repaint (15-25 ms here) do not delay the alarm.
+            for w in (bar, *bar.walk_children()):
                 # What the widget's idle handler does a moment later: the screen hears now that
                 # it repaints, so the callback below waits for that frame (Textual runs "after
                 # refresh" callbacks as soon as the screen is idle with nothing it knows is dirty).

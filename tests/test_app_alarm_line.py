@@ -72,23 +72,70 @@ async def test_alarm_line_shows_the_newest_counts_the_rest_and_goes_with_a_reset
 
 @pytest.mark.parametrize("page", ["status", "jog"])
 async def test_the_alarm_line_covers_nothing_of_the_page(tmp_path, page):
-    """The line floats over the row under the status bar and the page makes room for it a frame
-    later (so the alarm does not wait for the page to move): once shown, no row of the page is
-    hidden under it, and with the reset the page moves back up."""
+    """The alarm takes the status bar's second line and that line moves to a third a frame later
+    (so the alarm does not wait for the page to move): once shown, nothing of the bar or the page
+    is hidden, and with the reset the bar and the page move back up."""
     app = make_app(tmp_path, start_page=page)
     async with app.run_test(size=(80, 24)) as pilot:
         await until_live(pilot, app)
         await text_with(pilot, app, "No alarms")
         await pilot.pause(0.3)
         before = screen_text(app).splitlines()
-        first_body_row = before[2]
+        second_line, first_body_row = before[1], before[2]
+        assert "Program" in second_line and "Speed" in second_line
         assert first_body_row.strip() and "⚠" not in first_body_row
         sim = app.simulator
         sim.call(sim.sim.fault, "alarm", "covers nothing (test)")
         await wait_for(pilot, lambda: "covers nothing (test)" in alarm_line(app), what="alarm line")
         await wait_for(pilot, lambda: screen_text(app).splitlines()[3] == first_body_row, what="the page moved down a row")
         rows = screen_text(app).splitlines()
-        assert "covers nothing (test)" in rows[2]
+        assert "covers nothing (test)" in rows[1]
+        assert "Program" in rows[2] and "Speed" in rows[2] and "1 alarm(s)" in rows[2]
         await pilot.press("x")  # fault reset (the Status and Jog pages both have it)
         await wait_for(pilot, lambda: alarm_line(app) == "", what="line gone")
         await wait_for(pilot, lambda: screen_text(app).splitlines()[2] == first_body_row, what="the page moved back up")
+        assert "Program" in screen_text(app).splitlines()[1]
+
+
+@pytest.mark.parametrize("page", ["status", "messages"])
+async def test_an_alarm_is_painted_without_a_layout_pass(tmp_path, page):
+    """The frame that first shows an alarm follows no layout pass (the full reflow of the page a
+    layout costs is what made the first alarm after a reset the slowest); the page's move down a
+    row, which needs one, comes in a later frame."""
+    from textual.screen import Screen
+
+    app = make_app(tmp_path, start_page=page)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until_live(pilot, app)
+        await text_with(pilot, app, "No alarms")
+        await pilot.pause(0.3)
+        events: list[tuple[str, bool]] = []
+
+        def shown() -> bool:  # what the compositor paints now, from the layout it has now
+            return "layout test alarm" in screen_text(app)
+
+        real_layout, real_display = Screen._refresh_layout, app._display
+
+        def layout(screen, *args, **kw):
+            events.append(("layout", shown()))
+            return real_layout(screen, *args, **kw)
+
+        def display(screen, renderable):
+            events.append(("frame", shown()))
+            return real_display(screen, renderable)
+
+        Screen._refresh_layout = layout
+        app._display = display
+        try:
+            sim = app.simulator
+            sim.call(sim.sim.fault, "alarm", "layout test alarm")
+            await wait_for(pilot, lambda: "layout test alarm" in alarm_line(app), what="alarm line")
+            await wait_for(pilot, lambda: ("layout", True) in events, what="the page's move (a layout)")
+        finally:
+            Screen._refresh_layout = real_layout
+            del app._display
+        first = next(i for i, (kind, on) in enumerate(events) if kind == "frame" and on)
+        since_last_frame = [kind for kind, _ in reversed(events[:first])]
+        since_last_frame = since_last_frame[: since_last_frame.index("frame")] if "frame" in since_last_frame else since_last_frame
+        assert "layout" not in since_last_frame, events
+        assert any(kind == "layout" for kind, _ in events[first + 1:]), events

@@ -140,36 +140,90 @@ class _BarLine(Static):
         self._cells = None  # the next show repaints the whole line
 
 
+def alarm_text(s: StoreState) -> Text | None:
+    """The newest current alarm in words, with how many more there are (None: no alarm).
+
+    "Current" is what the store keeps in ``state.alarms``: the errors since the last fault reset."""
+    newest = s.alarms[-1] if s.alarms else None
+    if newest is None:
+        return None
+    out = Text(no_wrap=True, overflow="ellipsis")
+    code = "" if newest.code is None else f" {newest.code}"
+    out.append(f"{g('alarm')} {t('alarm.line.title')}{code}", "bold")
+    out.append(": " + (newest.text or newest.source).replace("\n", " "), "bold" if not s.stale else "italic")
+    if len(s.alarms) > 1:
+        out.append("  " + t("alarm.line.more", n=len(s.alarms) - 1), "dim")
+    return out
+
+
 class StatusBar(Widget):
-    """Two lines: link, robot, mode, servo, deadman, alarms / program, speed, frame, tool, user.
+    """Two lines: link, robot, mode, servo, deadman / program, speed, frame, tool, user, alarms;
+    with a current alarm, three: the alarm in words takes the second line and the second line
+    moves to the third.
 
     Each line is its own widget, repainted only where its cells changed: while a job runs the
     program item changes at every line of the job and nothing else does (repainting both lines
-    cost ~1.4 KiB a frame, most of the terminal output of a page showing a running job)."""
+    cost ~1.4 KiB a frame, most of the terminal output of a page showing a running job).
+
+    An alarm is painted in the frame after it arrives, with no layout pass: it only changes the
+    text and background of a line that is always there. The third line, which moves the page
+    down a row (a layout and full repaint, 15-40 ms here), opens a frame later, so the alarm does
+    not wait for the page to move; for that one frame the second line's items are not shown."""
 
     DEFAULT_CSS = """
-    StatusBar { height: 2; width: 1fr; background: $panel; color: $text; padding: 0 1; }
-    StatusBar > .sb-line { height: 1; width: 1fr; background: transparent; }
+    StatusBar { height: auto; width: 1fr; background: $panel; color: $text; }
+    StatusBar > .sb-line { height: 1; width: 1fr; background: transparent; padding: 0 1; }
+    StatusBar > .sb-line.-alarm { background: $error 35%; }
+    StatusBar > #sb-moved { display: none; }
     """
 
     def __init__(self, **kw) -> None:
         super().__init__(**kw)
-        self._last: list[tuple[str, list] | None] = [None, None]
+        self._last: list[tuple[str, list] | None] = [None, None, None]
         self._line_w: list[_BarLine] | None = None
+        self._alarm = False  # an alarm holds the second line
 
     def compose(self) -> ComposeResult:
         yield _BarLine(classes="sb-line")
-        yield _BarLine(classes="sb-line")
+        yield _BarLine(classes="sb-line", id="sb-slot")  # the second line, or the alarm
+        yield _BarLine(classes="sb-line", id="sb-moved")  # the second line while an alarm holds it
 
-    def show_state(self, s: StoreState) -> None:
-        lines = self.fit_lines(s, self.size.width or 80)
+    def show_state(self, s: StoreState, *, alarm_first: bool = False) -> None:
+        """Show ``s``. ``alarm_first``: an alarm that arrives now is painted alone first, and the
+        second line's move to the third (which moves the page) follows a frame later."""
         if not self._line_w:  # once composed: a query a paint cost ~1 ms
             self._line_w = list(self.query(".sb-line").results(_BarLine))
-        for i, (w, text) in enumerate(zip(self._line_w, lines)):
+            if len(self._line_w) < 3:
+                self._line_w = None
+                return
+        l1, l2 = self.fit_lines(s, self.size.width or 80)
+        alarm = alarm_text(s)
+        slot, moved = self._line_w[1], self._line_w[2]
+        if alarm is not None and not self._alarm:
+            self._alarm = True
+            slot.add_class("-alarm")
+            if alarm_first:
+                self.call_after_refresh(self._open_moved)
+            else:
+                moved.display = True
+        elif alarm is None and self._alarm:
+            self._alarm = False
+            slot.remove_class("-alarm")
+            moved.display = False
+        for i, text in enumerate((l1, alarm or l2, l2)):
             key = (text.plain, list(text.spans))
             if key != self._last[i]:
                 self._last[i] = key
-                w.show(text)
+                self._line_w[i].show(text)
+
+    def _open_moved(self) -> None:
+        if self._alarm and self._line_w:
+            self._line_w[2].display = True
+
+    @property
+    def alarm_shown(self) -> bool:
+        """A current alarm holds the bar's second line."""
+        return self._alarm
 
     def on_resize(self) -> None:
         app = self.app
@@ -179,7 +233,7 @@ class StatusBar(Widget):
 
     @staticmethod
     def fit_lines(s: StoreState, width: int = 80) -> tuple[Text, Text]:
-        """The two lines, fitted to the width: full labels first, then shorter ones."""
+        """The two lines of items, fitted to the width: full labels first, then shorter ones."""
         room = max(20, width - 2)
         for level in range(4):
             l1, l2 = StatusBar._lines(s, level, width)
@@ -299,3 +353,4 @@ class ConnectionBanner(Static):
             self.update(text)
         self.set_class(cls == "-lost", "-lost")
         self.set_class(cls == "-connecting", "-connecting")
+
