@@ -99,6 +99,10 @@ def main() -> None:
     ap.add_argument("--gap", type=float, default=0.3, help="seconds between pushes")
     ap.add_argument("--reset-every", type=int, default=10, help="faults reset (x) after this many alarms")
     a = ap.parse_args()
+    # The pty's read thread stamps a sighting once it holds the GIL again after the read; the
+    # simulator's thread in this process may hold it for up to the switch interval (5 ms by
+    # default), which would be counted as the pendant's.
+    sys.setswitchinterval(0.0005)
     cols, rows = (int(x) for x in a.size.lower().split("x"))
     emb = EmbeddedSimulator(SimConfig(port=0, file_port=0, control_port=None, preset="ready"))
     host, port = emb.start()

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import asyncio
 import dataclasses
+import gc
 import importlib
 import logging
 import os
@@ -256,6 +257,7 @@ class PendantApp(App):
         start_page: str = "status",
         sim_config: Any = None,
         watch_terminal: bool | None = None,
+        own_process: bool = False,
     ) -> None:
         self.config = config or Config()
         i18n.set_language(self.config.language)
@@ -281,6 +283,7 @@ class PendantApp(App):
         self._jog_timer = None
         self._quitting = False
         self._watch_terminal = watch_terminal
+        self._own_process = own_process  # the CLI's: the app may tune the interpreter (see tune_process)
         self._unsubs: list = []
         self._toasts: dict[tuple, tuple[Notification, int]] = {}  # (message, title, severity) -> (shown, count)
         self.first_paint_at: float | None = None
@@ -508,6 +511,8 @@ class PendantApp(App):
             screen.store_changed(changed)
             if self.first_paint_at is None and self.store and self.store.state.live:
                 self.first_paint_at = time.monotonic()
+                if self._own_process:
+                    self.call_after_refresh(freeze_startup_heap)
 
     def _banner_tick(self) -> None:
         s = self.store.state if self.store else None
@@ -864,6 +869,27 @@ def resolve_file_port(args, cfg: Config) -> int | None:
     return port
 
 
+#: How long a thread may hold the GIL while another waits (Python's default: 5 ms). Textual writes
+#: each frame from its own output thread: with the default, an alarm's frame waited up to 5 ms
+#: and more for the UI thread to let go while it laid out the next frame (bench_alarm_paint).
+SWITCH_INTERVAL = 0.001
+
+
+def tune_process() -> None:
+    """Interpreter settings for a process that runs the pendant (not for a test run)."""
+    sys.setswitchinterval(SWITCH_INTERVAL)
+
+
+def freeze_startup_heap() -> None:
+    """Keep what start-up built out of the cyclic collector's walks: the catalog, the pages,
+    Textual's styles (~100k objects). Each full collection walked them all (60-160 ms here, every
+    few seconds while toasts came and went): the screen froze and keys queued meanwhile.
+    Run once, when the first live screen has been painted (a collection first: garbage frozen
+    would never be freed; what start-up built and later drops in a cycle is the one-off cost)."""
+    gc.collect()
+    gc.freeze()
+
+
 def run_app(args) -> int:
     """Entry point for ``pendant`` without a sub-command (args: host, port, config, language)."""
     try:
@@ -895,7 +921,8 @@ def run_app(args) -> int:
                 print(f"pendant: {opt} {p} is not a port number (1-{top})", file=sys.stderr)
                 return 2
         sim_config = embedded_sim_config(cfg, port=sim_port or 0, file_port=sim_file_port or 0)
-    app = PendantApp(cfg, host, port, file_port=file_port, sim_config=sim_config)
+    app = PendantApp(cfg, host, port, file_port=file_port, sim_config=sim_config, own_process=True)
+    tune_process()
     app.run()
     rc = app.return_code or 0
     if rc == 129 or not _terminal_alive():
