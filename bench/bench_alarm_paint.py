@@ -7,7 +7,7 @@ The clock starts when the simulator sends the push and stops when the pendant ha
 pushed text to the terminal (the alarm's text, in its toast or alarm list; the new speed in the
 status bar), so it covers the socket, the client, the store, the app and Textual's paint.
 
-    .venv/bin/python bench/bench_alarm_paint.py [--count 40] [--size 80x24] [--page status]
+    .venv/bin/python bench/bench_alarm_paint.py [--count 40] [--size 80x24] [--page status] [--moving]
 """
 
 from __future__ import annotations
@@ -98,6 +98,8 @@ def main() -> None:
     ap.add_argument("--page", choices=sorted(PAGE_KEYS), default="status")
     ap.add_argument("--gap", type=float, default=0.3, help="seconds between pushes")
     ap.add_argument("--reset-every", type=int, default=10, help="faults reset (x) after this many alarms")
+    ap.add_argument("--moving", action="store_true",
+                    help="the robot moves meanwhile (J1/J2 back and forth: the pendant paints its telemetry at 20 Hz)")
     a = ap.parse_args()
     # The pty's read thread stamps a sighting once it holds the GIL again after the read; the
     # simulator's thread in this process may hold it for up to the switch interval (5 ms by
@@ -112,6 +114,18 @@ def main() -> None:
            "COLORTERM": "truecolor"}
     term = Watcher([PENDANT, "--host", host, "--port", str(port)], cols, rows, env)
     sent: dict[str, float] = {}
+    moving = threading.Event()
+
+    def mover() -> None:
+        sign = 1
+        while moving.is_set():
+            target = [0.0] * sim.robot(1).all_axes
+            target[0], target[1] = 45.0 * sign, 20.0 * sign
+            try:
+                emb.call(sim.motion.move_joint, 1, target, 30.0, timeout=20)
+            except Exception:  # stopped: the pendant stops all motion on a page change (the reset)
+                time.sleep(0.2)
+            sign = -sign
 
     def push_alarm(i: int) -> None:
         sent["t"] = time.monotonic()
@@ -134,6 +148,10 @@ def main() -> None:
         time.sleep(2.0)  # start-up queries answered, first complete screen
         term.send(PAGE_KEYS[a.page])
         time.sleep(1.0)
+        if a.moving:
+            moving.set()
+            threading.Thread(target=mover, daemon=True).start()
+            time.sleep(0.5)
         for i in range(a.count):
             # The status bar writes only the cells that changed: a speed whose two digits both
             # differ from the last one's puts "NN" on the wire (the "%" after it stays)
@@ -169,9 +187,11 @@ def main() -> None:
                 time.sleep(0.8)
                 first.add(i + 1)
     finally:
+        moving.clear()
         term.close()
         emb.stop()
-    print(f"terminal {cols}x{rows}, {a.page} page, {a.count} pushes of each kind, {a.gap:g} s apart")
+    print(f"terminal {cols}x{rows}, {a.page} page, {a.count} pushes of each kind, {a.gap:g} s apart"
+          + (", robot moving" if a.moving else ", robot idle"))
     for name, xs in (("state change (0x2603 speed)", state_ms), ("alarm (0x2B03 error message)", alarm_ms)):
         if xs:
             print(f"{name:32s} p50 {pct(xs, 50):6.1f} ms   p99 {pct(xs, 99):6.1f} ms   max {max(xs):6.1f} ms"

@@ -7,7 +7,11 @@ this module stays a thin dispatcher.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+
+#: Textual's frame rate limit for the pendant (see main); frames are drawn only when something changed.
+FRAMES_PER_SECOND = 120
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -57,6 +61,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     handler = getattr(args, "handler", None)
     if handler is None:
+        # Textual draws at most TEXTUAL_FPS frames a second (default 60), and a frame asked for
+        # soon after another waits one to two frame periods (its update timer skips to the tick
+        # after next): while the robot moved (20 frames a second), an alarm waited up to 33 ms
+        # for its frame. Read when Textual is imported; the environment may still set it.
+        os.environ.setdefault("TEXTUAL_FPS", str(FRAMES_PER_SECOND))
         from .app import run_app
 
         return run_app(args) or 0
