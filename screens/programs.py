@@ -29,6 +29,7 @@ from pendant_tui.widgets.confirm import Confirm
 from pendant_tui.widgets.table import BigTable, Column, Row
 from protocol import jobfiles
 from protocol.jobfiles import JobFileProblem, JobRow
+from protocol.models.jobs import NAME_PROBLEM_TEXTS, job_name_refusal
 from screens.base import ALL, IO_LINK_KEY, PendantPage
 
 TYPE_KEYS = {".JBR": "pg.type.program", ".JBP": "pg.type.local", ".JBPG": "pg.type.global"}
@@ -413,11 +414,9 @@ class ProgramsPage(PendantPage):
 
     @staticmethod
     def name_check(text: str) -> str | None:
-        try:
-            jobfiles.new_name(text)
-        except JobFileProblem as exc:
-            return t("pg.rule", why=str(exc).removeprefix("job name refused: "))
-        return None
+        """Why ``text`` is no name for a new job, in the UI's language (None: it is one)."""
+        refusal = job_name_refusal(jobfiles.split_job_name(str(text).strip())[0])
+        return None if refusal is None else t("pg.name." + refusal[0], **refusal[1])
 
     def ask_name(self, title: str, value: str, then: Callable[[str], None]) -> None:
         self.app.push_screen(AskText(title, value, self.name_check), lambda v: then(v) if v else None)
@@ -633,8 +632,13 @@ STRINGS: dict[str, tuple[str, str]] = {
     "pg.no_selection": ("no job selected", "未选择作业"),
     "pg.no_editor": ("the program editor is not available yet ({name} not opened)", "程序编辑器尚不可用（未打开 {name}）"),
     "pg.unsafe": ("{name} is not a name this pendant writes as a local file", "{name} 不能作为本地文件名"),
-    "pg.rule": ("{why}",  # the reason names the rule already
-                "{why}（作业名以字母或汉字开头，2-30 个字符，不含路径字符）"),
+    # why a name is no job name (protocol.models.jobs.job_name_refusal), English from the protocol
+    "pg.name.empty": (NAME_PROBLEM_TEXTS["empty"], "名称为空：作业名以字母或汉字开头，2-30 个字符，不含路径字符"),
+    "pg.name.path": (NAME_PROBLEM_TEXTS["path"], "{name} 含有 {what}：不能含路径字符（/ \\ : * ? \" < > | ..）"),
+    "pg.name.control": (NAME_PROBLEM_TEXTS["control"], "{name} 含有控制字符：作业名以字母或汉字开头，2-30 个字符，不含路径字符"),
+    "pg.name.length": (NAME_PROBLEM_TEXTS["length"], "{name} 有 {count} 个字符：作业名为 2-30 个字符"),
+    "pg.name.first": (NAME_PROBLEM_TEXTS["first"], "{name} 以 {first} 开头：作业名以字母或汉字开头"),
+    "pg.name.char": (NAME_PROBLEM_TEXTS["char"], "{name} 含有 {char}：只能用字母、数字、“_”、“-”和汉字"),
     "pg.ask.keys": ("enter = ok, esc = cancel", "enter = 确定，esc = 取消"),
     "pg.ask.path_keys": ("a local path (a folder: the file goes into it); enter = ok, esc = cancel",
                          "本地路径（文件夹：文件放入其中）；enter = 确定，esc = 取消"),

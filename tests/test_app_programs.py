@@ -288,8 +288,9 @@ async def test_an_interrupted_upload_leaves_the_old_job_intact(tmp_path, monkeyp
         dom = app.store.jobs
         new = ("NOP\n" + "TIMER T=2.0\n" * 200_000 + "END\n").encode()  # ~2.4 MiB
         task = asyncio.ensure_future(dom.import_job("Q1.JBR", new, 1))
-        await wait_for(pilot, lambda: dom.state.jobs_transfer is not None, timeout=10, what="progress shown")
-        assert "KiB" in line(app) and "left" in line(app)
+        await wait_for(pilot, lambda: dom.state.jobs_transfer is not None, timeout=10, what="transfer started")
+        # painted at the app's paint rate, a moment after the state says so
+        await wait_for(pilot, lambda: "KiB" in line(app) and "left" in line(app), timeout=3, what="progress shown")
         await pilot.press("escape")  # the cancel key
         out = await asyncio.wait_for(task, 10)
         assert not out.ok and "cancelled" in out.text

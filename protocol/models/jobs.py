@@ -27,28 +27,47 @@ def _cjk(c: str) -> bool:
     return "\u4e00" <= c <= "\u9fff" or "\u3400" <= c <= "\u4dbf"
 
 
-def job_name_problem(name: str) -> str | None:
-    """Why ``name`` (without its suffix) is not a job name the vendor pendant would create, or None.
+#: Why a name is not a job name, by code (:func:`job_name_refusal`); a user interface translates by code.
+NAME_PROBLEM_TEXTS: dict[str, str] = {
+    "empty": "the name is empty: " + NAME_RULE,
+    "path": "{name} contains {what}: no path characters (/ \\ : * ? \" < > | ..)",
+    "control": "{name} contains a control character: " + NAME_RULE,
+    "length": "{name} has {count} characters: a job name has 2-30",
+    "first": "{name} starts with {first}: a job name starts with a letter or a Chinese character",
+    "char": "{name} contains {char}: only letters, digits, '_', '-' and Chinese characters",
+}
 
-    The text names the rule: starts with a letter or a Chinese character, 2-30 characters,
-    letters, digits, ``_``, ``-`` and Chinese characters only (no path characters, no ``..``)."""
+
+def job_name_refusal(name: str) -> tuple[str, dict[str, Any]] | None:
+    """Why ``name`` (without its suffix) is not a job name the vendor pendant would create, as
+    (code, args) for :data:`NAME_PROBLEM_TEXTS`, or None.
+
+    The rule: starts with a letter or a Chinese character, 2-30 characters, letters, digits,
+    ``_``, ``-`` and Chinese characters only (no path characters, no ``..``)."""
     if not name:
-        return f"the name is empty: {NAME_RULE}"
+        return "empty", {}
     bad_path = sorted({c for c in name if c in _PATH_CHARS})
     if bad_path or ".." in name:
         what = " ".join(repr(c) for c in bad_path) if bad_path else "'..'"
-        return f"{name!r} contains {what}: no path characters (/ \\ : * ? \" < > | ..)"
+        return "path", {"name": repr(name), "what": what}
     if any(ord(c) < 32 or ord(c) == 127 for c in name):
-        return f"{name!r} contains a control character: {NAME_RULE}"
+        return "control", {"name": repr(name)}
     if not 2 <= len(name) <= 30:
-        return f"{name!r} has {len(name)} characters: a job name has 2-30"
+        return "length", {"name": repr(name), "count": len(name)}
     first = name[0]
     if not ((first.isascii() and first.isalpha()) or _cjk(first)):
-        return f"{name!r} starts with {first!r}: a job name starts with a letter or a Chinese character"
+        return "first", {"name": repr(name), "first": repr(first)}
     odd = [c for c in name if not ((c.isascii() and (c.isalnum() or c in "_-")) or _cjk(c))]
     if odd:
-        return f"{name!r} contains {odd[0]!r}: only letters, digits, '_', '-' and Chinese characters"
+        return "char", {"name": repr(name), "char": repr(odd[0])}
     return None
+
+
+def job_name_problem(name: str) -> str | None:
+    """Why ``name`` (without its suffix) is not a job name the vendor pendant would create (the
+    English text of :func:`job_name_refusal`), or None."""
+    refusal = job_name_refusal(name)
+    return None if refusal is None else NAME_PROBLEM_TEXTS[refusal[0]].format(**refusal[1])
 
 
 def propose_copy_name(name: str, taken: set[str] | frozenset[str] = frozenset()) -> str:
