@@ -69,8 +69,12 @@ class AxisRow(Horizontal):
         for i in range(3):
             yield Static("", classes=f"part{i}")
 
+    _statics: list | None = None
+
     def show(self, parts: list[Text]) -> None:
-        statics = list(self.query(Static))
+        if self._statics is None:  # once: a DOM query every paint cost more than the painting
+            self._statics = list(self.query(Static)) or None
+        statics = self._statics or []
         for i, text in enumerate(parts):
             if i >= len(statics):
                 break
@@ -328,8 +332,9 @@ class JogPage(PendantPage):
         other = 1 if coord == 0 else 0
         other_rows = state_layout(s, other) if wide else []
         ov = s.positions.get(other)
-        for i in range(1, MAX_ROWS + 1):
-            row = self.query_one(f"#axis-{i}", AxisRow)
+        if self._rows_w is None:  # once: DOM queries every paint cost more than the painting
+            self._rows_w = [self.query_one(f"#axis-{i}", AxisRow) for i in range(1, MAX_ROWS + 1)]
+        for i, row in enumerate(self._rows_w, start=1):
             row.display = i <= len(rows)
             if i > len(rows):
                 continue
@@ -385,7 +390,16 @@ class JogPage(PendantPage):
                 line.append(f" {g('ellipsis')} " + t("jog.state.armed").split(" ")[0], "yellow")
             row.show([line[:cut1], line[cut1:cut2], line[cut2:]])
 
+    _rows_w: list | None = None
+    _legend_sig: tuple | None = None
+
     def _update_legend(self) -> None:
+        external = any(r.external for r in self._layout())
+        # what the legend depends on (the keys are the config's, fixed while the app runs)
+        sig = (i18n.language(), self.size.width, self._bank, external)
+        if sig == self._legend_sig:
+            return
+        self._legend_sig = sig
         k = self.key_for
         items = [
             (k("jog.frame"), t("act.frame.short")),
@@ -401,7 +415,7 @@ class JogPage(PendantPage):
             (k("jog.calibrate"), t("act.calibrate.short")),
             (k("stop"), t("act.stop.short")),
         ]
-        if any(r.external for r in self._layout()):  # only a robot with external axes has the bank key
+        if external:  # only a robot with external axes has the bank key
             items.insert(0, (k("jog.axes_bank"), t("jog.bank.external" if self._bank == "robot" else "jog.bank.robot")))
         text = Text()
         room = max(20, (self.size.width or 80) - 2)
