@@ -39,9 +39,11 @@ async def test_an_alarm_does_not_wait_for_the_paint_tick(tmp_path, monkeypatch, 
         # ...but an alarm is painted when it arrives, and with it what was waiting
         sim.call(sim.sim.fault, "alarm", "Collision on axis 3 (test)")
         await wait_for(pilot, lambda: "Collision on axis 3 (test)" in alarm_line(app), timeout=1.5, what="alarm line")
-        text = screen_text(app)
         assert alarm_line(app).startswith("⚠ Alarm 3001: Collision on axis 3 (test)")
-        assert "1 alarm(s)" in text and "Speed 37%" in text
+        # the bar's items (what was waiting among them) move to its third line a frame later:
+        # long before the 5 s paint tick
+        await wait_for(pilot, lambda: "1 alarm(s)" in screen_text(app) and "Speed 37%" in screen_text(app),
+                       timeout=0.5, what="the bar's items with the alarm")
         # the toast comes after that paint, not instead of it
         await wait_for(pilot, lambda: any("Collision on axis 3" in n.message for n in app._notifications),
                        timeout=1.5, what="toast")
