@@ -220,11 +220,6 @@ class StatusBar(Widget):
         if self._alarm and self._line_w:
             self._line_w[2].display = True
 
-    @property
-    def alarm_shown(self) -> bool:
-        """A current alarm holds the bar's second line."""
-        return self._alarm
-
     def on_resize(self) -> None:
         app = self.app
         store = getattr(app, "store", None)
