@@ -23,7 +23,7 @@ import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
-from bench_status_page import PENDANT, Terminal  # noqa: E402
+from bench_status_page import PENDANT, Terminal, move_back_and_forth  # noqa: E402
 
 from pendant_tui.simulator.server import EmbeddedSimulator, SimConfig  # noqa: E402
 
@@ -116,17 +116,6 @@ def main() -> None:
     sent: dict[str, float] = {}
     moving = threading.Event()
 
-    def mover() -> None:
-        sign = 1
-        while moving.is_set():
-            target = [0.0] * sim.robot(1).all_axes
-            target[0], target[1] = 45.0 * sign, 20.0 * sign
-            try:
-                emb.call(sim.motion.move_joint, 1, target, 30.0, timeout=20)
-            except Exception:  # stopped: the pendant stops all motion on a page change (the reset)
-                time.sleep(0.2)
-            sign = -sign
-
     def push_alarm(i: int) -> None:
         sent["t"] = time.monotonic()
         sim.fault("alarm", f"bench alarm {i:03d}")
@@ -150,7 +139,7 @@ def main() -> None:
         time.sleep(1.0)
         if a.moving:
             moving.set()
-            threading.Thread(target=mover, daemon=True).start()
+            threading.Thread(target=move_back_and_forth, args=(emb, moving, True), daemon=True).start()
             time.sleep(0.5)
         for i in range(a.count):
             # The status bar writes only the cells that changed: a speed whose two digits both

@@ -87,6 +87,28 @@ class Terminal:
             self._stop = True
 
 
+def move_back_and_forth(emb: EmbeddedSimulator, moving: threading.Event, restart: bool = False) -> None:
+    """J1 and J2 (and E1) back and forth while ``moving`` is set (what a running program looks
+    like). A stopped move ends it, or with ``restart`` starts again (the pendant stops all motion
+    on a page change)."""
+    sim = emb.sim
+    r = sim.robot(1)
+    sign = 1
+    while moving.is_set():
+        target = [0.0] * r.all_axes
+        target[0], target[1] = 45.0 * sign, 20.0 * sign
+        if r.external_axes:
+            target[r.axes] = 90.0 * sign
+        try:
+            emb.call(sim.motion.move_joint, 1, target, 30.0, timeout=20)
+        except Exception as exc:  # reported or waited out, not fatal
+            if not restart:
+                print(f"move failed: {exc}", file=sys.stderr)
+                return
+            time.sleep(0.2)
+        sign = -sign
+
+
 def measure(term: Terminal, seconds: float) -> tuple[float, float]:
     b0, c0, t0 = term.bytes, cpu_seconds(term.pid), time.monotonic()
     time.sleep(seconds)
@@ -112,22 +134,6 @@ def main() -> None:
     term = Terminal([PENDANT, "--host", host, "--port", str(port)], cols, rows, env)
     moving = threading.Event()
 
-    def mover() -> None:
-        # back and forth on J1 and J2 (and E1) while `moving` is set (what a running program looks like)
-        sign = 1
-        r = sim.robot(1)
-        while moving.is_set():
-            target = [0.0] * r.all_axes
-            target[0], target[1] = 45.0 * sign, 20.0 * sign
-            if r.external_axes:
-                target[r.axes] = 90.0 * sign
-            try:
-                emb.call(sim.motion.move_joint, 1, target, 30.0, timeout=20)
-            except Exception as exc:  # pragma: no cover - reported, not fatal
-                print(f"move failed: {exc}", file=sys.stderr)
-                return
-            sign = -sign
-
     try:
         time.sleep(3.0)  # start-up, first complete screen
         startup_bytes = term.bytes
@@ -140,7 +146,7 @@ def main() -> None:
         full_frame = max(1, term.bytes - b0)
         idle = measure(term, a.seconds)
         moving.set()
-        th = threading.Thread(target=mover, daemon=True)
+        th = threading.Thread(target=move_back_and_forth, args=(emb, moving), daemon=True)
         th.start()
         time.sleep(0.5)
         move = measure(term, a.seconds)

@@ -283,7 +283,7 @@ class PendantApp(App):
         self._jog_timer = None
         self._quitting = False
         self._watch_terminal = watch_terminal
-        self._own_process = own_process  # the CLI's: the app may tune the interpreter (see tune_process)
+        self._own_process = own_process  # run_app's: the app may tune the interpreter (freeze_startup_heap)
         self._unsubs: list = []
         self._toasts: dict[tuple, tuple[Notification, int]] = {}  # (message, title, severity) -> (shown, count)
         self.first_paint_at: float | None = None
@@ -869,17 +869,6 @@ def resolve_file_port(args, cfg: Config) -> int | None:
     return port
 
 
-#: How long a thread may hold the GIL while another waits (Python's default: 5 ms). Textual writes
-#: each frame from its own output thread: with the default, an alarm's frame waited up to 5 ms
-#: and more for the UI thread to let go while it laid out the next frame (bench_alarm_paint).
-SWITCH_INTERVAL = 0.001
-
-
-def tune_process() -> None:
-    """Interpreter settings for a process that runs the pendant (not for a test run)."""
-    sys.setswitchinterval(SWITCH_INTERVAL)
-
-
 def freeze_startup_heap() -> None:
     """Keep what start-up built out of the cyclic collector's walks: the catalog, the pages,
     Textual's styles (~100k objects). Each full collection walked them all (60-160 ms here, every
@@ -922,7 +911,6 @@ def run_app(args) -> int:
                 return 2
         sim_config = embedded_sim_config(cfg, port=sim_port or 0, file_port=sim_file_port or 0)
     app = PendantApp(cfg, host, port, file_port=file_port, sim_config=sim_config, own_process=True)
-    tune_process()
     app.run()
     rc = app.return_code or 0
     if rc == 129 or not _terminal_alive():

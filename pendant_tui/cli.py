@@ -10,8 +10,23 @@ import argparse
 import os
 import sys
 
-#: Textual's frame rate limit for the pendant (see main); frames are drawn only when something changed.
+#: Textual's frame rate limit for the pendant (see tune_process); frames are drawn only when something changed.
 FRAMES_PER_SECOND = 120
+#: How long a thread may hold the GIL while another waits (Python's default: 5 ms; see tune_process).
+SWITCH_INTERVAL = 0.001
+
+
+def tune_process() -> None:
+    """Interpreter settings for the process that runs the pendant app (before Textual is imported).
+
+    Textual draws at most TEXTUAL_FPS frames a second (default 60), and a frame asked for soon
+    after another waits one to two frame periods (its update timer skips to the tick after next):
+    while the robot moved (20 frames a second), an alarm waited up to 33 ms for its frame. The
+    environment may still set it. Textual writes each frame from its own output thread: with the
+    default switch interval an alarm's frame waited up to 5 ms and more for the UI thread to let go
+    while it laid out the next frame (bench/bench_alarm_paint.py)."""
+    os.environ.setdefault("TEXTUAL_FPS", str(FRAMES_PER_SECOND))
+    sys.setswitchinterval(SWITCH_INTERVAL)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -61,11 +76,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     handler = getattr(args, "handler", None)
     if handler is None:
-        # Textual draws at most TEXTUAL_FPS frames a second (default 60), and a frame asked for
-        # soon after another waits one to two frame periods (its update timer skips to the tick
-        # after next): while the robot moved (20 frames a second), an alarm waited up to 33 ms
-        # for its frame. Read when Textual is imported; the environment may still set it.
-        os.environ.setdefault("TEXTUAL_FPS", str(FRAMES_PER_SECOND))
+        tune_process()
         from .app import run_app
 
         return run_app(args) or 0

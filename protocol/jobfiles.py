@@ -13,22 +13,27 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .models.jobs import JOB_SUFFIXES, MAX_JOB_BYTES, job_name_problem, split_job_name
+from .models.jobs import JOB_SUFFIXES, MAX_JOB_BYTES, job_name_problem, job_name_refusal, split_job_name
 
 _MD5_RE = re.compile(r"^[0-9a-fA-F]{32}$")
 _PATH_CHARS = '/\\:*?"<>|\x00'
 
 
 class JobFileProblem(ValueError):
-    """A name, file or listing that may not be used; ``str()`` is the reason."""
+    """A name, file or listing that may not be used; ``str()`` is the reason. A refused new name
+    also carries ``refusal``: (code, args) of :func:`job_name_refusal`, for a translation."""
+
+    refusal: tuple[str, dict] | None = None
 
 
 def new_name(text: str) -> tuple[str, str]:
     """A name for a job to be made -> (stem, suffix); the vendor's rule, named when refused."""
     stem, suffix = split_job_name(str(text).strip())
-    problem = job_name_problem(stem)
-    if problem:
-        raise JobFileProblem(f"job name refused: {problem}")
+    refusal = job_name_refusal(stem)
+    if refusal is not None:
+        exc = JobFileProblem(f"job name refused: {job_name_problem(stem)}")
+        exc.refusal = refusal
+        raise exc
     return stem, suffix
 
 

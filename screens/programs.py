@@ -29,7 +29,7 @@ from pendant_tui.widgets.confirm import Confirm
 from pendant_tui.widgets.table import BigTable, Column, Row
 from protocol import jobfiles
 from protocol.jobfiles import JobFileProblem, JobRow
-from protocol.models.jobs import NAME_PROBLEM_TEXTS, job_name_refusal
+from protocol.models.jobs import NAME_PROBLEM_TEXTS
 from screens.base import ALL, IO_LINK_KEY, PendantPage
 
 TYPE_KEYS = {".JBR": "pg.type.program", ".JBP": "pg.type.local", ".JBPG": "pg.type.global"}
@@ -415,8 +415,12 @@ class ProgramsPage(PendantPage):
     @staticmethod
     def name_check(text: str) -> str | None:
         """Why ``text`` is no name for a new job, in the UI's language (None: it is one)."""
-        refusal = job_name_refusal(jobfiles.split_job_name(str(text).strip())[0])
-        return None if refusal is None else t("pg.name." + refusal[0], **refusal[1])
+        try:
+            jobfiles.new_name(text)
+        except JobFileProblem as exc:
+            code, args = exc.refusal or ("", {})
+            return t("pg.name." + code, **args) if code else str(exc)
+        return None
 
     def ask_name(self, title: str, value: str, then: Callable[[str], None]) -> None:
         self.app.push_screen(AskText(title, value, self.name_check), lambda v: then(v) if v else None)

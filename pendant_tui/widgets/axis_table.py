@@ -41,10 +41,10 @@ def _cell_key(text: Text) -> tuple:
     return (text.plain, tuple((s.start, s.end, str(s.style)) for s in text.spans), str(text.style))
 
 
-class Column(Widget):
+class AxisColumn(Widget):
     """One column of the table: its header cell (line 0) and a cell per row, drawn line by line."""
 
-    DEFAULT_CSS = "Column { height: auto; }"
+    DEFAULT_CSS = "AxisColumn { height: auto; }"
 
     def __init__(self, **kw) -> None:
         super().__init__(**kw)
@@ -118,14 +118,14 @@ class AxisTable(Horizontal):
         super().__init__(**kw)
         self.columns = columns
         self.max_rows = max_rows
-        self._cols: list[Column] = []
+        self._cols: list[AxisColumn] = []
 
     def compose(self) -> ComposeResult:
         for c in range(self.columns):
-            yield Column(classes=f"c{c}")
+            yield AxisColumn(classes=f"c{c}")
 
     def on_mount(self) -> None:
-        self._cols = list(self.query(Column))  # once: DOM queries on every paint cost more than the painting
+        self._cols = list(self.query(AxisColumn))  # once: DOM queries on every paint cost more than the painting
         self._paint_all()
 
     def watch_widths(self, _old, _new) -> None:
